@@ -1,0 +1,3 @@
+//! Measurements on frames, as the study defines them.
+
+pub mod profile;

@@ -1,0 +1,143 @@
+//! Builds the rapier world of a scenario: grains, plate (bumps on a thick backing, or a thick
+//! flat slab) and the frictionless y walls.
+
+use super::ColliderKind;
+use crate::geometry::{heap, plate, Sphere};
+use crate::scenario::{DriveMethod, Plate, Scenario};
+use rapier3d::prelude::*;
+
+/// Half thickness of the plate's backing slab and of the walls, in d. Thick, so that no grain
+/// can tunnel through in one step.
+const SLAB_HALF: f64 = 2.5;
+
+/// One grain's rapier body and its size.
+#[derive(Debug, Clone, Copy)]
+pub struct GrainBody {
+    pub body: RigidBodyHandle,
+    /// Radius, in d.
+    pub radius: f32,
+    /// Mass m = rho 4/3 pi r^3, in m.
+    pub mass: f32,
+}
+
+impl GrainBody {
+    /// Moment of inertia of a solid sphere, 2/5 m r^2.
+    pub fn inertia(&self) -> f32 {
+        0.4 * self.mass * self.radius * self.radius
+    }
+}
+
+/// The rapier world of a scenario and what grainspread needs to know about it.
+pub struct Scene {
+    pub world: PhysicsWorld,
+    pub grains: Vec<GrainBody>,
+    /// Bumps of the plate in the plate frame (empty for a smooth plate).
+    pub bumps: Vec<Sphere>,
+    /// The kinematic body carrying the plate (only with `DriveMethod::KinematicPlate`).
+    pub plate_body: Option<RigidBodyHandle>,
+    /// A grain centre below this height (plate frame, in d) has leaked through the plate.
+    pub leak_height: f64,
+}
+
+/// rapier's integration parameters for a scenario's solver settings.
+pub fn integration_parameters(s: &Scenario) -> IntegrationParameters {
+    let v = &s.solver;
+    let mut p = IntegrationParameters {
+        dt: v.dt as Real,
+        ..Default::default()
+    };
+    p.num_solver_iterations = v.substeps as usize;
+    p.contact_softness.natural_frequency *= v.contact_stiffness as Real;
+    p.static_contact_softness.natural_frequency *= v.contact_stiffness as Real;
+    p.normalized_allowed_linear_error = v.allowed_overlap as Real;
+    p
+}
+
+impl Scene {
+    /// The scene of a scenario, with the generated (unsettled) heap.
+    pub fn build(s: &Scenario) -> Scene {
+        let grains = heap::grains(s);
+        Scene::with_grains(s, &grains)
+    }
+
+    /// The scene of a scenario with the given grains (positions in the plate frame at rest).
+    pub fn with_grains(s: &Scenario, grains: &[Sphere]) -> Scene {
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -1.0);
+        world.integration_parameters = integration_parameters(s);
+        let hooks = if s.solver.hooks {
+            ActiveHooks::MODIFY_SOLVER_CONTACTS
+        } else {
+            ActiveHooks::empty()
+        };
+        let rho = s.grains.density as Real;
+        let grain_bodies = grains
+            .iter()
+            .map(|g| {
+                let [x, y, z] = g.centre;
+                let rb = RigidBodyBuilder::dynamic()
+                    .translation(Vector::new(x as Real, y as Real, z as Real))
+                    .can_sleep(false);
+                let r = g.radius as Real;
+                let col = ColliderBuilder::ball(r)
+                    .density(rho)
+                    .user_data(ColliderKind::Grain as u128)
+                    .active_hooks(hooks);
+                let (body, _) = world.insert(rb, col);
+                let mass = world.bodies[body].mass();
+                GrainBody {
+                    body,
+                    radius: r,
+                    mass,
+                }
+            })
+            .collect();
+        let bumps = plate::bumps(s);
+        let plate_rb = match s.drive.method {
+            DriveMethod::BodyForce => RigidBodyBuilder::fixed(),
+            DriveMethod::KinematicPlate => RigidBodyBuilder::kinematic_position_based(),
+        };
+        let plate_body = world.bodies.insert(plate_rb.build());
+        let plate_col = |b: ColliderBuilder| b.user_data(ColliderKind::Plate as u128);
+        let (half_x, ly, lz) = (s.domain.lx / 2.0, s.domain.ly, s.domain.lz);
+        let backing_top = match s.plate {
+            Plate::Smooth => 0.0,
+            // Below the bumps' equator: grains never reach it unless they tunnel.
+            Plate::Bumpy { lambda } => -0.4 * lambda,
+        };
+        let slab = plate_col(ColliderBuilder::cuboid(
+            half_x as Real,
+            (ly / 2.0) as Real,
+            SLAB_HALF as Real,
+        ))
+        .translation(Vector::new(
+            0.0,
+            (ly / 2.0) as Real,
+            (backing_top - SLAB_HALF) as Real,
+        ));
+        world
+            .colliders
+            .insert_with_parent(slab.build(), plate_body, &mut world.bodies);
+        for b in &bumps {
+            let [x, y, z] = b.centre;
+            let c = plate_col(ColliderBuilder::ball(b.radius as Real))
+                .translation(Vector::new(x as Real, y as Real, z as Real));
+            world
+                .colliders
+                .insert_with_parent(c.build(), plate_body, &mut world.bodies);
+        }
+        for y in [-SLAB_HALF, ly + SLAB_HALF] {
+            let wall = ColliderBuilder::cuboid(half_x as Real, SLAB_HALF as Real, lz as Real)
+                .translation(Vector::new(0.0, y as Real, (lz / 2.0) as Real))
+                .user_data(ColliderKind::Wall as u128);
+            world.colliders.insert(wall.build());
+        }
+        Scene {
+            world,
+            grains: grain_bodies,
+            bumps,
+            plate_body: (s.drive.method == DriveMethod::KinematicPlate).then_some(plate_body),
+            leak_height: 0.0,
+        }
+    }
+}

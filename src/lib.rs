@@ -1,0 +1,13 @@
+//! grainspread: a granular droplet spreading on a horizontally vibrated bumpy plate, simulated
+//! with rapier3d rigid contacts and contact hooks.
+//!
+//! Layers, after rapier's own: `scenario` (what to simulate) -> `geometry` (where things are) ->
+//! `dynamics` (rapier bodies, drive, hooks) -> `pipeline` (the step loop) -> `output` (observers)
+//! with `analysis` (measurements) used by both.
+
+pub mod analysis;
+pub mod dynamics;
+pub mod geometry;
+pub mod output;
+pub mod pipeline;
+pub mod scenario;

@@ -1,0 +1,110 @@
+//! The `grainspread` command: a thin binary over the library.
+
+use clap::{Parser, Subcommand};
+use grainspread::pipeline::run::{run, RunError, RunOptions};
+use grainspread::scenario::{self, Derived, Scenario, ScenarioError};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+#[derive(Parser)]
+#[command(
+    name = "grainspread",
+    version,
+    about = "A granular droplet spreading on a vibrated bumpy plate (rapier3d)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+    /// Output folder (for the default run with no command).
+    #[arg(long, default_value = "out", global = true)]
+    out: PathBuf,
+    /// No progress bar.
+    #[arg(long, global = true)]
+    quiet: bool,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario: writes <name>.mcap, <name>.summary.json, <name>.timeseries.csv.
+    Run {
+        /// Scenario file (RON).
+        scenario: PathBuf,
+    },
+    /// Validate a scenario without running it; print it resolved (defaults filled in) and derived values.
+    Check {
+        /// Scenario file (RON).
+        scenario: PathBuf,
+    },
+}
+
+fn load(path: &Path) -> Result<(Scenario, String), ExitCode> {
+    scenario::load_file(path).map_err(report_scenario_error)
+}
+
+fn report_scenario_error(e: ScenarioError) -> ExitCode {
+    eprintln!("error: {e}");
+    ExitCode::from(2)
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        None => {
+            let s = match scenario::parse_str(scenario::QUICK_RON, "<embedded scenarios/quick.ron>")
+            {
+                Ok(s) => s,
+                Err(e) => return report_scenario_error(e),
+            };
+            run_cmd(&s, scenario::QUICK_RON, &cli.out, !cli.quiet)
+        }
+        Some(Command::Run { scenario }) => match load(&scenario) {
+            Ok((s, text)) => run_cmd(&s, &text, &cli.out, !cli.quiet),
+            Err(code) => code,
+        },
+        Some(Command::Check { scenario }) => match load(&scenario) {
+            Ok((s, _)) => {
+                println!("// {}: valid. Resolved scenario:", scenario.display());
+                println!("{}", s.to_ron());
+                println!("// Derived values:");
+                let d = Derived::of(&s);
+                println!("{}", serde_json::to_string_pretty(&d).unwrap_or_default());
+                ExitCode::SUCCESS
+            }
+            Err(code) => code,
+        },
+    }
+}
+
+fn run_cmd(s: &Scenario, source: &str, out: &Path, progress: bool) -> ExitCode {
+    let interrupt = Arc::new(AtomicBool::new(false));
+    let flag = interrupt.clone();
+    if let Err(e) = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed)) {
+        eprintln!("warning: Ctrl-C will not finish the files cleanly: {e}");
+    }
+    let opts = RunOptions {
+        out_dir: out.to_path_buf(),
+        progress,
+        interrupt,
+    };
+    match run(s, source, &opts) {
+        Ok(summary) => {
+            print!("{summary}");
+            if summary.interrupted {
+                ExitCode::from(130)
+            } else {
+                ExitCode::SUCCESS
+            }
+        }
+        Err(RunError::Sim { error, summary }) => {
+            print!("{summary}");
+            eprintln!("error: {error}");
+            ExitCode::from(1)
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}

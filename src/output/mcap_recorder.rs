@@ -1,0 +1,304 @@
+//! `<name>.mcap`: the run's log, written with the `foxglove` crate over `mcap` (zstd chunks).
+//!
+//! Channels (log time = simulated time t, 1 time unit = 1 s):
+//! - `/grains`  foxglove.PointCloud, every frame: x, y, z, radius, vx, vy, vz as f32, lab frame.
+//! - `/plate`   foxglove.PoseInFrame, every sample: the plate's pose (x = a sin(w t)).
+//! - `/metrics` JSON (`grainspread.Metrics`), every sample: t, t/T, H, W, kinetic energy per grain.
+//! - `/scene`   foxglove.SceneUpdate, every `scene_every_frames` frames: grains and plate bumps as
+//!   spheres with their true radii, for 3D panels.
+//!
+//! The resolved scenario is stored as metadata `scenario` and as the attachment `scenario.ron`.
+
+use super::atomic_file::AtomicFile;
+use super::{Output, RunInfo, Sample};
+use crate::geometry::Sphere;
+use foxglove::messages::{
+    packed_element_field::NumericType, Color, PackedElementField, PointCloud, Pose, PoseInFrame,
+    Quaternion, SceneEntity, SceneUpdate, SpherePrimitive, Timestamp, Vector3,
+};
+use foxglove::{
+    Channel, Context, McapAttachment, McapCompression, McapWriteOptions, McapWriterHandle,
+    RawChannel,
+};
+use std::borrow::Cow;
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{self, BufWriter};
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// Topic names, shared with readers and tests.
+pub const GRAINS_TOPIC: &str = "/grains";
+pub const PLATE_TOPIC: &str = "/plate";
+pub const METRICS_TOPIC: &str = "/metrics";
+pub const SCENE_TOPIC: &str = "/scene";
+/// Bytes per point in `/grains`: seven f32 fields.
+pub const POINT_STRIDE: u32 = 28;
+/// Field names of `/grains`, in order.
+pub const POINT_FIELDS: [&str; 7] = ["x", "y", "z", "radius", "vx", "vy", "vz"];
+
+const METRICS_SCHEMA: &str = r#"{"type":"object","title":"grainspread.Metrics","properties":{
+"t":{"type":"number","description":"time since the drive started, sqrt(d/g)"},
+"t_over_T":{"type":"number","description":"t in periods"},
+"H":{"type":"number","description":"heap height, d"},
+"W":{"type":"number","description":"contact width, d"},
+"ke_per_grain":{"type":"number","description":"kinetic energy per grain, m g d"},
+"plate_x":{"type":"number","description":"plate position, d"}}}"#;
+
+struct Open {
+    /// Channels and writer hold only weak references to their context: keep it alive.
+    _ctx: Arc<Context>,
+    atomic: AtomicFile,
+    writer: McapWriterHandle<BufWriter<File>>,
+    grains: Channel<PointCloud>,
+    plate: Channel<PoseInFrame>,
+    metrics: Arc<RawChannel>,
+    scene: Channel<SceneUpdate>,
+}
+
+/// The MCAP observer.
+pub struct McapRecorder {
+    path: PathBuf,
+    period: f64,
+    scene_every: u64,
+    bumps: Vec<Sphere>,
+    open: Option<Open>,
+}
+
+impl McapRecorder {
+    pub fn new(path: PathBuf) -> McapRecorder {
+        McapRecorder {
+            path,
+            period: 1.0,
+            scene_every: 10,
+            bumps: Vec::new(),
+            open: None,
+        }
+    }
+}
+
+fn stamp(t: f64) -> (u64, Timestamp) {
+    let ns = (t.max(0.0) * 1e9).round() as u64;
+    (
+        ns,
+        Timestamp::new((ns / 1_000_000_000) as u32, (ns % 1_000_000_000) as u32),
+    )
+}
+
+fn vec3(x: f64, y: f64, z: f64) -> Option<Vector3> {
+    Some(Vector3 { x, y, z })
+}
+
+fn pose(x: f64, y: f64, z: f64) -> Option<Pose> {
+    Some(Pose {
+        position: vec3(x, y, z),
+        orientation: Some(Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 1.0,
+        }),
+    })
+}
+
+fn sphere(x: f64, y: f64, z: f64, r: f64, color: Color) -> SpherePrimitive {
+    SpherePrimitive {
+        pose: pose(x, y, z),
+        size: vec3(2.0 * r, 2.0 * r, 2.0 * r),
+        color: Some(color),
+    }
+}
+
+/// Encodes grains as the `/grains` point-cloud payload (little-endian f32, POINT_STRIDE bytes each).
+pub fn point_data(positions: &[[f32; 3]], radii: &[f32], velocities: &[[f32; 3]]) -> Vec<u8> {
+    let mut data = Vec::with_capacity(positions.len() * POINT_STRIDE as usize);
+    for i in 0..positions.len() {
+        let p = positions[i];
+        let v = velocities[i];
+        for c in [p[0], p[1], p[2], radii[i], v[0], v[1], v[2]] {
+            data.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    data
+}
+
+impl Output for McapRecorder {
+    fn setup(&mut self, info: &RunInfo) -> io::Result<()> {
+        self.period = info.derived.period;
+        self.scene_every = info.scenario.output.scene_every_frames as u64;
+        self.bumps = info.bumps.to_vec();
+        let (atomic, file) = AtomicFile::create(&self.path)?;
+        let ctx = Context::new();
+        let options = McapWriteOptions::new()
+            .compression(Some(McapCompression::Zstd))
+            .profile("");
+        let writer = ctx
+            .mcap_writer_with_options(options)
+            .create(BufWriter::new(file))
+            .map_err(io::Error::other)?;
+        let grains = ctx.channel_builder(GRAINS_TOPIC).build::<PointCloud>();
+        let plate = ctx.channel_builder(PLATE_TOPIC).build::<PoseInFrame>();
+        let scene = ctx.channel_builder(SCENE_TOPIC).build::<SceneUpdate>();
+        let metrics = ctx
+            .channel_builder(METRICS_TOPIC)
+            .message_encoding("json")
+            .schema(foxglove::Schema::new(
+                "grainspread.Metrics",
+                "jsonschema",
+                METRICS_SCHEMA.as_bytes().to_vec(),
+            ))
+            .build_raw()
+            .map_err(io::Error::other)?;
+        let mut meta = BTreeMap::new();
+        meta.insert("name".to_string(), info.scenario.name.clone());
+        meta.insert("scenario_ron".to_string(), info.resolved_ron.to_string());
+        meta.insert(
+            "derived_json".to_string(),
+            serde_json::to_string(info.derived).unwrap_or_default(),
+        );
+        meta.insert("n_grains".to_string(), info.n_grains.to_string());
+        meta.insert(
+            "grainspread_version".to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        );
+        writer
+            .write_metadata("scenario", meta)
+            .map_err(io::Error::other)?;
+        for (name, text) in [
+            ("scenario.ron", info.resolved_ron),
+            ("scenario.source.ron", info.source_ron),
+        ] {
+            writer
+                .attach(&McapAttachment {
+                    log_time: 0,
+                    create_time: 0,
+                    name: name.to_string(),
+                    media_type: "text/plain".to_string(),
+                    data: Cow::Borrowed(text.as_bytes()),
+                })
+                .map_err(io::Error::other)?;
+        }
+        self.open = Some(Open {
+            _ctx: ctx,
+            atomic,
+            writer,
+            grains,
+            plate,
+            metrics,
+            scene,
+        });
+        Ok(())
+    }
+
+    fn write(&mut self, s: &Sample) -> io::Result<()> {
+        let Some(o) = self.open.as_ref() else {
+            return Ok(());
+        };
+        let f = s.frame;
+        let (ns, ts) = stamp(f.t);
+        if s.is_frame {
+            let fields = POINT_FIELDS
+                .iter()
+                .enumerate()
+                .map(|(i, n)| PackedElementField {
+                    name: n.to_string(),
+                    offset: 4 * i as u32,
+                    r#type: NumericType::Float32 as i32,
+                })
+                .collect();
+            let cloud = PointCloud {
+                timestamp: Some(ts),
+                frame_id: "lab".to_string(),
+                pose: pose(0.0, 0.0, 0.0),
+                point_stride: POINT_STRIDE,
+                fields,
+                data: point_data(&f.positions, &f.radii, &f.velocities).into(),
+            };
+            o.grains.log_with_time(&cloud, ns);
+            if s.frame_index % self.scene_every == 0 {
+                let grain_color = Color {
+                    r: 0.85,
+                    g: 0.65,
+                    b: 0.3,
+                    a: 1.0,
+                };
+                let bump_color = Color {
+                    r: 0.4,
+                    g: 0.4,
+                    b: 0.45,
+                    a: 1.0,
+                };
+                let grains = SceneEntity {
+                    timestamp: Some(ts),
+                    frame_id: "lab".to_string(),
+                    id: "grains".to_string(),
+                    spheres: (0..f.len())
+                        .map(|i| {
+                            let p = f.positions[i];
+                            sphere(
+                                p[0] as f64,
+                                p[1] as f64,
+                                p[2] as f64,
+                                f.radii[i] as f64,
+                                grain_color,
+                            )
+                        })
+                        .collect(),
+                    ..Default::default()
+                };
+                let plate = SceneEntity {
+                    timestamp: Some(ts),
+                    frame_id: "lab".to_string(),
+                    id: "plate".to_string(),
+                    spheres: self
+                        .bumps
+                        .iter()
+                        .map(|b| {
+                            sphere(
+                                b.centre[0] + f.plate_x,
+                                b.centre[1],
+                                b.centre[2],
+                                b.radius,
+                                bump_color,
+                            )
+                        })
+                        .collect(),
+                    ..Default::default()
+                };
+                o.scene.log_with_time(
+                    &SceneUpdate {
+                        deletions: vec![],
+                        entities: vec![grains, plate],
+                    },
+                    ns,
+                );
+            }
+        }
+        o.plate.log_with_time(
+            &PoseInFrame {
+                timestamp: Some(ts),
+                frame_id: "lab".to_string(),
+                pose: pose(f.plate_x, 0.0, 0.0),
+            },
+            ns,
+        );
+        let metrics = serde_json::json!({
+            "t": f.t, "t_over_T": f.t / self.period, "H": s.profile.height, "W": s.profile.width,
+            "ke_per_grain": s.ke_per_grain, "plate_x": f.plate_x,
+        });
+        o.metrics.log_with_meta(
+            metrics.to_string().as_bytes(),
+            foxglove::PartialMetadata::with_log_time(ns),
+        );
+        Ok(())
+    }
+
+    fn finish(&mut self) -> io::Result<Vec<PathBuf>> {
+        let Some(o) = self.open.take() else {
+            return Ok(vec![]);
+        };
+        let w = o.writer.close().map_err(io::Error::other)?;
+        w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+        Ok(vec![o.atomic.commit()?])
+    }
+}

@@ -1,0 +1,52 @@
+//! Everything a run emits is an observer of the one step loop (lumol's `Output` pattern):
+//! `setup` once, `write` at every analysis sample (every T/8), `finish` once.
+
+pub mod atomic_file;
+pub mod mcap_recorder;
+pub mod progress;
+pub mod summary;
+pub mod timeseries_csv;
+
+use crate::analysis::profile::Profile;
+use crate::geometry::Sphere;
+use crate::pipeline::frame::Frame;
+use crate::scenario::{Derived, Scenario};
+use std::io;
+use std::path::PathBuf;
+
+/// What every observer knows about a run before it starts.
+pub struct RunInfo<'a> {
+    pub scenario: &'a Scenario,
+    pub derived: &'a Derived,
+    /// The resolved scenario (defaults filled in), as RON.
+    pub resolved_ron: &'a str,
+    /// The scenario as the user wrote it.
+    pub source_ron: &'a str,
+    /// The plate's bumps, plate frame (empty for a smooth plate).
+    pub bumps: &'a [Sphere],
+    pub n_grains: usize,
+}
+
+/// One analysis sample of the run (every T/8).
+pub struct Sample<'a> {
+    /// Sample number j, at t = j T / 8.
+    pub index: u64,
+    pub frame: &'a Frame,
+    pub profile: &'a Profile,
+    /// Kinetic energy per grain, lab frame, in m g d.
+    pub ke_per_grain: f64,
+    /// Whether this sample is also a logged frame (every k/8 of a period).
+    pub is_frame: bool,
+    /// Frame number, counting logged frames only.
+    pub frame_index: u64,
+}
+
+/// An observer of the step loop.
+pub trait Output {
+    /// Called once, before the first sample.
+    fn setup(&mut self, info: &RunInfo) -> io::Result<()>;
+    /// Called at every analysis sample.
+    fn write(&mut self, sample: &Sample) -> io::Result<()>;
+    /// Called once at the end (also after an interruption); returns the files it wrote.
+    fn finish(&mut self) -> io::Result<Vec<PathBuf>>;
+}

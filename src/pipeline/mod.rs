@@ -1,0 +1,5 @@
+//! The step loop: settling, the driven run, and the observers that watch it.
+
+pub mod frame;
+pub mod run;
+pub mod simulation;

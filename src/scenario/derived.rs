@@ -1,0 +1,117 @@
+//! Values that follow from a scenario: drive frequency, period, step counts, heap size.
+
+use super::{Heap, Plate, Scenario};
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// The study's heap proportions (base 220 d, top 74 d, height 29 d), used by `Heap::Count`.
+const STUDY_BASE: f64 = 220.0;
+const STUDY_TOP: f64 = 74.0;
+const STUDY_HEIGHT: f64 = 29.0;
+
+/// Derived quantities, printed by `grainspread check`.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Derived {
+    /// Angular frequency w, in sqrt(g/d).
+    pub omega: f64,
+    /// Reduced acceleration Gamma = a w^2 / g.
+    pub gamma: f64,
+    /// Period T = 2 pi / w, in sqrt(d/g).
+    pub period: f64,
+    /// Inertial number I = a w / sqrt(g d).
+    pub inertial_number: f64,
+    /// Driven steps in the run.
+    pub n_steps: u64,
+    /// Steps per period (T / dt).
+    pub steps_per_period: f64,
+    /// Mean grain volume, pi/6 <d^3>, in d^3.
+    pub mean_grain_volume: f64,
+    /// Largest grain radius r_max (profile cells are 2 r_max wide).
+    pub r_max: f64,
+    /// Target heap (after settling): base width, top width and height, in d.
+    pub heap_base_width: f64,
+    pub heap_top_width: f64,
+    pub heap_height: f64,
+    /// Height of the generated (unsettled, vertically stretched) lattice, in d.
+    pub heap_lattice_height: f64,
+    /// Plate surface height: top of the largest bump (bumpy) or 0 (smooth), in d.
+    pub plate_top: f64,
+    /// Bump lattice steps in x and y, in d (bumpy plate only; y step divides ly).
+    pub plate_step_x: f64,
+    pub plate_step_y: f64,
+}
+
+/// Nearest-neighbour distance of the generation lattice, in units of d_max.
+pub(crate) const LATTICE_GAP: f64 = 1.02;
+
+impl Derived {
+    pub fn of(s: &Scenario) -> Derived {
+        let a = s.drive.amplitude;
+        let (omega, gamma) = match (s.drive.gamma, s.drive.omega) {
+            (Some(g), _) => ((g / a.max(1e-300)).sqrt(), g),
+            (None, Some(w)) => (w, a * w * w),
+            (None, None) => (f64::NAN, f64::NAN),
+        };
+        let period = 2.0 * PI / omega;
+        let steps_total = s.duration_periods * period / s.solver.dt;
+        let (dmin, dmax) = (s.grains.diameter_min, s.grains.diameter_max);
+        let mean_grain_volume = PI / 6.0 * mean_cube(dmin, dmax);
+        let phi = s.settle.packing_fraction;
+        let (base, top, height) = match s.grains.heap {
+            Heap::Count(n) => {
+                let area = n as f64 * mean_grain_volume / (phi * s.domain.ly);
+                let shape = STUDY_HEIGHT / STUDY_BASE * (1.0 + STUDY_TOP / STUDY_BASE) / 2.0;
+                let b = (area / shape).sqrt();
+                (b, b * STUDY_TOP / STUDY_BASE, b * STUDY_HEIGHT / STUDY_BASE)
+            }
+            Heap::Trapezoid {
+                base_width,
+                top_width,
+                height,
+            } => (base_width, top_width, height),
+        };
+        let (plate_top, sx, sy) = match s.plate {
+            Plate::Smooth => (0.0, 0.0, 0.0),
+            Plate::Bumpy { lambda } => {
+                let sx = 1.1 * lambda;
+                let ny = (s.domain.ly / sx).round().max(1.0);
+                (0.6 * lambda, sx, s.domain.ly / ny)
+            }
+        };
+        Derived {
+            omega,
+            gamma,
+            period,
+            inertial_number: a * omega,
+            n_steps: steps_total.ceil().max(0.0) as u64,
+            steps_per_period: period / s.solver.dt,
+            mean_grain_volume,
+            r_max: dmax / 2.0,
+            heap_base_width: base,
+            heap_top_width: top,
+            heap_height: height,
+            heap_lattice_height: height * lattice_stretch(s),
+            plate_top,
+            plate_step_x: sx,
+            plate_step_y: sy,
+        }
+    }
+}
+
+/// <d^3> for diameters uniform in [dmin, dmax].
+pub(crate) fn mean_cube(dmin: f64, dmax: f64) -> f64 {
+    if dmax > dmin {
+        (dmax.powi(4) - dmin.powi(4)) / (4.0 * (dmax - dmin))
+    } else {
+        dmin.powi(3)
+    }
+}
+
+/// Vertical stretch of the generation lattice so the settled heap has the target height:
+/// the target packing fraction over the lattice's (>= 1).
+pub(crate) fn lattice_stretch(s: &Scenario) -> f64 {
+    let (dmin, dmax) = (s.grains.diameter_min, s.grains.diameter_max);
+    let s_nn = LATTICE_GAP * dmax;
+    let lattice_phi = 2f64.sqrt() / s_nn.powi(3) * PI / 6.0 * mean_cube(dmin, dmax);
+    (s.settle.packing_fraction / lattice_phi).max(1.0)
+}

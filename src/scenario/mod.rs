@@ -1,0 +1,295 @@
+//! Scenarios: what a run simulates, authored in RON.
+//!
+//! Units everywhere are the study's: mean grain diameter d = 1, mass of a d = 1 grain m = 1,
+//! gravity g = 1 (time unit sqrt(d/g), velocity unit sqrt(g d)).
+//! Every physical parameter of a run lives here, never in code.
+
+pub(crate) mod derived;
+mod load;
+mod validate;
+
+pub use derived::Derived;
+pub use load::{load_file, parse_str, ScenarioError};
+
+use serde::{Deserialize, Serialize};
+
+/// The embedded default scenario (`scenarios/quick.ron`), run by `grainspread` with no arguments.
+pub const QUICK_RON: &str = include_str!("../../scenarios/quick.ron");
+
+/// A complete run description. See `scenarios/quick.ron` for a commented example.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Run name; outputs are `<name>.mcap`, `<name>.summary.json`, `<name>.timeseries.csv`.
+    pub name: String,
+    /// Seed of every random choice (grain sizes, bump sizes, lattice dilution). Same seed, same run.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// The grains and the heap they start in.
+    #[serde(default)]
+    pub grains: Grains,
+    /// The simulation box (`box` in the file).
+    #[serde(default, rename = "box")]
+    pub domain: Domain,
+    /// The plate (base) under the heap.
+    #[serde(default)]
+    pub plate: Plate,
+    /// The horizontal drive of the plate, x(t) = a sin(w t).
+    #[serde(default)]
+    pub drive: Drive,
+    /// Contact parameters per pair kind.
+    #[serde(default)]
+    pub contacts: Contacts,
+    /// Time integration.
+    #[serde(default)]
+    pub solver: Solver,
+    /// The quick settling of the initial heap before the drive starts (t < 0).
+    #[serde(default)]
+    pub settle: Settle,
+    /// Length of the driven run, in drive periods T = 2 pi / w.
+    pub duration_periods: f64,
+    /// What is written, and how often.
+    #[serde(default)]
+    pub output: Output,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+
+/// Grains: polydisperse spheres of one density, and the heap they start in.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Grains {
+    /// Initial heap: a grain count (study proportions) or an explicit trapezoid.
+    pub heap: Heap,
+    /// Smallest diameter, in d (study: 0.8). Diameters are uniform in [min, max].
+    pub diameter_min: f64,
+    /// Largest diameter, in d (study: 1.2).
+    pub diameter_max: f64,
+    /// Density rho, in m / d^3 (study: 6 / pi, so a d = 1 grain has m = 1).
+    pub density: f64,
+}
+
+impl Default for Grains {
+    fn default() -> Self {
+        Grains {
+            heap: Heap::Count(3000),
+            diameter_min: 0.8,
+            diameter_max: 1.2,
+            density: 6.0 / std::f64::consts::PI,
+        }
+    }
+}
+
+/// The initial heap's shape in the x-z plane (it fills the box in y).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Heap {
+    /// About this many grains, in a trapezoid of the study's proportions
+    /// (base 220 d, top 74 d, height 29 d, scaled).
+    Count(u64),
+    /// A trapezoid with two slip faces and a flat top; lengths in d, after settling.
+    Trapezoid {
+        /// Width at the base, W(0).
+        base_width: f64,
+        /// Width of the flat top.
+        top_width: f64,
+        /// Height, H(0).
+        height: f64,
+    },
+}
+
+/// Box: free in x (grains must stay inside |x| < lx / 2), walls or periodic in y, open top.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Domain {
+    /// Box length in x, in d (study: 900).
+    pub lx: f64,
+    /// Box depth in y, in d (study: 10). Frictionless walls at y = 0 and y = ly for now.
+    pub ly: f64,
+    /// Box height in z, in d (study: 30); only a bound for sanity checks.
+    pub lz: f64,
+}
+
+impl Default for Domain {
+    fn default() -> Self {
+        Domain {
+            lx: 200.0,
+            ly: 10.0,
+            lz: 30.0,
+        }
+    }
+}
+
+/// The plate under the heap.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Plate {
+    /// lambda = 0: a flat plate at z = 0.
+    Smooth,
+    /// Spheres of mean diameter d_s = lambda d fixed on a square lattice of step 1.1 d_s
+    /// (the y step is adjusted so it divides ly), centres at z = 0,
+    /// 1/D uniform in [1/(1.2 d_s), 1/(0.8 d_s)] as in the study's generator.
+    Bumpy {
+        /// Bumpiness lambda = d_s / d (study: 0.25, 0.5, 1).
+        lambda: f64,
+    },
+}
+
+impl Default for Plate {
+    fn default() -> Self {
+        Plate::Bumpy { lambda: 1.0 }
+    }
+}
+
+/// Horizontal drive x(t) = a sin(w t); give exactly one of `gamma` and `omega`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Drive {
+    /// Amplitude a, in d (study: 1).
+    pub amplitude: f64,
+    /// Reduced acceleration Gamma = a w^2 / g.
+    pub gamma: Option<f64>,
+    /// Angular frequency w, in sqrt(g/d).
+    pub omega: Option<f64>,
+    /// How the drive is applied (see README: both are measured).
+    pub method: DriveMethod,
+}
+
+impl Default for Drive {
+    fn default() -> Self {
+        Drive {
+            amplitude: 1.0,
+            gamma: Some(1.10),
+            omega: None,
+            method: DriveMethod::BodyForce,
+        }
+    }
+}
+
+/// How the plate's motion enters the simulation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum DriveMethod {
+    /// The plate is fixed; grains feel the inertial force of the plate frame,
+    /// g_x = a w^2 sin(w t). Outputs are converted back to the lab frame.
+    BodyForce,
+    /// The plate is a kinematic body moved to x = a sin(w t) every step (lab frame).
+    KinematicPlate,
+}
+
+/// Contact parameters per pair kind (the study's Table: e_n, e_t, mu_p).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Contacts {
+    /// Grain against grain (study: e_n 0.972, e_t 0.25, mu_p 0.5).
+    pub grain_grain: ContactLaw,
+    /// Grain against the plate (study: e_n 0.8, e_t 0.35, mu_p 0.5).
+    pub grain_plate: ContactLaw,
+}
+
+impl Default for Contacts {
+    fn default() -> Self {
+        Contacts {
+            grain_grain: ContactLaw {
+                e_n: 0.972,
+                e_t: 0.25,
+                mu_p: 0.5,
+            },
+            grain_plate: ContactLaw {
+                e_n: 0.8,
+                e_t: 0.35,
+                mu_p: 0.5,
+            },
+        }
+    }
+}
+
+/// One pair kind's contact parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactLaw {
+    /// Normal restitution e_n, in [0, 1].
+    pub e_n: f64,
+    /// Tangential restitution e_t, in [0, 1] (stored; applied by the contact-fidelity work).
+    pub e_t: f64,
+    /// Coulomb friction coefficient mu_p, >= 0.
+    pub mu_p: f64,
+}
+
+/// Time integration (rapier's solver).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Solver {
+    /// Time step dt, in sqrt(d/g).
+    pub dt: f64,
+    /// Solver substeps per step (rapier's `num_solver_iterations`).
+    pub substeps: u32,
+    /// Contact natural frequency, as a multiple of rapier's default (stiffer = less overlap).
+    pub contact_stiffness: f64,
+    /// Allowed penetration before position correction, in d (rapier's
+    /// `normalized_allowed_linear_error`).
+    pub allowed_overlap: f64,
+    /// Set e_n and mu_p per pair kind in a contact hook (true), or leave rapier's defaults (false:
+    /// e_n = 0, mu = 0.5; only for measuring what the hook costs).
+    pub hooks: bool,
+}
+
+impl Default for Solver {
+    fn default() -> Self {
+        Solver {
+            dt: 0.01,
+            substeps: 4,
+            contact_stiffness: 2.0,
+            allowed_overlap: 0.001,
+            hooks: true,
+        }
+    }
+}
+
+/// Quick settling of the generated heap, before the drive starts.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Settle {
+    /// Settling ends when the kinetic energy per grain is below this, in m g d ...
+    pub ke_threshold: f64,
+    /// ... or after this long, in sqrt(d/g), whichever comes first.
+    pub max_time: f64,
+    /// Packing fraction assumed for the settled heap when sizing the initial lattice.
+    pub packing_fraction: f64,
+}
+
+impl Default for Settle {
+    fn default() -> Self {
+        Settle {
+            ke_threshold: 1e-4,
+            max_time: 60.0,
+            packing_fraction: 0.6,
+        }
+    }
+}
+
+/// Output cadence. Profiles and metrics are computed every T/8.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Output {
+    /// A grain frame (`/grains` point cloud) every k eighths of a period.
+    pub frame_every_eighths: u32,
+    /// A 3D scene (`/scene`, spheres with true radii) every this many frames.
+    pub scene_every_frames: u32,
+}
+
+impl Default for Output {
+    fn default() -> Self {
+        Output {
+            frame_every_eighths: 1,
+            scene_every_frames: 10,
+        }
+    }
+}
+
+impl Scenario {
+    /// The scenario written back as RON, defaults filled in.
+    pub fn to_ron(&self) -> String {
+        let cfg = ron::ser::PrettyConfig::new().depth_limit(4);
+        ron::ser::to_string_pretty(self, cfg).expect("a scenario always serialises")
+    }
+}

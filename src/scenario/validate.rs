@@ -1,0 +1,176 @@
+//! Range checks on a parsed scenario: every refusal names the field and the allowed range.
+
+use super::{ContactLaw, Derived, Heap, Plate, Scenario};
+
+/// One refused value.
+#[derive(Debug)]
+pub(crate) struct Invalid {
+    pub field: String,
+    pub message: String,
+}
+
+fn bad(field: &str, message: String) -> Result<(), Invalid> {
+    Err(Invalid {
+        field: field.to_string(),
+        message,
+    })
+}
+
+/// `lo < v` (open) or `lo <= v` (closed), and `v <= hi`, with a message giving the range.
+fn range(field: &str, v: f64, lo: f64, lo_open: bool, hi: f64) -> Result<(), Invalid> {
+    let ok = v.is_finite() && if lo_open { v > lo } else { v >= lo } && v <= hi;
+    if ok {
+        return Ok(());
+    }
+    let l = if lo_open { "(" } else { "[" };
+    let h = if hi.is_infinite() {
+        "inf)".to_string()
+    } else {
+        format!("{hi}]")
+    };
+    bad(
+        field,
+        format!("value {v} is out of range; allowed: {l}{lo}, {h}"),
+    )
+}
+
+fn law(prefix: &str, c: &ContactLaw) -> Result<(), Invalid> {
+    range(&format!("{prefix}.e_n"), c.e_n, 0.0, false, 1.0)?;
+    range(&format!("{prefix}.e_t"), c.e_t, 0.0, false, 1.0)?;
+    range(&format!("{prefix}.mu_p"), c.mu_p, 0.0, false, 10.0)
+}
+
+pub(crate) fn validate(s: &Scenario) -> Result<(), Invalid> {
+    const INF: f64 = f64::INFINITY;
+    if s.name.is_empty()
+        || !s
+            .name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
+    {
+        bad(
+            "name",
+            format!(
+                "value {:?} is not a usable file name; allowed: letters, digits, - _ .",
+                s.name
+            ),
+        )?;
+    }
+    let g = &s.grains;
+    range("grains.diameter_min", g.diameter_min, 0.0, true, 10.0)?;
+    range(
+        "grains.diameter_max",
+        g.diameter_max,
+        g.diameter_min,
+        false,
+        10.0,
+    )?;
+    range("grains.density", g.density, 0.0, true, INF)?;
+    range("box.lx", s.domain.lx, 0.0, true, 1e5)?;
+    range("box.ly", s.domain.ly, 2.5 * g.diameter_max, false, 1e4)?;
+    range("box.lz", s.domain.lz, 0.0, true, 1e5)?;
+    match &g.heap {
+        Heap::Count(n) => {
+            if *n == 0 || *n > 5_000_000 {
+                bad(
+                    "grains.heap.Count",
+                    format!("value {n} is out of range; allowed: [1, 5000000]"),
+                )?;
+            }
+        }
+        Heap::Trapezoid {
+            base_width,
+            top_width,
+            height,
+        } => {
+            range("grains.heap.base_width", *base_width, 0.0, true, INF)?;
+            range("grains.heap.top_width", *top_width, 0.0, false, *base_width)?;
+            range("grains.heap.height", *height, 0.0, true, INF)?;
+        }
+    }
+    if let Plate::Bumpy { lambda } = s.plate {
+        range("plate.lambda", lambda, 0.05, false, 2.0)?;
+    }
+    let d = &s.drive;
+    range("drive.amplitude", d.amplitude, 0.0, false, 100.0)?;
+    match (d.gamma, d.omega) {
+        (Some(gm), None) => range("drive.gamma", gm, 0.0, true, 100.0)?,
+        (None, Some(w)) => range("drive.omega", w, 0.0, true, 100.0)?,
+        (Some(_), Some(_)) => bad(
+            "drive.omega",
+            "give either drive.gamma or drive.omega, not both".into(),
+        )?,
+        (None, None) => bad(
+            "drive",
+            "give one of drive.gamma (Gamma = a w^2 / g) or drive.omega (w)".into(),
+        )?,
+    }
+    law("contacts.grain_grain", &s.contacts.grain_grain)?;
+    law("contacts.grain_plate", &s.contacts.grain_plate)?;
+    let v = &s.solver;
+    range("solver.dt", v.dt, 0.0, true, 0.05)?;
+    if v.substeps == 0 || v.substeps > 64 {
+        bad(
+            "solver.substeps",
+            format!("value {} is out of range; allowed: [1, 64]", v.substeps),
+        )?;
+    }
+    range(
+        "solver.contact_stiffness",
+        v.contact_stiffness,
+        0.0,
+        true,
+        100.0,
+    )?;
+    range("solver.allowed_overlap", v.allowed_overlap, 0.0, false, 0.1)?;
+    range("settle.ke_threshold", s.settle.ke_threshold, 0.0, true, INF)?;
+    range("settle.max_time", s.settle.max_time, 0.0, false, 1e6)?;
+    range(
+        "settle.packing_fraction",
+        s.settle.packing_fraction,
+        0.3,
+        false,
+        0.74,
+    )?;
+    range("duration_periods", s.duration_periods, 0.0, true, 1e5)?;
+    if s.output.frame_every_eighths == 0 {
+        bad(
+            "output.frame_every_eighths",
+            "value 0 is out of range; allowed: [1, inf)".into(),
+        )?;
+    }
+    if s.output.scene_every_frames == 0 {
+        bad(
+            "output.scene_every_frames",
+            "value 0 is out of range; allowed: [1, inf)".into(),
+        )?;
+    }
+    // Geometry that only the derived values can judge.
+    let der = Derived::of(s);
+    let (field, base) = match g.heap {
+        Heap::Count(_) => ("grains.heap.Count", der.heap_base_width),
+        Heap::Trapezoid { .. } => ("grains.heap.base_width", der.heap_base_width),
+    };
+    let room = s.domain.lx - 2.0 * d.amplitude - 4.0 * g.diameter_max;
+    if base > room {
+        bad(
+            field,
+            format!(
+                "the heap is {base:.1} d wide at the base, wider than the box allows: box.lx = {} leaves {room:.1} d \
+                 (lx - 2 a - 4 d_max); allowed: base width <= {room:.1}",
+                s.domain.lx
+            ),
+        )?;
+    }
+    let top = der.heap_lattice_height + der.plate_top + g.diameter_max;
+    if top > s.domain.lz {
+        bad(
+            field,
+            format!(
+                "the generated heap reaches z = {top:.1} d before settling, above box.lz = {}; allowed: <= box.lz",
+                s.domain.lz
+            ),
+        )?;
+    }
+    Ok(())
+}
