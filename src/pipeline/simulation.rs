@@ -176,7 +176,9 @@ impl Simulation {
         self.check(self.t)
     }
 
-    fn raw_step(&mut self, gravity: Vector, plate_x: Option<f64>) {
+    /// One step of dt with the given body force per unit mass (gravity), and the kinematic plate
+    /// (if any) moved to `plate_x`. Does not advance the drive time: for settling and tests.
+    pub fn raw_step(&mut self, gravity: Vector, plate_x: Option<f64>) {
         if let (Some(x), Some(h)) = (plate_x, self.scene.plate_body) {
             self.scene.world.bodies[h]
                 .set_next_kinematic_translation(Vector::new(x as Real, 0.0, 0.0));

@@ -141,18 +141,31 @@ impl Default for Plate {
     }
 }
 
-/// Horizontal drive x(t) = a sin(w t); give exactly one of `gamma` and `omega`.
+/// Horizontal drive x(t) = a sin(w t); give exactly one of `gamma` and `omega`
+/// (a scenario without a `drive` section gets a = 1, Gamma = 1.10).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(deny_unknown_fields)]
 pub struct Drive {
     /// Amplitude a, in d (study: 1).
+    #[serde(default = "one")]
     pub amplitude: f64,
     /// Reduced acceleration Gamma = a w^2 / g.
+    #[serde(default)]
     pub gamma: Option<f64>,
     /// Angular frequency w, in sqrt(g/d).
+    #[serde(default)]
     pub omega: Option<f64>,
     /// How the drive is applied (see README: both are measured).
+    #[serde(default = "body_force")]
     pub method: DriveMethod,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn body_force() -> DriveMethod {
+    DriveMethod::BodyForce
 }
 
 impl Default for Drive {

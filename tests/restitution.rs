@@ -1,0 +1,100 @@
+//! Normal restitution set by the contact hook: a ball on the flat plate and on a bump gives
+//! e_n = 0.8, a head-on grain/grain collision e_n = 0.972, within 1 %, over impact speeds.
+//! Gravity is off during the collision so the outgoing speed is read without free-flight error.
+
+mod common;
+use grainspread::dynamics::scene::Scene;
+use grainspread::geometry::Sphere;
+use grainspread::pipeline::simulation::Simulation;
+use grainspread::scenario::Scenario;
+use rapier3d::prelude::*;
+
+fn plate_scenario(plate: &str) -> Scenario {
+    common::scenario(&[("plate: Bumpy(lambda: 1.0)", plate)])
+}
+
+/// Runs `sim` with zero gravity for `time`, returns the grains' final velocities.
+fn coast(sim: &mut Simulation, time: f64) -> Vec<Vector> {
+    let steps = (time / sim.scenario.solver.dt).ceil() as usize;
+    for _ in 0..steps {
+        sim.raw_step(Vector::ZERO, None);
+    }
+    sim.scene.grains.iter().map(|g| sim.scene.world.bodies[g.body].linvel()).collect()
+}
+
+fn ball_on_plate(plate: &str, speed: f64) -> f64 {
+    let s = plate_scenario(plate);
+    let ly = s.domain.ly;
+    let probe = Scene::with_grains(&s, &[]);
+    // Above the bump nearest the box centre (or anywhere on the smooth plate).
+    let (cx, cy, top) = probe
+        .bumps
+        .iter()
+        .min_by(|a, b| {
+            let da = a.centre[0].powi(2) + (a.centre[1] - ly / 2.0).powi(2);
+            let db = b.centre[0].powi(2) + (b.centre[1] - ly / 2.0).powi(2);
+            da.partial_cmp(&db).unwrap()
+        })
+        .map(|b| (b.centre[0], b.centre[1], b.centre[2] + b.radius))
+        .unwrap_or((0.0, ly / 2.0, 0.0));
+    let r = 0.5;
+    let grain = Sphere { centre: [cx, cy, top + r + 0.3], radius: r };
+    let mut sim = Simulation::from_scene(&s, Scene::with_grains(&s, &[grain]));
+    let body = sim.scene.grains[0].body;
+    sim.scene.world.bodies[body].set_linvel(Vector::new(0.0, 0.0, -speed as Real), true);
+    let v = coast(&mut sim, 0.3 / speed + 1.0);
+    v[0].z as f64 / speed
+}
+
+#[test]
+fn ball_on_flat_plate_bounces_with_grain_plate_e_n() {
+    for speed in [0.2, 0.5, 1.0, 2.0, 5.0] {
+        let e = ball_on_plate("plate: Smooth", speed);
+        assert!((e - 0.8).abs() < 0.008, "speed {speed}: e_n = {e}");
+    }
+}
+
+#[test]
+fn ball_on_a_bump_bounces_with_grain_plate_e_n() {
+    for speed in [0.2, 0.5, 1.0, 2.0, 5.0] {
+        let e = ball_on_plate("plate: Bumpy(lambda: 1.0)", speed);
+        assert!((e - 0.8).abs() < 0.008, "speed {speed}: e_n = {e}");
+    }
+}
+
+fn head_on(r1: f64, r2: f64, speed: f64) -> f64 {
+    let s = plate_scenario("plate: Smooth");
+    let y = s.domain.ly / 2.0;
+    let grains = [
+        Sphere { centre: [-(r1 + 0.2), y, 10.0], radius: r1 },
+        Sphere { centre: [r2 + 0.2, y, 10.0], radius: r2 },
+    ];
+    let mut sim = Simulation::from_scene(&s, Scene::with_grains(&s, &grains));
+    let (a, b) = (sim.scene.grains[0].body, sim.scene.grains[1].body);
+    sim.scene.world.bodies[a].set_linvel(Vector::new(speed as Real / 2.0, 0.0, 0.0), true);
+    sim.scene.world.bodies[b].set_linvel(Vector::new(-speed as Real / 2.0, 0.0, 0.0), true);
+    let v = coast(&mut sim, 0.4 / speed + 1.0);
+    (v[1].x - v[0].x) as f64 / speed
+}
+
+#[test]
+fn head_on_grain_grain_collision_has_grain_grain_e_n() {
+    for speed in [0.2, 0.5, 1.0, 2.0, 5.0] {
+        for (r1, r2) in [(0.5, 0.5), (0.4, 0.6)] {
+            let e = head_on(r1, r2, speed);
+            assert!((e - 0.972).abs() < 0.00972, "speed {speed}, radii {r1}/{r2}: e_n = {e}");
+        }
+    }
+}
+
+#[test]
+fn without_the_hook_rapier_does_not_bounce() {
+    // The measuring stick is live: with hooks off, rapier's default restitution 0 is seen.
+    let s = common::scenario(&[("plate: Bumpy(lambda: 1.0)", "plate: Smooth"), ("hooks: true", "hooks: false")]);
+    let grain = Sphere { centre: [0.0, s.domain.ly / 2.0, 0.8], radius: 0.5 };
+    let mut sim = Simulation::from_scene(&s, Scene::with_grains(&s, &[grain]));
+    let body = sim.scene.grains[0].body;
+    sim.scene.world.bodies[body].set_linvel(Vector::new(0.0, 0.0, -1.0), true);
+    let v = coast(&mut sim, 1.3);
+    assert!(v[0].z.abs() < 0.05, "vz = {}", v[0].z);
+}
