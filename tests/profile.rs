@@ -30,10 +30,20 @@ fn heap(grid: &ProfileGrid, height: impl Fn(f64) -> f64) -> (Vec<[f32; 3]>, Vec<
 fn triangular_heap_on_smooth_plate_gives_constructed_h_and_w() {
     let grid = ProfileGrid::flat(-50.0, 50.0, 10.0, 0.5, 0.0);
     // 40 bins (x centres -19.5 .. 19.5) of a triangle on a one-grain skirt: tops 1 + 11 (1 - |x| / 20).
-    let (p, r) = heap(&grid, |x| if x.abs() < 20.0 { 1.0 + 11.0 * (1.0 - x.abs() / 20.0) } else { 0.0 });
+    let (p, r) = heap(&grid, |x| {
+        if x.abs() < 20.0 {
+            1.0 + 11.0 * (1.0 - x.abs() / 20.0)
+        } else {
+            0.0
+        }
+    });
     let prof = grid.measure(&p, &r, 0.0);
     assert_eq!(prof.width, 40.0);
-    assert!((prof.height - (1.0 + 11.0 * (1.0 - 0.5 / 20.0))).abs() < 1e-5, "H = {}", prof.height);
+    assert!(
+        (prof.height - (1.0 + 11.0 * (1.0 - 0.5 / 20.0))).abs() < 1e-5,
+        "H = {}",
+        prof.height
+    );
     assert!(prof.centre.abs() < 1e-9);
 }
 

@@ -19,7 +19,11 @@ fn coast(sim: &mut Simulation, time: f64) -> Vec<Vector> {
     for _ in 0..steps {
         sim.raw_step(Vector::ZERO, None);
     }
-    sim.scene.grains.iter().map(|g| sim.scene.world.bodies[g.body].linvel()).collect()
+    sim.scene
+        .grains
+        .iter()
+        .map(|g| sim.scene.world.bodies[g.body].linvel())
+        .collect()
 }
 
 fn ball_on_plate(plate: &str, speed: f64) -> f64 {
@@ -38,7 +42,10 @@ fn ball_on_plate(plate: &str, speed: f64) -> f64 {
         .map(|b| (b.centre[0], b.centre[1], b.centre[2] + b.radius))
         .unwrap_or((0.0, ly / 2.0, 0.0));
     let r = 0.5;
-    let grain = Sphere { centre: [cx, cy, top + r + 0.3], radius: r };
+    let grain = Sphere {
+        centre: [cx, cy, top + r + 0.3],
+        radius: r,
+    };
     let mut sim = Simulation::from_scene(&s, Scene::with_grains(&s, &[grain]));
     let body = sim.scene.grains[0].body;
     sim.scene.world.bodies[body].set_linvel(Vector::new(0.0, 0.0, -speed as Real), true);
@@ -66,8 +73,14 @@ fn head_on(r1: f64, r2: f64, speed: f64) -> f64 {
     let s = plate_scenario("plate: Smooth");
     let y = s.domain.ly / 2.0;
     let grains = [
-        Sphere { centre: [-(r1 + 0.2), y, 10.0], radius: r1 },
-        Sphere { centre: [r2 + 0.2, y, 10.0], radius: r2 },
+        Sphere {
+            centre: [-(r1 + 0.2), y, 10.0],
+            radius: r1,
+        },
+        Sphere {
+            centre: [r2 + 0.2, y, 10.0],
+            radius: r2,
+        },
     ];
     let mut sim = Simulation::from_scene(&s, Scene::with_grains(&s, &grains));
     let (a, b) = (sim.scene.grains[0].body, sim.scene.grains[1].body);
@@ -82,7 +95,10 @@ fn head_on_grain_grain_collision_has_grain_grain_e_n() {
     for speed in [0.2, 0.5, 1.0, 2.0, 5.0] {
         for (r1, r2) in [(0.5, 0.5), (0.4, 0.6)] {
             let e = head_on(r1, r2, speed);
-            assert!((e - 0.972).abs() < 0.00972, "speed {speed}, radii {r1}/{r2}: e_n = {e}");
+            assert!(
+                (e - 0.972).abs() < 0.00972,
+                "speed {speed}, radii {r1}/{r2}: e_n = {e}"
+            );
         }
     }
 }
@@ -90,8 +106,14 @@ fn head_on_grain_grain_collision_has_grain_grain_e_n() {
 #[test]
 fn without_the_hook_rapier_does_not_bounce() {
     // The measuring stick is live: with hooks off, rapier's default restitution 0 is seen.
-    let s = common::scenario(&[("plate: Bumpy(lambda: 1.0)", "plate: Smooth"), ("hooks: true", "hooks: false")]);
-    let grain = Sphere { centre: [0.0, s.domain.ly / 2.0, 0.8], radius: 0.5 };
+    let s = common::scenario(&[
+        ("plate: Bumpy(lambda: 1.0)", "plate: Smooth"),
+        ("hooks: true", "hooks: false"),
+    ]);
+    let grain = Sphere {
+        centre: [0.0, s.domain.ly / 2.0, 0.8],
+        radius: 0.5,
+    };
     let mut sim = Simulation::from_scene(&s, Scene::with_grains(&s, &[grain]));
     let body = sim.scene.grains[0].body;
     sim.scene.world.bodies[body].set_linvel(Vector::new(0.0, 0.0, -1.0), true);

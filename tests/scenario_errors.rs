@@ -48,28 +48,66 @@ fn type_error_names_the_field() {
 fn out_of_range_values_name_field_value_and_range() {
     let cases: &[(&str, &str, &str, &str)] = &[
         ("box: (lx: 120.0,", "box: (lx: -5.0,", "box.lx", "-5"),
-        ("diameter_min: 0.8,", "diameter_min: -0.1,", "grains.diameter_min", "-0.1"),
-        ("grain_plate: (e_n: 0.8,", "grain_plate: (e_n: 1.5,", "contacts.grain_plate.e_n", "allowed: [0, 1]"),
-        ("grain_grain: (e_n: 0.972, e_t: 0.25, mu_p: 0.5)", "grain_grain: (e_n: 0.972, e_t: 0.25, mu_p: -0.2)", "contacts.grain_grain.mu_p", "-0.2"),
+        (
+            "diameter_min: 0.8,",
+            "diameter_min: -0.1,",
+            "grains.diameter_min",
+            "-0.1",
+        ),
+        (
+            "grain_plate: (e_n: 0.8,",
+            "grain_plate: (e_n: 1.5,",
+            "contacts.grain_plate.e_n",
+            "allowed: [0, 1]",
+        ),
+        (
+            "grain_grain: (e_n: 0.972, e_t: 0.25, mu_p: 0.5)",
+            "grain_grain: (e_n: 0.972, e_t: 0.25, mu_p: -0.2)",
+            "contacts.grain_grain.mu_p",
+            "-0.2",
+        ),
         ("gamma: 1.10,", "gamma: 0.0,", "drive.gamma", "allowed: (0"),
         ("dt: 0.01,", "dt: 0.0,", "solver.dt", "allowed: (0"),
         ("dt: 0.01,", "dt: -0.01,", "solver.dt", "-0.01"),
         ("substeps: 4,", "substeps: 0,", "solver.substeps", "[1, 64]"),
-        ("duration_periods: 20.0", "duration_periods: -1.0", "duration_periods", "-1"),
-        ("plate: Bumpy(lambda: 1.0)", "plate: Bumpy(lambda: -1.0)", "plate.lambda", "-1"),
-        ("heap: Count(3000)", "heap: Count(50000)", "grains.heap.Count", "wider than the box"),
+        (
+            "duration_periods: 20.0",
+            "duration_periods: -1.0",
+            "duration_periods",
+            "-1",
+        ),
+        (
+            "plate: Bumpy(lambda: 1.0)",
+            "plate: Bumpy(lambda: -1.0)",
+            "plate.lambda",
+            "-1",
+        ),
+        (
+            "heap: Count(3000)",
+            "heap: Count(50000)",
+            "grains.heap.Count",
+            "wider than the box",
+        ),
         (
             "heap: Count(3000)",
             "heap: Trapezoid(base_width: 200.0, top_width: 50.0, height: 5.0)",
             "grains.heap.base_width",
             "wider than the box",
         ),
-        ("heap: Count(3000)", "heap: Trapezoid(base_width: 20.0, top_width: 30.0, height: 5.0)", "grains.heap.top_width", "30"),
+        (
+            "heap: Count(3000)",
+            "heap: Trapezoid(base_width: 20.0, top_width: 30.0, height: 5.0)",
+            "grains.heap.top_width",
+            "30",
+        ),
     ];
     for (from, to, field, needle) in cases {
         let e = err(&[(from, to)]);
         assert_eq!(&e.field, field, "{to}: {e}");
-        assert!(e.to_string().contains(needle), "{to}: message lacks `{needle}`: {e}");
+        assert!(
+            e.to_string().contains(needle),
+            "{to}: message lacks `{needle}`: {e}"
+        );
         assert!(e.line > 0, "{to}: no line in {e}");
     }
 }
@@ -89,7 +127,11 @@ fn drive_needs_exactly_one_of_gamma_and_omega() {
 fn cli_exits_2_naming_the_file_and_field() {
     let dir = common::temp_dir("cli-bad");
     let path = dir.join("bad.ron");
-    std::fs::write(&path, quick_with(&[("grain_plate: (e_n: 0.8,", "grain_plate: (e_n: 1.2,")])).unwrap();
+    std::fs::write(
+        &path,
+        quick_with(&[("grain_plate: (e_n: 0.8,", "grain_plate: (e_n: 1.2,")]),
+    )
+    .unwrap();
     for cmd in ["check", "run"] {
         let out = Command::new(env!("CARGO_BIN_EXE_grainspread"))
             .args([cmd, path.to_str().unwrap(), "--out", dir.to_str().unwrap()])
@@ -97,15 +139,29 @@ fn cli_exits_2_naming_the_file_and_field() {
             .unwrap();
         assert_eq!(out.status.code(), Some(2), "{cmd}");
         let stderr = String::from_utf8_lossy(&out.stderr);
-        assert!(stderr.contains("bad.ron:") && stderr.contains("contacts.grain_plate.e_n") && stderr.contains("1.2"), "{stderr}");
+        assert!(
+            stderr.contains("bad.ron:")
+                && stderr.contains("contacts.grain_plate.e_n")
+                && stderr.contains("1.2"),
+            "{stderr}"
+        );
     }
-    let out = Command::new(env!("CARGO_BIN_EXE_grainspread")).args(["check", "/nonexistent.ron"]).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_grainspread"))
+        .args(["check", "/nonexistent.ron"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let ok = Command::new(env!("CARGO_BIN_EXE_grainspread"))
-        .args(["check", concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/quick.ron")])
+        .args([
+            "check",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/quick.ron"),
+        ])
         .output()
         .unwrap();
     assert!(ok.status.success());
     let text = String::from_utf8_lossy(&ok.stdout);
-    assert!(text.contains("\"n_steps\"") && text.contains("\"period\""), "{text}");
+    assert!(
+        text.contains("\"n_steps\"") && text.contains("\"period\""),
+        "{text}"
+    );
 }

@@ -66,11 +66,11 @@ fn lattice_sites(s: &Scenario, der: &Derived, scale: f64) -> Vec<[f64; 3]> {
     let z0 = der.plate_top + r + 0.05 * dmax;
     let y0 = r + 0.01 * dmax;
     let ny = ((s.domain.ly - 2.0 * y0) / half_cell).floor() as i64 + 1;
-    let nz = (height * stretch / (half_cell * stretch)).floor() as i64 + 1;
+    let nz = (height * stretch / half_cell).floor() as i64 + 1;
     let nx = (base / 2.0 / half_cell).ceil() as i64;
     let mut out = Vec::new();
     for k in 0..nz {
-        let h = k as f64 * half_cell; // height in the settled (unstretched) heap
+        let h = k as f64 * half_cell / stretch; // height this layer will have once settled
         if h > height {
             continue;
         }

@@ -4,7 +4,7 @@ use super::frame::Frame;
 use crate::dynamics::contact_hooks::ContactHooks;
 use crate::dynamics::drive::Drive;
 use crate::dynamics::scene::Scene;
-use crate::scenario::{Derived, DriveMethod, Scenario};
+use crate::scenario::{ContactLaw, Derived, DriveMethod, Scenario};
 use rapier3d::prelude::*;
 use std::fmt;
 
@@ -104,7 +104,29 @@ impl Simulation {
     /// Lets the heap settle under gravity with the plate at rest, until the kinetic energy per
     /// grain is below `settle.ke_threshold` (checked every 0.5 time units, after at least 2) or
     /// `settle.max_time` has passed. `tick` is called with the elapsed settling time.
-    pub fn settle(&mut self, mut tick: impl FnMut(f64, f64)) -> Result<SettleReport, SimError> {
+    pub fn settle(&mut self, tick: impl FnMut(f64, f64)) -> Result<SettleReport, SimError> {
+        let e = self.scenario.settle.restitution;
+        let settling = ContactHooks {
+            grain_grain: ContactLaw {
+                e_n: e,
+                ..self.hooks.grain_grain
+            },
+            grain_plate: ContactLaw {
+                e_n: e,
+                ..self.hooks.grain_plate
+            },
+            grain_wall: ContactLaw {
+                e_n: e,
+                ..self.hooks.grain_wall
+            },
+        };
+        let run_hooks = std::mem::replace(&mut self.hooks, settling);
+        let report = self.settle_inner(tick);
+        self.hooks = run_hooks;
+        report
+    }
+
+    fn settle_inner(&mut self, mut tick: impl FnMut(f64, f64)) -> Result<SettleReport, SimError> {
         let dt = self.scenario.solver.dt;
         let check_every = ((0.5 / dt).round() as u64).max(1);
         let (threshold, max_time) = (

@@ -107,11 +107,16 @@ pub(crate) fn mean_cube(dmin: f64, dmax: f64) -> f64 {
     }
 }
 
-/// Vertical stretch of the generation lattice so the settled heap has the target height:
-/// the target packing fraction over the lattice's (>= 1).
+/// Vertical stretch of the generation lattice so that the settled heap has the target height:
+/// the target packing fraction over the lattice's (>= 1). The lattice is fcc with nearest
+/// neighbours LATTICE_GAP d_max apart, cut to the y planes that fit between the walls.
 pub(crate) fn lattice_stretch(s: &Scenario) -> f64 {
     let (dmin, dmax) = (s.grains.diameter_min, s.grains.diameter_max);
-    let s_nn = LATTICE_GAP * dmax;
-    let lattice_phi = 2f64.sqrt() / s_nn.powi(3) * PI / 6.0 * mean_cube(dmin, dmax);
+    let half_cell = LATTICE_GAP * dmax / 2f64.sqrt();
+    let y0 = dmax / 2.0 + 0.01 * dmax;
+    let planes = ((s.domain.ly - 2.0 * y0) / half_cell).floor().max(0.0) + 1.0;
+    // each y plane holds a square lattice of step 2 half_cell rotated 45 degrees: 1 / (2 h^2)
+    let density = planes / s.domain.ly / (2.0 * half_cell * half_cell);
+    let lattice_phi = density * PI / 6.0 * mean_cube(dmin, dmax);
     (s.settle.packing_fraction / lattice_phi).max(1.0)
 }

@@ -268,6 +268,9 @@ pub struct Settle {
     pub max_time: f64,
     /// Packing fraction assumed for the settled heap when sizing the initial lattice.
     pub packing_fraction: f64,
+    /// Normal restitution of every contact while settling (low: the lattice collapses in place
+    /// instead of splashing outwards). The scenario's own e_n apply from t = 0.
+    pub restitution: f64,
 }
 
 impl Default for Settle {
@@ -276,6 +279,7 @@ impl Default for Settle {
             ke_threshold: 1e-4,
             max_time: 60.0,
             packing_fraction: 0.6,
+            restitution: 0.0,
         }
     }
 }

@@ -25,9 +25,15 @@ pub fn small(name: &str, grains: u64, periods: f64) -> Scenario {
     scenario(&[
         ("name: \"quick\"", &nm),
         ("heap: Count(3000)", &count),
-        ("box: (lx: 120.0, ly: 10.0, lz: 30.0)", "box: (lx: 60.0, ly: 4.0, lz: 30.0)"),
+        (
+            "box: (lx: 120.0, ly: 10.0, lz: 30.0)",
+            "box: (lx: 100.0, ly: 4.0, lz: 30.0)",
+        ),
         ("duration_periods: 20.0", &dur),
-        ("output: (frame_every_eighths: 1, scene_every_frames: 10)", "output: (frame_every_eighths: 2, scene_every_frames: 2)"),
+        (
+            "output: (frame_every_eighths: 1, scene_every_frames: 10)",
+            "output: (frame_every_eighths: 2, scene_every_frames: 2)",
+        ),
     ])
 }
 

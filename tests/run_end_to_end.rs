@@ -1,0 +1,233 @@
+//! End to end: a short run's MCAP log read back (Rust `mcap` reader and Python `mcap` with
+//! protobuf decoding) equals what the simulation had; runs are deterministic; a vibrated heap
+//! spreads and loses no grain.
+
+mod common;
+use foxglove::messages::PointCloud;
+use foxglove::Decode;
+use grainspread::output::mcap_recorder::{GRAINS_TOPIC, METRICS_TOPIC, PLATE_TOPIC, SCENE_TOPIC};
+use grainspread::output::{Output, RunInfo, Sample};
+use grainspread::pipeline::frame::Frame;
+use grainspread::pipeline::run::{run_with, standard_outputs, RunOptions};
+use grainspread::pipeline::simulation::Simulation;
+use grainspread::scenario::Scenario;
+use std::collections::BTreeMap;
+use std::io;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::sync::{Arc, Mutex};
+
+/// An observer that keeps every logged frame.
+struct Capture(Arc<Mutex<Vec<Frame>>>);
+
+impl Output for Capture {
+    fn setup(&mut self, _: &RunInfo) -> io::Result<()> {
+        Ok(())
+    }
+    fn write(&mut self, s: &Sample) -> io::Result<()> {
+        if s.is_frame {
+            self.0.lock().unwrap().push(s.frame.clone());
+        }
+        Ok(())
+    }
+    fn finish(&mut self) -> io::Result<Vec<PathBuf>> {
+        Ok(vec![])
+    }
+}
+
+fn run_captured(
+    s: &Scenario,
+    dir: &Path,
+) -> (grainspread::output::summary::RunSummary, Vec<Frame>) {
+    let frames = Arc::new(Mutex::new(Vec::new()));
+    let mut outputs = standard_outputs(s, dir);
+    outputs.push(Box::new(Capture(frames.clone())));
+    let opts = RunOptions {
+        out_dir: dir.to_path_buf(),
+        progress: false,
+        interrupt: Arc::new(AtomicBool::new(false)),
+    };
+    let summary =
+        run_with(&mut Simulation::new(s), &s.to_ron(), outputs, &opts).expect("run succeeds");
+    let f = frames.lock().unwrap().clone();
+    (summary, f)
+}
+
+#[test]
+fn mcap_round_trip_rust_and_python() {
+    let s = common::small("roundtrip", 150, 1.0);
+    let dir = common::temp_dir("roundtrip");
+    let (summary, frames) = run_captured(&s, &dir);
+    let path = dir.join("roundtrip.mcap");
+    assert!(path.exists() && !dir.join("roundtrip.mcap.partial").exists());
+    // 1 period, samples every T/8 -> 9 samples; frames every 2/8 -> 5; scenes every 2 frames -> 3.
+    assert_eq!((summary.samples, summary.frames), (9, 5));
+    assert_eq!(frames.len(), 5);
+
+    let bytes = std::fs::read(&path).unwrap();
+    let mut counts: BTreeMap<String, u64> = BTreeMap::new();
+    let mut clouds = Vec::new();
+    for msg in mcap::MessageStream::new(&bytes).unwrap() {
+        let msg = msg.unwrap();
+        *counts.entry(msg.channel.topic.clone()).or_default() += 1;
+        if msg.channel.topic == GRAINS_TOPIC {
+            assert_eq!(
+                msg.channel.schema.as_ref().unwrap().name,
+                "foxglove.PointCloud"
+            );
+            clouds.push((msg.log_time, PointCloud::decode(&msg.data[..]).unwrap()));
+        }
+    }
+    let want: BTreeMap<String, u64> = [
+        (GRAINS_TOPIC, 5),
+        (METRICS_TOPIC, 9),
+        (PLATE_TOPIC, 9),
+        (SCENE_TOPIC, 3),
+    ]
+    .iter()
+    .map(|(k, v)| (k.to_string(), *v))
+    .collect();
+    assert_eq!(counts, want);
+    for (k, (log_time, cloud)) in clouds.iter().enumerate() {
+        let f = &frames[k];
+        assert_eq!(*log_time, (f.t * 1e9).round() as u64);
+        assert_eq!(cloud.data.len(), 28 * f.len());
+        for i in 0..f.len() {
+            let rec: Vec<f32> = (0..7)
+                .map(|c| {
+                    f32::from_le_bytes(
+                        cloud.data[28 * i + 4 * c..28 * i + 4 * c + 4]
+                            .try_into()
+                            .unwrap(),
+                    )
+                })
+                .collect();
+            let p = f.positions[i];
+            let v = f.velocities[i];
+            assert_eq!(
+                rec,
+                vec![p[0], p[1], p[2], f.radii[i], v[0], v[1], v[2]],
+                "frame {k} grain {i}"
+            );
+        }
+    }
+    let summary_file = mcap::Summary::read(&bytes).unwrap().unwrap();
+    assert_eq!(summary_file.attachment_indexes.len(), 2);
+
+    // The same file through Python's mcap + protobuf readers.
+    let checked: Vec<serde_json::Value> = [0usize, 4]
+        .iter()
+        .map(|&k| {
+            serde_json::json!({
+                "index": k, "t": frames[k].t, "positions": frames[k].positions,
+                "radii": frames[k].radii, "velocities": frames[k].velocities,
+            })
+        })
+        .collect();
+    let expected =
+        serde_json::json!({ "counts": want, "n_grains": frames[0].len(), "frames": checked });
+    let expected_path = dir.join("expected.json");
+    std::fs::write(&expected_path, expected.to_string()).unwrap();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/python/check_mcap.py");
+    let out = std::process::Command::new("python3")
+        .args([
+            script,
+            path.to_str().unwrap(),
+            expected_path.to_str().unwrap(),
+        ])
+        .output();
+    match out {
+        Ok(o) if o.status.success() => {}
+        Ok(o) => {
+            let err = String::from_utf8_lossy(&o.stderr);
+            let missing = err.contains("ModuleNotFoundError");
+            if missing && std::env::var_os("CI").is_none() {
+                eprintln!("SKIPPED python check (pip install mcap mcap-protobuf-support): {err}");
+            } else {
+                panic!("python reader: {err}{}", String::from_utf8_lossy(&o.stdout));
+            }
+        }
+        Err(e) if std::env::var_os("CI").is_none() => {
+            eprintln!("SKIPPED python check: no python3: {e}")
+        }
+        Err(e) => panic!("python3 missing in CI: {e}"),
+    }
+}
+
+#[test]
+fn same_seed_gives_a_bit_identical_run() {
+    let s = common::small("det", 120, 0.5);
+    let (_, a) = run_captured(&s, &common::temp_dir("det-a"));
+    let (_, b) = run_captured(&s, &common::temp_dir("det-b"));
+    assert_eq!(a, b);
+    let mut other = s.clone();
+    other.seed = 2;
+    let (_, c) = run_captured(&other, &common::temp_dir("det-c"));
+    assert_ne!(a.last().unwrap().positions, c.last().unwrap().positions);
+}
+
+#[test]
+fn vibrated_heap_spreads_and_keeps_every_grain() {
+    let s = common::small("spread", 500, 4.0);
+    let dir = common::temp_dir("spread");
+    let (summary, frames) = run_captured(&s, &dir);
+    assert!(summary.error.is_none());
+    assert!(
+        summary.end.width > summary.start.width + 2.0,
+        "W {} -> {}",
+        summary.start.width,
+        summary.end.width
+    );
+    assert!(
+        summary.end.height < summary.start.height,
+        "H {} -> {}",
+        summary.start.height,
+        summary.end.height
+    );
+    let last = frames.last().unwrap();
+    assert_eq!(last.len(), 500);
+    let half_lx = s.domain.lx as f32 / 2.0;
+    for p in &last.positions {
+        assert!(
+            p[2] > 0.0 && p[0].abs() < half_lx && p[1] > 0.0 && p[1] < s.domain.ly as f32,
+            "{p:?}"
+        );
+    }
+    let csv = std::fs::read_to_string(dir.join("spread.timeseries.csv")).unwrap();
+    assert_eq!(
+        csv.lines().next().unwrap(),
+        "t,t_over_T,H,W,ke_per_grain,plate_x"
+    );
+    assert_eq!(csv.lines().count() as u64, 1 + summary.samples);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("spread.summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["n_grains"], 500);
+}
+
+#[test]
+fn a_grain_reaching_the_box_end_stops_the_run_with_a_clear_error_and_valid_files() {
+    let mut s = common::small("escape", 500, 6.0);
+    s.domain.lx = 46.0;
+    let dir = common::temp_dir("escape");
+    let opts = RunOptions {
+        out_dir: dir.clone(),
+        progress: false,
+        interrupt: Arc::new(AtomicBool::new(false)),
+    };
+    let err = grainspread::pipeline::run::run(&s, &s.to_ron(), &opts)
+        .expect_err("the heap must reach x = +/-23");
+    let msg = err.to_string();
+    assert!(msg.contains("reached the box end |x| = 23"), "{msg}");
+    // The log up to the failure is complete and readable, and the summary says why it stopped.
+    let bytes = std::fs::read(dir.join("escape.mcap")).unwrap();
+    let n = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .filter(|m| m.is_ok())
+        .count();
+    assert!(n > 0);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("escape.summary.json")).unwrap())
+            .unwrap();
+    assert!(json["error"].as_str().unwrap().contains("box end"));
+}
