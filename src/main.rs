@@ -1,6 +1,8 @@
 //! The `grainspread` command: a thin binary over the library.
 
 use clap::{Parser, Subcommand};
+use grainspread::output::atomic_file::AtomicFile;
+use grainspread::pipeline::bench;
 use grainspread::pipeline::run::{run, RunError, RunOptions};
 use grainspread::scenario::{self, Derived, Scenario, ScenarioError};
 use std::path::{Path, PathBuf};
@@ -36,6 +38,18 @@ enum Command {
     Check {
         /// Scenario file (RON).
         scenario: PathBuf,
+    },
+    /// Speed against outcome of the plate representations and hook modes; prints a table and
+    /// writes it to validation/plate_representation.md.
+    Bench {
+        /// Scenario file (RON); the embedded quick scenario if left out.
+        scenario: Option<PathBuf>,
+        /// Driven periods per variant.
+        #[arg(long, default_value_t = 5.0)]
+        periods: f64,
+        /// Where the table goes.
+        #[arg(long, default_value = "validation/plate_representation.md")]
+        table: PathBuf,
     },
 }
 
@@ -74,6 +88,37 @@ fn main() -> ExitCode {
             }
             Err(code) => code,
         },
+        Some(Command::Bench { scenario, periods, table }) => {
+            let s = match scenario {
+                Some(p) => match load(&p) {
+                    Ok((s, _)) => s,
+                    Err(code) => return code,
+                },
+                None => match scenario::parse_str(scenario::QUICK_RON, "<embedded scenarios/quick.ron>") {
+                    Ok(s) => s,
+                    Err(e) => return report_scenario_error(e),
+                },
+            };
+            if !(periods > 0.0 && periods.is_finite()) {
+                eprintln!("error: --periods {periods}: must be > 0");
+                return ExitCode::from(2);
+            }
+            let report = bench::bench(&s, periods, &bench::plate_variants(), |m| eprintln!("{m}"));
+            print!("{report}");
+            if let Some(dir) = table.parent().filter(|d| !d.as_os_str().is_empty()) {
+                let _ = std::fs::create_dir_all(dir);
+            }
+            match AtomicFile::write_all(&table, report.as_bytes()) {
+                Ok(p) => {
+                    eprintln!("table written to {}", p.display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: cannot write {}: {e}", table.display());
+                    ExitCode::from(1)
+                }
+            }
+        }
     }
 }
 

@@ -47,7 +47,7 @@ fn type_error_names_the_field() {
 #[test]
 fn out_of_range_values_name_field_value_and_range() {
     let cases: &[(&str, &str, &str, &str)] = &[
-        ("box: (lx: 120.0,", "box: (lx: -5.0,", "box.lx", "-5"),
+        ("box: (lx: 300.0,", "box: (lx: -5.0,", "box.lx", "-5"),
         (
             "diameter_min: 0.8,",
             "diameter_min: -0.1,",

@@ -26,7 +26,7 @@ pub fn small(name: &str, grains: u64, periods: f64) -> Scenario {
         ("name: \"quick\"", &nm),
         ("heap: Count(3000)", &count),
         (
-            "box: (lx: 120.0, ly: 10.0, lz: 30.0)",
+            "box: (lx: 300.0, ly: 10.0, lz: 30.0)",
             "box: (lx: 100.0, ly: 4.0, lz: 30.0)",
         ),
         ("duration_periods: 20.0", &dur),
