@@ -88,16 +88,23 @@ fn main() -> ExitCode {
             }
             Err(code) => code,
         },
-        Some(Command::Bench { scenario, periods, table }) => {
+        Some(Command::Bench {
+            scenario,
+            periods,
+            table,
+        }) => {
             let s = match scenario {
                 Some(p) => match load(&p) {
                     Ok((s, _)) => s,
                     Err(code) => return code,
                 },
-                None => match scenario::parse_str(scenario::QUICK_RON, "<embedded scenarios/quick.ron>") {
-                    Ok(s) => s,
-                    Err(e) => return report_scenario_error(e),
-                },
+                None => {
+                    match scenario::parse_str(scenario::QUICK_RON, "<embedded scenarios/quick.ron>")
+                    {
+                        Ok(s) => s,
+                        Err(e) => return report_scenario_error(e),
+                    }
+                }
             };
             if !(periods > 0.0 && periods.is_finite()) {
                 eprintln!("error: --periods {periods}: must be > 0");

@@ -231,3 +231,48 @@ fn a_grain_reaching_the_box_end_stops_the_run_with_a_clear_error_and_valid_files
             .unwrap();
     assert!(json["error"].as_str().unwrap().contains("box end"));
 }
+
+#[test]
+fn ctrl_c_finishes_a_valid_log_and_exits_130() {
+    let s = common::small("interrupted", 150, 500.0);
+    let dir = common::temp_dir("ctrlc");
+    let path = dir.join("interrupted.ron");
+    std::fs::write(&path, s.to_ron()).unwrap();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_grainspread"))
+        .args([
+            "run",
+            path.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+            "--quiet",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let partial = dir.join("interrupted.mcap.partial");
+    let t0 = std::time::Instant::now();
+    while !partial.exists() {
+        assert!(t0.elapsed().as_secs() < 120, "the drive never started");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let kill = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("INTERRUPTED"));
+    assert!(!partial.exists());
+    let bytes = std::fs::read(dir.join("interrupted.mcap")).unwrap();
+    let summary = mcap::Summary::read(&bytes)
+        .unwrap()
+        .expect("a finished file has a summary section");
+    assert!(summary.stats.unwrap().message_count > 0);
+    let json: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("interrupted.summary.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(json["interrupted"], true);
+}

@@ -45,7 +45,12 @@ pub fn plate_variants() -> Vec<Variant> {
 }
 
 /// Runs every variant for `periods` periods (outputs discarded) and returns a Markdown report.
-pub fn bench(base: &Scenario, periods: f64, variants: &[Variant], mut log: impl FnMut(&str)) -> String {
+pub fn bench(
+    base: &Scenario,
+    periods: f64,
+    variants: &[Variant],
+    mut log: impl FnMut(&str),
+) -> String {
     let mut rows: Vec<(&Variant, RunSummary)> = Vec::new();
     for v in variants {
         let mut s = base.clone();
@@ -82,7 +87,10 @@ pub fn bench(base: &Scenario, periods: f64, variants: &[Variant], mut log: impl 
         base.solver.dt,
         base.solver.substeps
     );
-    let _ = writeln!(out, "| variant | us / grain-step | steps/s | W(0) | W(end) | H(end) | W(end) - ref | error |");
+    let _ = writeln!(
+        out,
+        "| variant | us / grain-step | steps/s | W(0) | W(end) | H(end) | W(end) - ref | error |"
+    );
     let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
     let ref_w = rows.first().map(|r| r.1.end.width).unwrap_or(f64::NAN);
     for (v, r) in &rows {
