@@ -84,13 +84,13 @@ fn out_of_range_values_name_field_value_and_range() {
         ),
         (
             "heap: Count(3000)",
-            "heap: Count(50000)",
+            "heap: Count(200000)",
             "grains.heap.Count",
             "wider than the box",
         ),
         (
             "heap: Count(3000)",
-            "heap: Trapezoid(base_width: 200.0, top_width: 50.0, height: 5.0)",
+            "heap: Trapezoid(base_width: 295.0, top_width: 50.0, height: 5.0)",
             "grains.heap.base_width",
             "wider than the box",
         ),
