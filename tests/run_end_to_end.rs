@@ -152,6 +152,33 @@ fn mcap_round_trip_rust_and_python() {
         }
         Err(e) => panic!("python3 missing in CI: {e}"),
     }
+
+    // And through Rerun's own MCAP checker (pip install rerun-sdk).
+    let rerun = std::process::Command::new("python3")
+        .args(["-m", "rerun", "mcap", "check", path.to_str().unwrap()])
+        .output();
+    match rerun {
+        Ok(o) => {
+            let text = format!(
+                "{}{}",
+                String::from_utf8_lossy(&o.stdout),
+                String::from_utf8_lossy(&o.stderr)
+            );
+            if text.contains("No module named") && std::env::var_os("CI").is_none() {
+                eprintln!("SKIPPED rerun mcap check (pip install rerun-sdk)");
+                return;
+            }
+            assert!(o.status.success(), "rerun mcap check failed: {text}");
+            for topic in [GRAINS_TOPIC, SCENE_TOPIC, PLATE_TOPIC, METRICS_TOPIC] {
+                let line = text
+                    .lines()
+                    .find(|l| l.split_whitespace().any(|w| w == topic))
+                    .unwrap_or_else(|| panic!("{topic} not in {text}"));
+                assert!(line.trim_start().starts_with("ok"), "rerun: {line}");
+            }
+        }
+        Err(e) => panic!("python3 missing: {e}"),
+    }
 }
 
 #[test]
@@ -238,7 +265,7 @@ fn ctrl_c_finishes_a_valid_log_and_exits_130() {
     let dir = common::temp_dir("ctrlc");
     let path = dir.join("interrupted.ron");
     std::fs::write(&path, s.to_ron()).unwrap();
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_grainspread"))
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_grainspread"))
         .args([
             "run",
             path.to_str().unwrap(),
@@ -275,4 +302,25 @@ fn ctrl_c_finishes_a_valid_log_and_exits_130() {
     )
     .unwrap();
     assert_eq!(json["interrupted"], true);
+}
+
+#[test]
+fn a_grain_below_the_plate_is_reported_as_a_leak() {
+    let s = common::small("leak", 10, 1.0);
+    let below = grainspread::geometry::Sphere {
+        centre: [0.0, 2.0, -0.3],
+        radius: 0.5,
+    };
+    let scene = grainspread::dynamics::scene::Scene::with_grains(&s, &[below]);
+    let mut sim = Simulation::from_scene(&s, scene);
+    sim.start_drive();
+    let err = sim.step().expect_err("a grain centre at z < 0 has leaked");
+    assert!(
+        matches!(
+            err,
+            grainspread::pipeline::simulation::SimError::Leaked { grain: 0, .. }
+        ),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("leaked below the plate"));
 }
