@@ -7,11 +7,12 @@ use crate::output::summary::RunSummary;
 use crate::scenario::{DriveMethod, Scenario};
 use std::fmt::Write;
 
-/// One variant of the scenario.
+/// One variant of the scenario: how the drive is applied, and whether the hook runs.
 pub struct Variant {
     pub name: &'static str,
     pub what: &'static str,
-    pub apply: fn(&mut Scenario),
+    pub method: DriveMethod,
+    pub hooks: bool,
 }
 
 /// The plate representations and hook modes compared by `bench plate`.
@@ -20,26 +21,20 @@ pub fn plate_variants() -> Vec<Variant> {
         Variant {
             name: "body-force+hooks",
             what: "fixed plate, drive as body force a w^2 sin(w t) (plate frame), e_n/mu_p per pair in the hook",
-            apply: |s| {
-                s.drive.method = DriveMethod::BodyForce;
-                s.solver.hooks = true;
-            },
+            method: DriveMethod::BodyForce,
+            hooks: true,
         },
         Variant {
             name: "kinematic+hooks",
             what: "kinematic plate body moved to a sin(w t) every step (lab frame), hooks on",
-            apply: |s| {
-                s.drive.method = DriveMethod::KinematicPlate;
-                s.solver.hooks = true;
-            },
+            method: DriveMethod::KinematicPlate,
+            hooks: true,
         },
         Variant {
             name: "body-force, no hooks",
             what: "as the first, hooks off: rapier's defaults e_n = 0, mu = 0.5 (wrong physics; cost of the hook only)",
-            apply: |s| {
-                s.drive.method = DriveMethod::BodyForce;
-                s.solver.hooks = false;
-            },
+            method: DriveMethod::BodyForce,
+            hooks: false,
         },
     ]
 }
@@ -55,7 +50,8 @@ pub fn bench(
     for v in variants {
         let mut s = base.clone();
         s.duration_periods = periods;
-        (v.apply)(&mut s);
+        s.drive.method = v.method;
+        s.solver.hooks = v.hooks;
         log(&format!("bench: {} ...", v.name));
         let opts = RunOptions {
             out_dir: std::env::temp_dir().join(format!("grainspread-bench-{}", std::process::id())),
