@@ -57,6 +57,12 @@ fn load(path: &Path) -> Result<(Scenario, String), ExitCode> {
     scenario::load_file(path).map_err(report_scenario_error)
 }
 
+/// The embedded default scenario, `scenarios/quick.ron`.
+fn quick() -> Result<Scenario, ExitCode> {
+    scenario::parse_str(scenario::QUICK_RON, "<embedded scenarios/quick.ron>")
+        .map_err(report_scenario_error)
+}
+
 fn report_scenario_error(e: ScenarioError) -> ExitCode {
     eprintln!("error: {e}");
     ExitCode::from(2)
@@ -65,14 +71,10 @@ fn report_scenario_error(e: ScenarioError) -> ExitCode {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        None => {
-            let s = match scenario::parse_str(scenario::QUICK_RON, "<embedded scenarios/quick.ron>")
-            {
-                Ok(s) => s,
-                Err(e) => return report_scenario_error(e),
-            };
-            run_cmd(&s, scenario::QUICK_RON, &cli.out, !cli.quiet)
-        }
+        None => match quick() {
+            Ok(s) => run_cmd(&s, scenario::QUICK_RON, &cli.out, !cli.quiet),
+            Err(code) => code,
+        },
         Some(Command::Run { scenario }) => match load(&scenario) {
             Ok((s, text)) => run_cmd(&s, &text, &cli.out, !cli.quiet),
             Err(code) => code,
@@ -93,18 +95,9 @@ fn main() -> ExitCode {
             periods,
             table,
         }) => {
-            let s = match scenario {
-                Some(p) => match load(&p) {
-                    Ok((s, _)) => s,
-                    Err(code) => return code,
-                },
-                None => {
-                    match scenario::parse_str(scenario::QUICK_RON, "<embedded scenarios/quick.ron>")
-                    {
-                        Ok(s) => s,
-                        Err(e) => return report_scenario_error(e),
-                    }
-                }
+            let s = match scenario.map_or_else(quick, |p| load(&p).map(|(s, _)| s)) {
+                Ok(s) => s,
+                Err(code) => return code,
             };
             if !(periods > 0.0 && periods.is_finite()) {
                 eprintln!("error: --periods {periods}: must be > 0");

@@ -23,6 +23,8 @@ impl fmt::Display for ScenarioError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if self.line > 0 {
             write!(f, "{}:{}:{}: ", self.file, self.line, self.col)?;
+        } else if self.field.is_empty() {
+            write!(f, "{}: ", self.file)?;
         } else {
             write!(f, "{}: (default value) ", self.file)?;
         }
