@@ -10,4 +10,5 @@ pub mod dynamics;
 pub mod geometry;
 pub mod output;
 pub mod pipeline;
+pub mod plot;
 pub mod scenario;

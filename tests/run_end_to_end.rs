@@ -91,22 +91,22 @@ fn mcap_round_trip_rust_and_python() {
     for (k, (log_time, cloud)) in clouds.iter().enumerate() {
         let f = &frames[k];
         assert_eq!(*log_time, (f.t * 1e9).round() as u64);
-        assert_eq!(cloud.data.len(), 28 * f.len());
+        assert_eq!(cloud.data.len(), 40 * f.len());
         for i in 0..f.len() {
-            let rec: Vec<f32> = (0..7)
+            let rec: Vec<f32> = (0..10)
                 .map(|c| {
                     f32::from_le_bytes(
-                        cloud.data[28 * i + 4 * c..28 * i + 4 * c + 4]
+                        cloud.data[40 * i + 4 * c..40 * i + 4 * c + 4]
                             .try_into()
                             .unwrap(),
                     )
                 })
                 .collect();
             let p = f.positions[i];
-            let v = f.velocities[i];
+            let (v, w) = (f.velocities[i], f.spins[i]);
             assert_eq!(
                 rec,
-                vec![p[0], p[1], p[2], f.radii[i], v[0], v[1], v[2]],
+                vec![p[0], p[1], p[2], f.radii[i], v[0], v[1], v[2], w[0], w[1], w[2]],
                 "frame {k} grain {i}"
             );
         }
@@ -120,7 +120,7 @@ fn mcap_round_trip_rust_and_python() {
         .map(|&k| {
             serde_json::json!({
                 "index": k, "t": frames[k].t, "positions": frames[k].positions,
-                "radii": frames[k].radii, "velocities": frames[k].velocities,
+                "radii": frames[k].radii, "velocities": frames[k].velocities, "spins": frames[k].spins,
             })
         })
         .collect();

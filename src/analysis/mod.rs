@@ -1,3 +1,11 @@
-//! Measurements on frames, as the study defines them.
+//! Measurements of the study, from frames: the same code runs live during a run and afterwards
+//! on an MCAP log (`grainspread analyze`).
 
+pub mod analyzer;
+pub mod basal_friction;
+pub mod fit;
+pub mod packing;
 pub mod profile;
+pub mod shape;
+pub mod spreading;
+pub mod velocity_field;

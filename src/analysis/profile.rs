@@ -76,6 +76,23 @@ impl ProfileGrid {
         g
     }
 
+    /// The grid of a scenario's plate: from the first to the last bump centre in x (the whole box
+    /// for a smooth plate), so that every bin holds bumps; the bumps' tops are the empty floor.
+    pub fn for_plate(
+        s: &crate::scenario::Scenario,
+        r_max: f64,
+        bumps: &[crate::geometry::Sphere],
+    ) -> ProfileGrid {
+        let reach = bumps.iter().map(|b| b.centre[0].abs()).fold(0.0, f64::max);
+        let half = if bumps.is_empty() {
+            s.domain.lx / 2.0
+        } else {
+            reach
+        };
+        let b: Vec<([f64; 3], f64)> = bumps.iter().map(|b| (b.centre, b.radius)).collect();
+        ProfileGrid::with_bumps(-half, half, s.domain.ly, r_max, &b)
+    }
+
     pub fn cell(&self) -> f64 {
         2.0 * self.r_max
     }

@@ -1,9 +1,11 @@
 //! `<name>.mcap`: the run's log, written with the `foxglove` crate over `mcap` (zstd chunks).
 //!
 //! Channels (log time = simulated time t, 1 time unit = 1 s):
-//! - `/grains`  foxglove.PointCloud, every frame: x, y, z, radius, vx, vy, vz as f32, lab frame.
+//! - `/grains`  foxglove.PointCloud, every frame: x, y, z, radius, vx, vy, vz, wx, wy, wz as f32,
+//!   lab frame (w the spin, in sqrt(g/d)).
 //! - `/plate`   foxglove.PoseInFrame, every sample: the plate's pose (x = a sin(w t)).
-//! - `/metrics` JSON (`grainspread.Metrics`), every sample: t, t/T, H, W, kinetic energy per grain.
+//! - `/metrics` JSON (`grainspread.Metrics`), every sample: t, t/T, H, W, kinetic energy per grain,
+//!   and the plate's mean force on the grains over the interval since the previous sample.
 //! - `/scene`   foxglove.SceneUpdate, every `scene_every_frames` frames: grains and plate bumps as
 //!   spheres with their true radii, for 3D panels.
 //!
@@ -32,10 +34,10 @@ pub const GRAINS_TOPIC: &str = "/grains";
 pub const PLATE_TOPIC: &str = "/plate";
 pub const METRICS_TOPIC: &str = "/metrics";
 pub const SCENE_TOPIC: &str = "/scene";
-/// Bytes per point in `/grains`: seven f32 fields.
-pub const POINT_STRIDE: u32 = 28;
+/// Bytes per point in `/grains`: ten f32 fields.
+pub const POINT_STRIDE: u32 = 40;
 /// Field names of `/grains`, in order.
-pub const POINT_FIELDS: [&str; 7] = ["x", "y", "z", "radius", "vx", "vy", "vz"];
+pub const POINT_FIELDS: [&str; 10] = ["x", "y", "z", "radius", "vx", "vy", "vz", "wx", "wy", "wz"];
 
 const METRICS_SCHEMA: &str = r#"{"type":"object","title":"grainspread.Metrics","properties":{
 "t":{"type":"number","description":"time since the drive started, sqrt(d/g)"},
@@ -43,7 +45,11 @@ const METRICS_SCHEMA: &str = r#"{"type":"object","title":"grainspread.Metrics","
 "H":{"type":"number","description":"heap height, d"},
 "W":{"type":"number","description":"contact width, d"},
 "ke_per_grain":{"type":"number","description":"kinetic energy per grain, m g d"},
-"plate_x":{"type":"number","description":"plate position, d"}}}"#;
+"plate_x":{"type":"number","description":"plate position, d"},
+"basal_fx":{"type":["number","null"],"description":"mean plate force on the grains in x since the last sample, m g"},
+"basal_abs_fx":{"type":["number","null"],"description":"mean of its magnitude (per step), m g"},
+"basal_fz":{"type":["number","null"],"description":"mean plate force in z (normal load), m g"},
+"basal_duration":{"type":["number","null"],"description":"length of that interval, sqrt(d/g)"}}}"#;
 
 struct Open {
     /// Channels and writer hold only weak references to their context: keep it alive.
@@ -110,12 +116,18 @@ fn sphere(x: f64, y: f64, z: f64, r: f64, color: Color) -> SpherePrimitive {
 }
 
 /// Encodes grains as the `/grains` point-cloud payload (little-endian f32, POINT_STRIDE bytes each).
-pub fn point_data(positions: &[[f32; 3]], radii: &[f32], velocities: &[[f32; 3]]) -> Vec<u8> {
+pub fn point_data(
+    positions: &[[f32; 3]],
+    radii: &[f32],
+    velocities: &[[f32; 3]],
+    spins: &[[f32; 3]],
+) -> Vec<u8> {
     let mut data = Vec::with_capacity(positions.len() * POINT_STRIDE as usize);
     for i in 0..positions.len() {
-        let p = positions[i];
-        let v = velocities[i];
-        for c in [p[0], p[1], p[2], radii[i], v[0], v[1], v[2]] {
+        let (p, v, w) = (positions[i], velocities[i], spins[i]);
+        for c in [
+            p[0], p[1], p[2], radii[i], v[0], v[1], v[2], w[0], w[1], w[2],
+        ] {
             data.extend_from_slice(&c.to_le_bytes());
         }
     }
@@ -212,7 +224,7 @@ impl Output for McapRecorder {
                 pose: pose(0.0, 0.0, 0.0),
                 point_stride: POINT_STRIDE,
                 fields,
-                data: point_data(&f.positions, &f.radii, &f.velocities).into(),
+                data: point_data(&f.positions, &f.radii, &f.velocities, &f.spins).into(),
             };
             o.grains.log_with_time(&cloud, ns);
             if s.frame_index % self.scene_every == 0 {
@@ -285,6 +297,8 @@ impl Output for McapRecorder {
         let metrics = serde_json::json!({
             "t": f.t, "t_over_T": f.t / self.period, "H": s.profile.height, "W": s.profile.width,
             "ke_per_grain": s.ke_per_grain, "plate_x": f.plate_x,
+            "basal_fx": s.basal.map(|b| b.fx), "basal_abs_fx": s.basal.map(|b| b.abs_fx),
+            "basal_fz": s.basal.map(|b| b.fz), "basal_duration": s.basal.map(|b| b.duration),
         });
         o.metrics.log_with_meta(
             metrics.to_string().as_bytes(),

@@ -1,12 +1,16 @@
 //! Everything a run emits is an observer of the one step loop (lumol's `Output` pattern):
 //! `setup` once, `write` at every analysis sample (every T/8), `finish` once.
 
+pub mod analysis_files;
+pub mod analysis_output;
 pub mod atomic_file;
+pub mod mcap_reader;
 pub mod mcap_recorder;
 pub mod progress;
 pub mod summary;
 pub mod timeseries_csv;
 
+use crate::analysis::basal_friction::BasalForce;
 use crate::analysis::profile::Profile;
 use crate::geometry::Sphere;
 use crate::pipeline::frame::Frame;
@@ -39,6 +43,8 @@ pub struct Sample<'a> {
     pub is_frame: bool,
     /// Frame number, counting logged frames only.
     pub frame_index: u64,
+    /// The plate's force on the grains over the interval since the previous sample, in m g.
+    pub basal: Option<BasalForce>,
 }
 
 /// An observer of the step loop.

@@ -30,16 +30,23 @@ impl Frame {
 
     /// Kinetic energy per grain, translational plus rotational, in m g d (lab frame).
     pub fn kinetic_energy_per_grain(&self) -> f64 {
+        let (t, r) = self.kinetic_energy_split();
+        t + r
+    }
+
+    /// Kinetic energy per grain (translational 1/2 m v^2, rotational 1/2 (2/5 m r^2) w^2), in m g d.
+    pub fn kinetic_energy_split(&self) -> (f64, f64) {
         if self.is_empty() {
-            return 0.0;
+            return (0.0, 0.0);
         }
-        let mut e = 0.0f64;
+        let (mut et, mut er) = (0.0f64, 0.0f64);
         for i in 0..self.len() {
             let (m, r) = (self.masses[i] as f64, self.radii[i] as f64);
             let v2: f64 = self.velocities[i].iter().map(|&c| (c as f64).powi(2)).sum();
             let w2: f64 = self.spins[i].iter().map(|&c| (c as f64).powi(2)).sum();
-            e += 0.5 * m * v2 + 0.5 * 0.4 * m * r * r * w2;
+            et += 0.5 * m * v2;
+            er += 0.5 * 0.4 * m * r * r * w2;
         }
-        e / self.len() as f64
+        (et / self.len() as f64, er / self.len() as f64)
     }
 }

@@ -1,7 +1,9 @@
 //! A whole run: settle the heap, drive it, feed every observer, write the summary.
 
 use super::simulation::{SimError, Simulation};
+use crate::analysis::basal_friction::BasalForceMeter;
 use crate::analysis::profile::ProfileGrid;
+use crate::output::analysis_output::AnalysisOutput;
 use crate::output::atomic_file::AtomicFile;
 use crate::output::mcap_recorder::McapRecorder;
 use crate::output::progress::Progress;
@@ -53,33 +55,17 @@ fn io_err(path: &Path) -> impl FnOnce(io::Error) -> RunError + '_ {
     }
 }
 
-/// The profile grid of a simulation: from the first to the last bump centre in x (the whole box
-/// for a smooth plate), so that every bin holds bumps; the bumps' tops are the empty floor.
+/// The profile grid of a simulation (see `ProfileGrid::for_plate`).
 pub fn profile_grid(sim: &Simulation) -> ProfileGrid {
-    let s = &sim.scenario;
-    let reach = sim
-        .scene
-        .bumps
-        .iter()
-        .map(|b| b.centre[0].abs())
-        .fold(0.0, f64::max);
-    let half = if sim.scene.bumps.is_empty() {
-        s.domain.lx / 2.0
-    } else {
-        reach
-    };
-    let bumps: Vec<([f64; 3], f64)> = sim
-        .scene
-        .bumps
-        .iter()
-        .map(|b| (b.centre, b.radius))
-        .collect();
-    ProfileGrid::with_bumps(-half, half, s.domain.ly, sim.derived.r_max, &bumps)
+    ProfileGrid::for_plate(&sim.scenario, sim.derived.r_max, &sim.scene.bumps)
 }
 
 /// The standard observers: MCAP log and time series, in `out_dir`.
 pub fn standard_outputs(s: &Scenario, out_dir: &Path) -> Vec<Box<dyn Output>> {
     vec![
+        Box::new(AnalysisOutput::new(
+            out_dir.join(format!("{}.analysis", s.name)),
+        )),
         Box::new(McapRecorder::new(out_dir.join(format!("{}.mcap", s.name)))),
         Box::new(TimeseriesCsv::new(
             out_dir.join(format!("{}.timeseries.csv", s.name)),
@@ -160,6 +146,9 @@ pub fn run_with(
     let frame_every = s.output.frame_every_eighths as u64;
     let mut sample_index = 0u64;
     let mut failure = None;
+    let mut basal = BasalForceMeter::new();
+    let (p0, mass) = sim.lab_momentum();
+    basal.reset(p0);
     let run0 = Instant::now();
     progress.stage("drive", der.n_steps);
     loop {
@@ -184,6 +173,7 @@ pub fn run_with(
                 ke_per_grain: frame.kinetic_energy_per_grain(),
                 is_frame,
                 frame_index: summary.frames,
+                basal: basal.take(),
             };
             for o in outputs.iter_mut() {
                 o.write(&sample).map_err(io_err(&opts.out_dir))?;
@@ -203,6 +193,7 @@ pub fn run_with(
             failure = Some(e);
             break;
         }
+        basal.step(sim.lab_momentum().0, mass, dt);
         if sim.steps % 20 == 0 || sim.steps == der.n_steps {
             let el = run0.elapsed().as_secs_f64().max(1e-9);
             progress.update(

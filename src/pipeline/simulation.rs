@@ -261,6 +261,21 @@ impl Simulation {
         }
     }
 
+    /// Total momentum of the grains in the lab frame (m sqrt(g d)) and their total mass (m).
+    pub fn lab_momentum(&self) -> ([f64; 3], f64) {
+        let (_, dv) = self.lab_offset();
+        let (mut p, mut m) = ([0.0f64; 3], 0.0f64);
+        for g in &self.scene.grains {
+            let v = self.scene.world.bodies[g.body].linvel();
+            let gm = g.mass as f64;
+            p[0] += gm * (v.x as f64 + dv);
+            p[1] += gm * v.y as f64;
+            p[2] += gm * v.z as f64;
+            m += gm;
+        }
+        (p, m)
+    }
+
     /// All grains now, lab frame.
     pub fn frame(&self) -> Frame {
         let (dx, dv) = self.lab_offset();

@@ -4,10 +4,12 @@
 //! gravity g = 1 (time unit sqrt(d/g), velocity unit sqrt(g d)).
 //! Every physical parameter of a run lives here, never in code.
 
+mod analysis;
 pub(crate) mod derived;
 mod load;
 mod validate;
 
+pub use analysis::Analysis;
 pub use derived::Derived;
 pub use load::{load_file, parse_str, ScenarioError};
 
@@ -51,6 +53,9 @@ pub struct Scenario {
     /// What is written, and how often.
     #[serde(default)]
     pub output: Output,
+    /// When the study's measurements are taken (the defaults are the study's).
+    #[serde(default)]
+    pub analysis: Analysis,
 }
 
 fn default_seed() -> u64 {

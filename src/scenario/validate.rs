@@ -145,6 +145,35 @@ pub(crate) fn validate(s: &Scenario) -> Result<(), Invalid> {
             "value 0 is out of range; allowed: [1, inf)".into(),
         )?;
     }
+    let a = &s.analysis;
+    range("analysis.t0_periods", a.t0_periods, 0.0, false, 1e5)?;
+    range("analysis.break_periods", a.break_periods, 0.0, true, 1e5)?;
+    range(
+        "analysis.min_periods",
+        a.min_periods,
+        0.0,
+        true,
+        a.break_periods,
+    )?;
+    range("analysis.window_periods", a.window_periods, 0.0, true, 1e5)?;
+    for (i, &x) in a.velocity_profiles_at.iter().enumerate() {
+        range(
+            &format!("analysis.velocity_profiles_at[{i}]"),
+            x,
+            0.0,
+            false,
+            2.0,
+        )?;
+    }
+    for (i, &t) in a.velocity_at_periods.iter().enumerate() {
+        range(
+            &format!("analysis.velocity_at_periods[{i}]"),
+            t,
+            0.0,
+            false,
+            1e5,
+        )?;
+    }
     // Geometry that only the derived values can judge.
     let der = Derived::of(s);
     let (field, base) = match g.heap {

@@ -45,17 +45,17 @@ def main():
         for fr in expected["frames"]:
             pc = clouds[fr["index"]]
             names = [fl.name for fl in pc.fields]
-            if names != ["x", "y", "z", "radius", "vx", "vy", "vz"] or pc.point_stride != 28:
+            if names != ["x", "y", "z", "radius", "vx", "vy", "vz", "wx", "wy", "wz"] or pc.point_stride != 40:
                 sys.exit(f"fields {names} stride {pc.point_stride}")
-            n = len(pc.data) // 28
+            n = len(pc.data) // 40
             if n != expected["n_grains"]:
                 sys.exit(f"frame {fr['index']}: {n} points, expected {expected['n_grains']}")
             t = pc.timestamp.seconds + pc.timestamp.nanos * 1e-9
             if abs(t - fr["t"]) > 1e-6:
                 sys.exit(f"frame {fr['index']}: t = {t}, expected {fr['t']}")
             for i in range(n):
-                rec = struct.unpack_from("<7f", pc.data, 28 * i)
-                want = [f32(v) for v in fr["positions"][i] + [fr["radii"][i]] + fr["velocities"][i]]
+                rec = struct.unpack_from("<10f", pc.data, 40 * i)
+                want = [f32(v) for v in fr["positions"][i] + [fr["radii"][i]] + fr["velocities"][i] + fr["spins"][i]]
                 if list(rec) != want:
                     sys.exit(f"frame {fr['index']} grain {i}: {rec} != {want}")
         metrics = [json.loads(m.data) for _, _, m in reader.iter_messages(topics=["/metrics"])]

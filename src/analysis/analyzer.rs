@@ -1,0 +1,309 @@
+//! The analyzer: every measurement of the study, frame by frame, then fitted and written.
+//!
+//! It is fed frames (lab frame) and the plate force of the interval before each frame, in time
+//! order. The live run feeds it from the simulation (`output::analysis_output`), `grainspread
+//! analyze` from an MCAP log (`output::mcap_reader`): one code path for both.
+
+use super::basal_friction::{mu_of, BasalForce};
+use super::packing::packing_fraction;
+use super::profile::{Profile, ProfileGrid};
+use super::shape::{self, Shape};
+use super::spreading::{spreading, Regimes, Spreading};
+use super::velocity_field::VelocityField;
+use crate::geometry::Sphere;
+use crate::pipeline::frame::Frame;
+use crate::scenario::{Analysis, Derived, Plate, Scenario};
+use serde::Serialize;
+
+/// One analysed frame.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct Row {
+    /// Time since the drive started, in sqrt(d/g).
+    pub t: f64,
+    pub t_over_period: f64,
+    /// H and W, in d.
+    pub height: f64,
+    pub width: f64,
+    /// Centre of the droplet's span, in d.
+    pub centre: f64,
+    /// Packing fraction phi (planar cuts).
+    pub phi: Option<f64>,
+    /// +1 parabolic, -1 triangular (see `shape`).
+    pub shape_index: Option<f64>,
+    /// RMS residual of the parabolic fit, in d.
+    pub parabola_rms: Option<f64>,
+    /// Kinetic energy per grain, translational and rotational, in m g d.
+    pub ke_trans: f64,
+    pub ke_rot: f64,
+    /// Mean of the total over the period ending at t (None during the first period).
+    pub ke_period_mean: Option<f64>,
+    /// Plate force on the grains over the interval before this frame, in m g.
+    pub basal: Option<BasalForce>,
+    /// mu = <|F_x|>/<F_z> over the `window_periods` ending at t (None before a full window).
+    pub mu: Option<f64>,
+}
+
+/// A mean over the second regime (or the run's last window when the run is shorter).
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct Plateau {
+    pub mean: f64,
+    /// Standard deviation of the values averaged.
+    pub std: f64,
+    pub n: usize,
+    /// From which t/T the values were taken.
+    pub from_t_over_period: f64,
+    /// Whether the values lie in the second regime (t - t0 > break), not just the last window.
+    pub second_regime: bool,
+}
+
+/// The study's scalar results of one run.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    pub name: String,
+    pub n_grains: usize,
+    /// lambda (0 for the smooth plate).
+    pub lambda: f64,
+    pub gamma: f64,
+    pub omega: f64,
+    /// I = a w / sqrt(g d).
+    pub inertial_number: f64,
+    pub period: f64,
+    pub frames: usize,
+    pub first: Option<Row>,
+    pub last: Option<Row>,
+    pub spreading: Spreading,
+    /// Shape at the frame nearest 3 T and at the last frame.
+    pub shape_at_3t: Option<(f64, Shape)>,
+    pub shape_last: Option<(f64, Shape)>,
+    pub mu_plateau: Option<Plateau>,
+    pub mu_max: Option<f64>,
+    pub phi_plateau: Option<Plateau>,
+    /// Velocity fields: centre t/T, frames averaged, nodes with data, largest mean |v|.
+    pub velocity_fields: Vec<(f64, usize, usize, f64)>,
+}
+
+/// Feeds on frames; see the module doc.
+pub struct Analyzer {
+    pub name: String,
+    pub options: Analysis,
+    pub derived: Derived,
+    lambda: f64,
+    n_grains: usize,
+    ly: f64,
+    periodic: bool,
+    grid: ProfileGrid,
+    pub rows: Vec<Row>,
+    pub profiles: Vec<Profile>,
+    pub fields: Vec<VelocityField>,
+}
+
+impl Analyzer {
+    /// An analyzer for a run of `s` on the plate `bumps` (plate frame).
+    pub fn new(s: &Scenario, bumps: &[Sphere]) -> Analyzer {
+        let derived = Derived::of(s);
+        let grid = ProfileGrid::for_plate(s, derived.r_max, bumps);
+        Analyzer {
+            name: s.name.clone(),
+            options: s.analysis.clone(),
+            lambda: match s.plate {
+                Plate::Smooth => 0.0,
+                Plate::Bumpy { lambda } => lambda,
+            },
+            n_grains: 0,
+            ly: s.domain.ly,
+            periodic: false,
+            grid,
+            derived,
+            rows: Vec::new(),
+            profiles: Vec::new(),
+            fields: Vec::new(),
+        }
+    }
+
+    /// Analyses one frame; `basal` is the plate force over the interval since the last frame.
+    pub fn add(&mut self, f: &Frame, basal: Option<BasalForce>) -> Row {
+        let period = self.derived.period;
+        let t_over_period = f.t / period;
+        self.n_grains = f.len();
+        let profile = self.grid.measure(&f.positions, &f.radii, f.plate_x);
+        let shp = shape::shape(&profile);
+        let phi = packing_fraction(
+            &profile,
+            &f.positions,
+            &f.radii,
+            self.derived.r_max,
+            self.ly,
+            self.periodic,
+        );
+        let (ke_trans, ke_rot) = f.kinetic_energy_split();
+        let mut row = Row {
+            t: f.t,
+            t_over_period,
+            height: profile.height,
+            width: profile.width,
+            centre: profile.centre,
+            phi,
+            shape_index: shp.map(|s| s.shape_index),
+            parabola_rms: shp.map(|s| s.parabola_rms),
+            ke_trans,
+            ke_rot,
+            ke_period_mean: None,
+            basal,
+            mu: None,
+        };
+        // Trailing means over the rows within one period / one window (this row included).
+        let eps = 1e-9;
+        if t_over_period >= 1.0 - eps {
+            let from = t_over_period - 1.0 + eps;
+            let recent: Vec<f64> = self
+                .rows
+                .iter()
+                .filter(|r| r.t_over_period > from)
+                .map(|r| r.ke_trans + r.ke_rot)
+                .chain([ke_trans + ke_rot])
+                .collect();
+            row.ke_period_mean = Some(recent.iter().sum::<f64>() / recent.len() as f64);
+        }
+        let w = self.options.window_periods;
+        if t_over_period >= w - eps {
+            let from = t_over_period - w + eps;
+            let intervals: Vec<BasalForce> = self
+                .rows
+                .iter()
+                .filter(|r| r.t_over_period > from)
+                .filter_map(|r| r.basal)
+                .chain(basal)
+                .collect();
+            let covered: f64 = intervals.iter().map(|b| b.duration).sum();
+            if covered >= (w - 0.25) * period {
+                row.mu = mu_of(&intervals);
+            }
+        }
+        // Velocity fields whose window holds this frame.
+        let half = w / 2.0;
+        for &tc in &self.options.velocity_at_periods {
+            if (t_over_period - tc).abs() > half + eps {
+                continue;
+            }
+            let k = match self
+                .fields
+                .iter()
+                .position(|v| (v.t_over_period - tc).abs() < eps)
+            {
+                Some(k) => k,
+                None => {
+                    let zmin = profile.z.iter().cloned().fold(f64::INFINITY, f64::min);
+                    self.fields.push(VelocityField::new(
+                        tc,
+                        profile.width / 2.0 + 5.0,
+                        zmin - 1.0,
+                        profile.height + 4.0,
+                    ));
+                    self.fields.len() - 1
+                }
+            };
+            self.fields[k].add(&f.positions, &f.velocities, profile.centre);
+        }
+        self.rows.push(row);
+        self.profiles.push(profile);
+        row
+    }
+
+    fn regimes(&self) -> Regimes {
+        Regimes {
+            t0_periods: self.options.t0_periods,
+            break_periods: self.options.break_periods,
+            min_periods: self.options.min_periods,
+        }
+    }
+
+    /// Index of the frame nearest t/T.
+    pub fn nearest(&self, t_over_period: f64) -> Option<usize> {
+        (0..self.rows.len()).min_by(|&a, &b| {
+            let da = (self.rows[a].t_over_period - t_over_period).abs();
+            let db = (self.rows[b].t_over_period - t_over_period).abs();
+            da.total_cmp(&db)
+        })
+    }
+
+    /// The frames whose profiles are drawn: the nearest to each `profiles_at_periods` within the
+    /// run, and the last.
+    pub fn drawn_profiles(&self) -> Vec<usize> {
+        let last_t = self.rows.last().map_or(0.0, |r| r.t_over_period);
+        let mut idx: Vec<usize> = self
+            .options
+            .profiles_at_periods
+            .iter()
+            .filter(|&&t| t <= last_t + 1e-9)
+            .filter_map(|&t| self.nearest(t))
+            .collect();
+        idx.extend(self.rows.len().checked_sub(1));
+        idx.sort_unstable();
+        idx.dedup();
+        idx
+    }
+
+    fn plateau(&self, value: impl Fn(&Row) -> Option<f64>) -> Option<Plateau> {
+        let last_t = self.rows.last()?.t_over_period;
+        let second = self.options.t0_periods + self.options.break_periods;
+        let (from, second_regime) = if last_t > second + self.options.window_periods {
+            (second, true)
+        } else {
+            (last_t - self.options.window_periods, false)
+        };
+        let v: Vec<f64> = self
+            .rows
+            .iter()
+            .filter(|r| r.t_over_period >= from)
+            .filter_map(&value)
+            .collect();
+        if v.is_empty() {
+            return None;
+        }
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64;
+        Some(Plateau {
+            mean,
+            std: var.sqrt(),
+            n: v.len(),
+            from_t_over_period: from,
+            second_regime,
+        })
+    }
+
+    /// The run's scalar results and fits.
+    pub fn report(&self) -> Report {
+        let t: Vec<f64> = self.rows.iter().map(|r| r.t_over_period).collect();
+        let w: Vec<f64> = self.rows.iter().map(|r| r.width).collect();
+        let shape_at = |k: Option<usize>| {
+            k.and_then(|k| shape::shape(&self.profiles[k]).map(|s| (self.rows[k].t_over_period, s)))
+        };
+        Report {
+            name: self.name.clone(),
+            n_grains: self.n_grains,
+            lambda: self.lambda,
+            gamma: self.derived.gamma,
+            omega: self.derived.omega,
+            inertial_number: self.derived.inertial_number,
+            period: self.derived.period,
+            frames: self.rows.len(),
+            first: self.rows.first().copied(),
+            last: self.rows.last().copied(),
+            spreading: spreading(&t, &w, self.regimes()),
+            shape_at_3t: shape_at(self.nearest(3.0)),
+            shape_last: shape_at(self.rows.len().checked_sub(1)),
+            mu_plateau: self.plateau(|r| r.mu),
+            mu_max: self.rows.iter().filter_map(|r| r.mu).reduce(f64::max),
+            phi_plateau: self.plateau(|r| r.phi),
+            velocity_fields: self
+                .fields
+                .iter()
+                .map(|f| {
+                    let nodes = f.nodes();
+                    let vmax = nodes.iter().map(|n| n.speed).fold(0.0, f64::max);
+                    (f.t_over_period, f.frames, nodes.len(), vmax)
+                })
+                .collect(),
+        }
+    }
+}

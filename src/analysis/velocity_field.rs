@@ -1,0 +1,120 @@
+//! The study's coarse-grained velocity field of the half droplet x >= centre: a grid of step
+//! 0.2 d in (x, z); at each node the mean v_x, v_z and |v| of the grains within 2.5 d of it
+//! (distance in x and z: the average runs over the y thickness), accumulated over all frames of a
+//! time window (the study: two periods). Lab-frame velocities, in sqrt(g d); x relative to the
+//! droplet's centre.
+
+use serde::Serialize;
+
+/// Grid step, in d (study: 0.2).
+pub const GRID_STEP: f64 = 0.2;
+/// Coarse-graining radius, in d (study: 2.5).
+pub const RADIUS: f64 = 2.5;
+
+/// Accumulating field over a window of frames.
+#[derive(Debug, Clone, Serialize)]
+pub struct VelocityField {
+    /// Centre of the window, in t/T.
+    pub t_over_period: f64,
+    pub step: f64,
+    pub radius: f64,
+    /// Nodes: x = i step (from the centre), z = z0 + k step.
+    pub nx: usize,
+    pub nz: usize,
+    pub z0: f64,
+    sum_vx: Vec<f64>,
+    sum_vz: Vec<f64>,
+    sum_speed: Vec<f64>,
+    count: Vec<u32>,
+    /// Frames added.
+    pub frames: usize,
+}
+
+/// One node's means; None where no grain came within the radius.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct Node {
+    pub x: f64,
+    pub z: f64,
+    pub vx: f64,
+    pub vz: f64,
+    pub speed: f64,
+    pub samples: u32,
+}
+
+impl VelocityField {
+    /// A grid covering x in [0, x_extent] and z in [z0, z0 + z_extent].
+    pub fn new(t_over_period: f64, x_extent: f64, z0: f64, z_extent: f64) -> VelocityField {
+        let nx = (x_extent / GRID_STEP).ceil() as usize + 1;
+        let nz = (z_extent / GRID_STEP).ceil() as usize + 1;
+        VelocityField {
+            t_over_period,
+            step: GRID_STEP,
+            radius: RADIUS,
+            nx,
+            nz,
+            z0,
+            sum_vx: vec![0.0; nx * nz],
+            sum_vz: vec![0.0; nx * nz],
+            sum_speed: vec![0.0; nx * nz],
+            count: vec![0; nx * nz],
+            frames: 0,
+        }
+    }
+
+    /// Adds the grains of one frame; `centre` the droplet's centre in x.
+    pub fn add(&mut self, positions: &[[f32; 3]], velocities: &[[f32; 3]], centre: f64) {
+        let (h, r2) = (self.step, self.radius * self.radius);
+        let reach = (self.radius / h).ceil() as i64;
+        for (p, v) in positions.iter().zip(velocities) {
+            let x = p[0] as f64 - centre;
+            let z = p[2] as f64 - self.z0;
+            if x < 0.0 {
+                continue;
+            }
+            let (vx, vz) = (v[0] as f64, v[2] as f64);
+            let speed = (v.iter().map(|&c| (c as f64).powi(2)).sum::<f64>()).sqrt();
+            let (ic, kc) = ((x / h).round() as i64, (z / h).round() as i64);
+            for i in (ic - reach).max(0)..=(ic + reach).min(self.nx as i64 - 1) {
+                let dx = i as f64 * h - x;
+                for k in (kc - reach).max(0)..=(kc + reach).min(self.nz as i64 - 1) {
+                    let dz = k as f64 * h - z;
+                    if dx * dx + dz * dz <= r2 {
+                        let n = i as usize * self.nz + k as usize;
+                        self.sum_vx[n] += vx;
+                        self.sum_vz[n] += vz;
+                        self.sum_speed[n] += speed;
+                        self.count[n] += 1;
+                    }
+                }
+            }
+        }
+        self.frames += 1;
+    }
+
+    /// Node (i, k): x = i step, z = z0 + k step.
+    pub fn node(&self, i: usize, k: usize) -> Option<Node> {
+        let n = i * self.nz + k;
+        let c = self.count[n];
+        (c > 0).then(|| Node {
+            x: i as f64 * self.step,
+            z: self.z0 + k as f64 * self.step,
+            vx: self.sum_vx[n] / c as f64,
+            vz: self.sum_vz[n] / c as f64,
+            speed: self.sum_speed[n] / c as f64,
+            samples: c,
+        })
+    }
+
+    /// Every node with data.
+    pub fn nodes(&self) -> Vec<Node> {
+        (0..self.nx)
+            .flat_map(|i| (0..self.nz).filter_map(move |k| self.node(i, k)))
+            .collect()
+    }
+
+    /// The vertical profile at the column nearest x (from the centre): nodes from bottom to top.
+    pub fn vertical_profile(&self, x: f64) -> Vec<Node> {
+        let i = ((x / self.step).round().max(0.0) as usize).min(self.nx - 1);
+        (0..self.nz).filter_map(|k| self.node(i, k)).collect()
+    }
+}
