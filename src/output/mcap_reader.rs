@@ -64,8 +64,7 @@ fn decode_cloud(pc: &PointCloud, density: f64) -> Result<Frame, String> {
         f.velocities.push([at(i, vx), at(i, vy), at(i, vz)]);
         f.spins
             .push(spin.map_or([0.0; 3], |(a, b, c)| [at(i, a), at(i, b), at(i, c)]));
-        f.masses
-            .push((density * 4.0 / 3.0 * std::f64::consts::PI * (rad as f64).powi(3)) as f32);
+        f.masses.push(crate::geometry::grain_mass(density, rad));
     }
     Ok(f)
 }

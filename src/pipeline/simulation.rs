@@ -296,7 +296,11 @@ impl Simulation {
             f.velocities.push([(v.x as f64 + dv) as f32, v.y, v.z]);
             f.spins.push([w.x, w.y, w.z]);
             f.radii.push(g.radius);
-            f.masses.push(g.mass);
+            // The logged mass formula (not rapier's f32 mass), so a log analyses identically.
+            f.masses.push(crate::geometry::grain_mass(
+                self.scenario.grains.density,
+                g.radius,
+            ));
         }
         f
     }

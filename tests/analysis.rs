@@ -1,0 +1,329 @@
+//! Known-answer tests of every measurement of the analysis (synthetic data), and the same code
+//! path live and from the log.
+
+mod common;
+
+use grainspread::analysis::analyzer::Analyzer;
+use grainspread::analysis::basal_friction::BasalForceMeter;
+use grainspread::analysis::fit;
+use grainspread::analysis::packing::packing_fraction;
+use grainspread::analysis::profile::ProfileGrid;
+use grainspread::analysis::shape::shape;
+use grainspread::analysis::spreading::{spreading, Regimes};
+use grainspread::analysis::velocity_field::VelocityField;
+use grainspread::pipeline::frame::Frame;
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+use std::f64::consts::PI;
+
+fn noisy(rng: &mut Pcg64, v: f64, rel: f64) -> f64 {
+    v * (1.0 + rel * (2.0 * rng.random::<f64>() - 1.0))
+}
+
+#[test]
+fn power_law_with_noise_gives_its_exponent_within_0_01() {
+    let mut rng = Pcg64::seed_from_u64(7);
+    for &m in &[0.33, 0.5, 0.8] {
+        let x: Vec<f64> = (1..=200).map(|i| i as f64 / 8.0).collect();
+        let y: Vec<f64> = x
+            .iter()
+            .map(|&v| noisy(&mut rng, 3.0 * v.powf(m), 0.03))
+            .collect();
+        let f = fit::power_law(&x, &y, 0.0, f64::INFINITY).unwrap();
+        assert!((f.exponent - m).abs() < 0.01, "m {m}: fitted {f:?}");
+        assert!(f.exponent_err > 0.0 && f.exponent_err < 0.01, "{f:?}");
+    }
+}
+
+#[test]
+fn two_joined_power_laws_give_both_exponents_and_the_break() {
+    let mut rng = Pcg64::seed_from_u64(11);
+    let (m, n, w0, a) = (0.8, 0.45, 60.0, 4.0);
+    let t: Vec<f64> = (0..=8 * 60).map(|i| i as f64 / 8.0).collect();
+    let w: Vec<f64> = t
+        .iter()
+        .map(|&t| {
+            let tau = (t - 5.0).max(0.0);
+            let dw = if tau <= 16.0 {
+                a * tau.powf(m)
+            } else {
+                a * 16f64.powf(m) * (tau / 16.0).powf(n)
+            };
+            w0 + noisy(&mut rng, dw, 0.02)
+        })
+        .collect();
+    let r = Regimes {
+        t0_periods: 5.0,
+        break_periods: 16.0,
+        min_periods: 0.5,
+    };
+    let s = spreading(&t, &w, r);
+    let (first, second, auto) = (s.first.unwrap(), s.second.unwrap(), s.automatic.unwrap());
+    assert!((s.w0 - w0).abs() < 1e-9);
+    assert!((first.exponent - m).abs() < 0.01, "{first:?}");
+    assert!((second.exponent - n).abs() < 0.01, "{second:?}");
+    assert!(
+        (auto.first - m).abs() < 0.02 && (auto.second - n).abs() < 0.02,
+        "{auto:?}"
+    );
+    assert!((auto.x_break / 16.0 - 1.0).abs() < 0.15, "{auto:?}");
+    // W^3 - W0^3 is then not linear in t - t0.
+    let p = s.cube_exponent.unwrap().exponent;
+    assert!((p - 1.0).abs() > 0.05, "W^3 exponent {p}");
+}
+
+#[test]
+fn the_w_cubed_law_is_recognised_when_it_holds() {
+    let t: Vec<f64> = (0..=8 * 40).map(|i| i as f64 / 8.0).collect();
+    let w: Vec<f64> = t
+        .iter()
+        .map(|&t| (50f64.powi(3) + 2.0e4 * (t - 5.0).max(0.0)).cbrt())
+        .collect();
+    let r = Regimes {
+        t0_periods: 5.0,
+        break_periods: 16.0,
+        min_periods: 0.5,
+    };
+    let s = spreading(&t, &w, r);
+    let p = s.cube_exponent.unwrap();
+    assert!((p.exponent - 1.0).abs() < 0.01, "{p:?}");
+    assert!(s.cube_line.unwrap().r2 > 0.9999, "{:?}", s.cube_line);
+}
+
+/// Monodisperse spheres (d = 1) on a simple cubic lattice, in columns of the given heights,
+/// each row along y shifted by a random phase (periodic in y, ly = 10): phi = pi/6.
+fn lattice_heap(heights: &[(f64, usize)], seed: u64) -> Frame {
+    let mut rng = Pcg64::seed_from_u64(seed);
+    let mut f = Frame::default();
+    for &(x, n) in heights {
+        for k in 0..n {
+            let shift: f64 = rng.random();
+            for j in 0..10 {
+                let y = (j as f64 + 0.5 + shift) % 10.0;
+                f.positions
+                    .push([x as f32, y as f32, (k as f64 + 0.5) as f32]);
+                f.radii.push(0.5);
+                f.velocities.push([0.0; 3]);
+                f.spins.push([0.0; 3]);
+                f.masses.push(1.0);
+            }
+        }
+    }
+    f
+}
+
+fn columns(w: f64, h: f64, law: impl Fn(f64) -> f64) -> Vec<(f64, usize)> {
+    (0..120)
+        .map(|i| -60.0 + i as f64 + 0.5)
+        .filter(|x| x.abs() < w / 2.0)
+        .map(|x| (x, (h * law(2.0 * x / w)).round() as usize))
+        .collect()
+}
+
+#[test]
+fn exact_parabolic_and_triangular_heaps_give_w_h_shape_and_phi() {
+    let grid = ProfileGrid::flat(-60.0, 60.0, 10.0, 0.5, 0.0);
+    let phi_true = PI / 6.0;
+    let par = lattice_heap(&columns(80.0, 20.0, |u| 1.0 - u * u), 1);
+    let tri = lattice_heap(&columns(80.0, 20.0, |u| 1.0 - u.abs()), 2);
+    let mut idx = Vec::new();
+    for (name, f) in [("parabola", &par), ("triangle", &tri)] {
+        let p = grid.measure(&f.positions, &f.radii, 0.0);
+        assert!((p.height - 20.0).abs() < 1e-6, "{name}: H {}", p.height);
+        assert!((p.width - 80.0).abs() <= 2.0, "{name}: W {}", p.width);
+        assert!(p.centre.abs() < 1.0, "{name}: centre {}", p.centre);
+        let phi = packing_fraction(&p, &f.positions, &f.radii, 0.5, 10.0, true).unwrap();
+        assert!(
+            (phi - phi_true).abs() < 0.01,
+            "{name}: phi {phi} vs {phi_true}"
+        );
+        idx.push(shape(&p).unwrap());
+    }
+    assert!(idx[0].shape_index > 0.5, "parabola: {:?}", idx[0]);
+    assert!(idx[1].shape_index < -0.5, "triangle: {:?}", idx[1]);
+    // The parabolic fit of the parabola: curvature -4 H / W^2 within 5 %.
+    let c2 = idx[0].parabola[2];
+    assert!(
+        (c2 / (-4.0 * 20.0 / 6400.0) - 1.0).abs() < 0.05,
+        "{:?}",
+        idx[0]
+    );
+}
+
+#[test]
+fn uniform_velocity_field_is_recovered_exactly() {
+    let mut f = lattice_heap(&columns(40.0, 10.0, |u| 1.0 - u * u), 3);
+    for v in f.velocities.iter_mut() {
+        *v = [0.375, -0.25, -0.125];
+    }
+    let speed = (0.375f64.powi(2) + 0.25f64.powi(2) + 0.125f64.powi(2)).sqrt();
+    let mut field = VelocityField::new(3.0, 25.0, -1.0, 14.0);
+    field.add(&f.positions, &f.velocities, 0.0);
+    field.add(&f.positions, &f.velocities, 0.0);
+    let nodes = field.nodes();
+    assert!(nodes.len() > 1000, "{} nodes", nodes.len());
+    for n in &nodes {
+        assert_eq!((n.vx, n.vz), (0.375, -0.125), "{n:?}");
+        assert!((n.speed - speed as f32 as f64).abs() < 1e-6, "{n:?}");
+        assert!(n.x >= 0.0);
+    }
+    // Nodes far from every grain have none: the column at x = 0 ends at the last grid node
+    // within 2.5 d of the top grain (centre x = 0.5, z = 9.5): z <= 9.5 + sqrt(2.5^2 - 0.5^2).
+    let col = field.vertical_profile(0.0);
+    let top = col.last().unwrap().z;
+    let reach = 9.5 + (2.5f64.powi(2) - 0.25).sqrt();
+    assert!(
+        top <= reach && top > reach - 0.2,
+        "top of column {top}, reach {reach}"
+    );
+}
+
+#[test]
+fn sliding_block_gives_mu_p_within_0_02() {
+    // A rigid block of 200 grains on a plate x_p = a sin(w t), Gamma = 4, Coulomb mu_p = 0.5,
+    // integrated exactly per step; its momentum feeds the same meter and analyzer as a run.
+    let s = common::scenario(&[
+        ("plate: Bumpy(lambda: 1.0)", "plate: Smooth"),
+        ("gamma: 1.10", "gamma: 4.0"),
+    ]);
+    let mut an = Analyzer::new(&s, &[]);
+    let (a, w, mu_p, g) = (1.0f64, 2.0f64, 0.5f64, 1.0f64);
+    let period = 2.0 * PI / w;
+    let dt = period / 8000.0;
+    let block = lattice_heap(&columns(20.0, 2.0, |_| 1.0), 4);
+    let mass: f64 = block.masses.iter().map(|&m| m as f64).sum();
+    let (mut x, mut v) = (0.0f64, a * w);
+    let mut meter = BasalForceMeter::new();
+    meter.reset([mass * v, 0.0, 0.0]);
+    for step in 1..=8000 * 12 {
+        let t = step as f64 * dt;
+        let vp = a * w * (w * (t - dt / 2.0)).cos();
+        let ap = -a * w * w * (w * (t - dt / 2.0)).sin();
+        let rel = v - vp;
+        // Sliding: friction against the relative velocity; sticking if it can hold the block.
+        let acc = if rel.abs() > 1e-9 {
+            -mu_p * g * rel.signum()
+        } else if ap.abs() <= mu_p * g {
+            ap
+        } else {
+            mu_p * g * ap.signum()
+        };
+        let v_new = v + acc * dt;
+        let vp_new = a * w * (w * t).cos();
+        v = if (v - vp) * (v_new - vp_new) < 0.0 {
+            vp_new
+        } else {
+            v_new
+        };
+        x += v * dt;
+        meter.step([mass * v, 0.0, 0.0], mass, dt);
+        if step % 1000 == 0 {
+            let mut f = block.clone();
+            for p in f.positions.iter_mut() {
+                p[0] += x as f32;
+            }
+            for u in f.velocities.iter_mut() {
+                u[0] = v as f32;
+            }
+            f.t = t;
+            f.plate_x = a * (w * t).sin();
+            an.add(&f, meter.take());
+        }
+    }
+    let mus: Vec<f64> = an.rows.iter().filter_map(|r| r.mu).collect();
+    assert!(mus.len() > 70, "{} windows", mus.len());
+    for m in &mus {
+        assert!((m - mu_p).abs() < 0.02, "mu {m}");
+    }
+    let p = an.report().mu_plateau.unwrap();
+    assert!((p.mean - mu_p).abs() < 0.02, "{p:?}");
+}
+
+#[test]
+fn live_analysis_and_analyze_of_the_log_agree_and_write_every_file() {
+    use grainspread::pipeline::analyze::analyze_log;
+    use grainspread::pipeline::run::{run, RunOptions};
+    let mut s = common::small("analysed", 400, 3.0);
+    s.analysis.velocity_at_periods = vec![1.5];
+    s.analysis.t0_periods = 0.5;
+    s.analysis.break_periods = 1.0;
+    let dir = common::temp_dir("analysis-live");
+    let opts = RunOptions {
+        out_dir: dir.clone(),
+        progress: false,
+        interrupt: Default::default(),
+    };
+    let summary = run(&s, &s.to_ron(), &opts).expect("run");
+    let live = dir.join("analysed.analysis");
+    for f in [
+        "series.csv",
+        "profiles.csv",
+        "analysis.json",
+        "velocity_field_1p5T.csv",
+        "velocity_profiles_1p5T.csv",
+    ] {
+        assert!(live.join(f).is_file(), "missing {f}");
+    }
+    for stem in [
+        "profiles",
+        "normalised_profiles",
+        "height_width",
+        "spreading_loglog",
+        "w_cubed",
+        "packing_fraction",
+        "basal_friction",
+        "kinetic_energy",
+        "velocity_map_1p5T",
+        "velocity_profiles_1p5T",
+    ] {
+        let svg = std::fs::read_to_string(live.join(format!("{stem}.svg"))).unwrap();
+        assert!(svg.contains("<svg") && svg.contains("</svg>"), "{stem}.svg");
+        let png = std::fs::read(live.join(format!("{stem}.png"))).unwrap();
+        assert!(png.starts_with(b"\x89PNG"), "{stem}.png");
+        assert!(
+            summary
+                .files
+                .iter()
+                .any(|f| f.ends_with(&format!("{stem}.png"))),
+            "summary does not name {stem}.png"
+        );
+    }
+    let again = dir.join("from-log");
+    let (report, _) = analyze_log(&dir.join("analysed.mcap"), &again, |_| {}).expect("analyze");
+    for f in [
+        "series.csv",
+        "profiles.csv",
+        "analysis.json",
+        "velocity_field_1p5T.csv",
+    ] {
+        let a = std::fs::read(live.join(f)).unwrap();
+        let b = std::fs::read(again.join(f)).unwrap();
+        assert!(a == b, "{f} differs between the live run and the log");
+    }
+    // The run itself: a real heap with a packing fraction, a friction below mu_p, 13 frames.
+    assert_eq!(report.frames, 13);
+    let last = report.last.unwrap();
+    let phi = last.phi.unwrap();
+    assert!((0.45..0.7).contains(&phi), "phi {phi}");
+    let mu = report.mu_max.unwrap();
+    assert!(mu > 0.02 && mu < 0.5, "mu {mu}");
+}
+
+#[test]
+fn analyze_refuses_a_file_that_is_not_a_log_with_exit_code_2() {
+    let dir = common::temp_dir("analysis-bad");
+    let bad = dir.join("notes.mcap");
+    std::fs::write(&bad, "not an mcap file").unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_grainspread"))
+        .args(["analyze", bad.to_str().unwrap(), "--quiet", "--out"])
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("notes.mcap") && err.contains("not an MCAP file"),
+        "{err}"
+    );
+    assert!(!dir.join("out").join("notes.analysis").exists());
+}
