@@ -51,6 +51,19 @@ enum Command {
         #[arg(long, default_value = "validation/plate_representation.md")]
         table: PathBuf,
     },
+    /// Cost of the analysis on a full-size frame and log; prints a table and writes it to
+    /// validation/analysis_speed.md.
+    BenchAnalysis {
+        /// Grains in the frame (the study: 47,000).
+        #[arg(long, default_value_t = 47_000)]
+        grains: u64,
+        /// Frames in the test log (the analysis of a 960-frame log is projected from it).
+        #[arg(long, default_value_t = 48)]
+        log_frames: usize,
+        /// Where the table goes.
+        #[arg(long, default_value = "validation/analysis_speed.md")]
+        table: PathBuf,
+    },
     /// Analyse run logs: every measurement of the study, as JSON, CSV and plots, in
     /// <out>/<log name>.analysis/; with several logs also mu(I) and phi(I) in <out>/across_runs/.
     Analyze {
@@ -97,6 +110,22 @@ fn main() -> ExitCode {
             }
             Err(code) => code,
         },
+        Some(Command::BenchAnalysis {
+            grains,
+            log_frames,
+            table,
+        }) => {
+            if grains == 0 || log_frames == 0 {
+                eprintln!("error: --grains and --log-frames must be > 0");
+                return ExitCode::from(2);
+            }
+            let report =
+                grainspread::pipeline::analysis_bench::bench_analysis(grains, log_frames, |m| {
+                    eprintln!("{m}")
+                });
+            print!("{report}");
+            write_table(&table, &report)
+        }
         Some(Command::Analyze { logs }) => analyze_cmd(&logs, &cli.out, !cli.quiet),
         Some(Command::Bench {
             scenario,
@@ -113,19 +142,24 @@ fn main() -> ExitCode {
             }
             let report = bench::bench(&s, periods, &bench::plate_variants(), |m| eprintln!("{m}"));
             print!("{report}");
-            if let Some(dir) = table.parent().filter(|d| !d.as_os_str().is_empty()) {
-                let _ = std::fs::create_dir_all(dir);
-            }
-            match AtomicFile::write_all(&table, report.as_bytes()) {
-                Ok(p) => {
-                    eprintln!("table written to {}", p.display());
-                    ExitCode::SUCCESS
-                }
-                Err(e) => {
-                    eprintln!("error: cannot write {}: {e}", table.display());
-                    ExitCode::from(1)
-                }
-            }
+            write_table(&table, &report)
+        }
+    }
+}
+
+/// Writes a generated table (temporary file, then rename).
+fn write_table(table: &Path, report: &str) -> ExitCode {
+    if let Some(dir) = table.parent().filter(|d| !d.as_os_str().is_empty()) {
+        let _ = std::fs::create_dir_all(dir);
+    }
+    match AtomicFile::write_all(table, report.as_bytes()) {
+        Ok(p) => {
+            eprintln!("table written to {}", p.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: cannot write {}: {e}", table.display());
+            ExitCode::from(1)
         }
     }
 }

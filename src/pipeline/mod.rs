@@ -1,5 +1,6 @@
 //! The step loop: settling, the driven run, and the observers that watch it.
 
+pub mod analysis_bench;
 pub mod analyze;
 pub mod bench;
 pub mod frame;
