@@ -327,3 +327,61 @@ fn analyze_refuses_a_file_that_is_not_a_log_with_exit_code_2() {
     );
     assert!(!dir.join("out").join("notes.analysis").exists());
 }
+
+#[test]
+fn across_runs_fits_mu_and_phi_linear_in_i_per_plate() {
+    use grainspread::analysis::analyzer::Plateau;
+    use grainspread::pipeline::analyze::across_runs;
+    // One real (synthetic) report as a template; the plateaus set on a known line per run.
+    let s = common::scenario(&[]);
+    let mut an = Analyzer::new(&s, &[]);
+    an.add(&lattice_heap(&columns(20.0, 4.0, |_| 1.0), 5), None);
+    let template = an.report();
+    let plateau = |mean| Plateau {
+        mean,
+        std: 0.0,
+        n: 16,
+        from_t_over_period: 21.0,
+        second_regime: true,
+    };
+    let mut reports = Vec::new();
+    for (lambda, mu0, a, phi0, b) in [(1.0, 0.2, 0.05, 0.6, 0.02), (0.5, 0.15, 0.04, 0.61, 0.03)] {
+        for &i in &[0.62, 0.89, 1.05, 1.26, 1.57] {
+            let mut r = template.clone();
+            r.lambda = lambda;
+            r.inertial_number = i;
+            r.mu_plateau = Some(plateau(mu0 + a * i));
+            r.phi_plateau = Some(plateau(phi0 - b * i));
+            reports.push(r);
+        }
+    }
+    let dir = common::temp_dir("across-runs");
+    let (plates, files) = across_runs(&reports, &dir).unwrap();
+    assert_eq!(plates.len(), 2);
+    for (g, (mu0, a, phi0, b)) in plates
+        .iter()
+        .zip([(0.2, 0.05, 0.6, 0.02), (0.15, 0.04, 0.61, 0.03)])
+    {
+        let (m, p) = (g.mu_of_i.unwrap(), g.phi_of_i.unwrap());
+        assert!(
+            (m.intercept - mu0).abs() < 1e-9 && (m.slope - a).abs() < 1e-9,
+            "{m:?}"
+        );
+        assert!(
+            (p.intercept - phi0).abs() < 1e-9 && (p.slope + b).abs() < 1e-9,
+            "{p:?}"
+        );
+    }
+    for stem in [
+        "across_runs.json",
+        "mu_of_I.svg",
+        "mu_of_I.png",
+        "phi_of_I.svg",
+        "phi_of_I.png",
+    ] {
+        assert!(
+            files.iter().any(|f| f.ends_with(stem)),
+            "{stem} not written"
+        );
+    }
+}
