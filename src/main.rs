@@ -64,6 +64,17 @@ enum Command {
         #[arg(long, default_value = "validation/analysis_speed.md")]
         table: PathBuf,
     },
+    /// Run a validation tier (validation/<tier>/*.ron), analyse, compare with the study
+    /// (validation/reference/study.ron); table on stdout, report in <out>/validation-<tier>/.
+    /// Exit code 0 only if every check passes.
+    Validate {
+        /// quick (CI), standard or full.
+        #[arg(long, default_value = "quick")]
+        tier: String,
+        /// The validation folder.
+        #[arg(long, default_value = "validation")]
+        root: PathBuf,
+    },
     /// Analyse run logs: every measurement of the study, as JSON, CSV and plots, in
     /// <out>/<log name>.analysis/; with several logs also mu(I) and phi(I) in <out>/across_runs/.
     Analyze {
@@ -125,6 +136,32 @@ fn main() -> ExitCode {
                 });
             print!("{report}");
             write_table(&table, &report)
+        }
+        Some(Command::Validate { tier, root }) => {
+            let dir = cli.out.join(format!("validation-{tier}"));
+            match grainspread::pipeline::validate::validate(&root, &tier, &dir, !cli.quiet, |m| {
+                eprintln!("{m}")
+            }) {
+                Ok(v) => {
+                    print!("{}", v.table);
+                    let passed = v.checks.iter().filter(|c| c.pass).count();
+                    println!(
+                        "{passed} of {} checks pass; {:.0} s; report {}",
+                        v.checks.len(),
+                        v.wall_s,
+                        dir.join("validation.md").display()
+                    );
+                    if passed == v.checks.len() {
+                        ExitCode::SUCCESS
+                    } else {
+                        ExitCode::from(1)
+                    }
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(2)
+                }
+            }
         }
         Some(Command::Analyze { logs }) => analyze_cmd(&logs, &cli.out, !cli.quiet),
         Some(Command::Bench {

@@ -13,10 +13,10 @@ use super::velocity_field::VelocityField;
 use crate::geometry::Sphere;
 use crate::pipeline::frame::Frame;
 use crate::scenario::{Analysis, Derived, Plate, Scenario};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// One analysed frame.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
 pub struct Row {
     /// Time since the drive started, in sqrt(d/g).
     pub t: f64,
@@ -44,7 +44,7 @@ pub struct Row {
 }
 
 /// A mean over the second regime (or the run's last window when the run is shorter).
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
 pub struct Plateau {
     pub mean: f64,
     /// Standard deviation of the values averaged.
@@ -57,7 +57,7 @@ pub struct Plateau {
 }
 
 /// The study's scalar results of one run.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Report {
     pub name: String,
     pub n_grains: usize,
@@ -77,6 +77,8 @@ pub struct Report {
     pub shape_last: Option<(f64, Shape)>,
     pub mu_plateau: Option<Plateau>,
     pub mu_max: Option<f64>,
+    /// The first mu (the first full window, t = window_periods T).
+    pub first_mu: Option<f64>,
     pub phi_plateau: Option<Plateau>,
     /// Velocity fields: centre t/T, frames averaged, nodes with data, largest mean |v|.
     pub velocity_fields: Vec<(f64, usize, usize, f64)>,
@@ -294,6 +296,7 @@ impl Analyzer {
             shape_last: shape_at(self.rows.len().checked_sub(1)),
             mu_plateau: self.plateau(|r| r.mu),
             mu_max: self.rows.iter().filter_map(|r| r.mu).reduce(f64::max),
+            first_mu: self.rows.iter().find_map(|r| r.mu),
             phi_plateau: self.plateau(|r| r.phi),
             velocity_fields: self
                 .fields

@@ -12,10 +12,10 @@
 //! |F_x|, so no cancellation inside an interval). For a rigid block sliding under Coulomb
 //! friction mu_p this is mu_p exactly while it slides, and less while it sticks to the plate.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Mean plate force on the grains over one analysis interval, in m g.
-#[derive(Debug, Clone, Copy, Default, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq)]
 pub struct BasalForce {
     /// Mean F_x.
     pub fx: f64,

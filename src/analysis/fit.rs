@@ -2,10 +2,10 @@
 //! laws joined at a breakpoint (the study's two spreading regimes).
 
 use nalgebra::{DMatrix, DVector};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// y = intercept + slope x, with one-sigma standard errors from the residual scatter.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
 pub struct LineFit {
     pub slope: f64,
     pub slope_err: f64,
@@ -79,7 +79,7 @@ pub fn poly_eval(c: &[f64], x: f64) -> f64 {
 }
 
 /// y = prefactor x^exponent, fitted as a line in log-log; points with x <= 0 or y <= 0 are left out.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
 pub struct PowerLaw {
     pub exponent: f64,
     /// One-sigma standard error of the exponent.
@@ -121,7 +121,7 @@ pub fn power_law(x: &[f64], y: &[f64], x_lo: f64, x_hi: f64) -> Option<PowerLaw>
 
 /// Two power laws joined at x_break (continuous in log-log), found by scanning the breakpoint
 /// over the data and keeping the least total squared log residual.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
 pub struct BrokenPowerLaw {
     /// Exponent before the break.
     pub first: f64,

@@ -6,13 +6,13 @@
 //! between the innermost floor bins on each side of the highest bin. W = the span of the non-floor
 //! bins between them (count x cell width); H = the highest bin minus the profile's minimum.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The floor criterion: bins at most this times the profile's minimum are floor.
 pub const FLOOR_FACTOR: f64 = 1.2;
 
 /// A measured profile.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Profile {
     /// Left edge of bin 0, in d.
     pub x0: f64,

@@ -3,10 +3,10 @@
 
 use super::fit;
 use super::profile::Profile;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Shape measurements of one profile.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
 pub struct Shape {
     /// Parabola z = c0 + c1 x + c2 x^2 fitted to the profile inside the span (x in d, lab frame).
     pub parabola: [f64; 3],

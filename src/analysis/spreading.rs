@@ -8,10 +8,10 @@
 //!   (a continuous two-segment fit).
 
 use super::fit::{self, BrokenPowerLaw, LineFit, PowerLaw};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The fixed regime boundaries, in periods.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
 pub struct Regimes {
     /// t0 / T (study: 5).
     pub t0_periods: f64,
@@ -22,7 +22,7 @@ pub struct Regimes {
 }
 
 /// Everything fitted to one W(t).
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Spreading {
     pub regimes: Regimes,
     /// W(t0), in d.

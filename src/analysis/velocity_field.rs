@@ -4,7 +4,7 @@
 //! time window (the study: two periods). Lab-frame velocities, in sqrt(g d); x relative to the
 //! droplet's centre.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Grid step, in d (study: 0.2).
 pub const GRID_STEP: f64 = 0.2;
@@ -12,7 +12,7 @@ pub const GRID_STEP: f64 = 0.2;
 pub const RADIUS: f64 = 2.5;
 
 /// Accumulating field over a window of frames.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct VelocityField {
     /// Centre of the window, in t/T.
     pub t_over_period: f64,
@@ -31,7 +31,7 @@ pub struct VelocityField {
 }
 
 /// One node's means; None where no grain came within the radius.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
 pub struct Node {
     pub x: f64,
     pub z: f64,

@@ -6,3 +6,4 @@ pub mod bench;
 pub mod frame;
 pub mod run;
 pub mod simulation;
+pub mod validate;
