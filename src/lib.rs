@@ -8,6 +8,7 @@
 pub mod analysis;
 pub mod dynamics;
 pub mod geometry;
+pub mod io;
 pub mod output;
 pub mod pipeline;
 pub mod plot;

@@ -82,6 +82,20 @@ enum Command {
         #[arg(required = true)]
         logs: Vec<PathBuf>,
     },
+    /// Prepare the scenario's heap by the study's protocol (the `preparation` section). With
+    /// `--out FILE.json` the heap goes there; with `--out DIR` (default `out`) into the cache
+    /// `DIR/heaps/prep-<hash>.heap.json` that runs with `start: Prepared` and `--out DIR` reuse.
+    /// Writes the KE log beside it (`.ke.csv`, `.ke.svg`, `.ke.png`).
+    Prepare {
+        /// Scenario file (RON).
+        scenario: PathBuf,
+    },
+    /// Write LAMMPS files into `--out DIR`: a text dump per frame of an MCAP log, a data file
+    /// and a dump of a heap file, or a dump of a LAMMPS data file.
+    Export {
+        /// An MCAP log, a heap file (.heap.json) or a LAMMPS data file.
+        input: PathBuf,
+    },
 }
 
 fn load(path: &Path) -> Result<(Scenario, String), ExitCode> {
@@ -164,6 +178,30 @@ fn main() -> ExitCode {
             }
         }
         Some(Command::Analyze { logs }) => analyze_cmd(&logs, &cli.out, !cli.quiet),
+        Some(Command::Prepare { scenario }) => match load(&scenario) {
+            Ok((s, _)) => prepare_cmd(&s, &cli.out, !cli.quiet),
+            Err(code) => code,
+        },
+        Some(Command::Export { input }) => {
+            match grainspread::io::export::export(&input, &cli.out) {
+                Ok(files) => {
+                    println!(
+                        "exported {} file(s) into {}",
+                        files.len(),
+                        cli.out.display()
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(e @ grainspread::io::export::ExportError::Input(_)) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(2)
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(1)
+                }
+            }
+        }
         Some(Command::Bench {
             scenario,
             periods,
@@ -326,6 +364,10 @@ fn run_cmd(s: &Scenario, source: &str, out: &Path, progress: bool) -> ExitCode {
                 ExitCode::SUCCESS
             }
         }
+        Err(RunError::Start(e)) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
         Err(RunError::Sim { error, summary }) => {
             print!("{summary}");
             eprintln!("error: {error}");
@@ -334,6 +376,74 @@ fn run_cmd(s: &Scenario, source: &str, out: &Path, progress: bool) -> ExitCode {
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(1)
+        }
+    }
+}
+
+fn interrupt_flag() -> Arc<AtomicBool> {
+    let interrupt = Arc::new(AtomicBool::new(false));
+    let flag = interrupt.clone();
+    if let Err(e) = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed)) {
+        eprintln!("warning: Ctrl-C will not stop cleanly: {e}");
+    }
+    interrupt
+}
+
+fn prepare_cmd(s: &Scenario, out: &Path, progress: bool) -> ExitCode {
+    use grainspread::io::heap_file;
+    use grainspread::pipeline::prepare::PrepOptions;
+    let path = if out.extension().is_some_and(|e| e == "json") {
+        out.to_path_buf()
+    } else {
+        heap_file::cache_path(s, out)
+    };
+    let opts = PrepOptions {
+        progress,
+        interrupt: interrupt_flag(),
+    };
+    match grainspread::pipeline::start::prepare_to_file(s, &path, &opts) {
+        Ok((heap, _, files)) => {
+            let r = &heap.report;
+            println!(
+                "grainspread prepare '{}': {} grains, protocol: {}",
+                s.name,
+                heap.grains.len(),
+                heap.protocol
+            );
+            if let Some(stages) = r["stages"].as_array() {
+                for st in stages {
+                    println!(
+                        "  {:<6}: {:8.1} time units, {:7} steps, KE/grain {:.2e}{}, {:.1} s wall",
+                        st["name"].as_str().unwrap_or(""),
+                        st["time"].as_f64().unwrap_or(0.0),
+                        st["steps"].as_u64().unwrap_or(0),
+                        st["ke_end"].as_f64().unwrap_or(0.0),
+                        if st["converged"].as_bool() == Some(false) {
+                            " (NOT converged)"
+                        } else {
+                            ""
+                        },
+                        st["wall_s"].as_f64().unwrap_or(0.0)
+                    );
+                }
+            }
+            let f = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
+            println!(
+                "  heap    : W = {:.1} d, H = {:.2} d, flat top {:.1} d, packing fraction {:.3}, slopes {:.1} / {:.1} deg",
+                f("width"), f("height"), f("top_width"), f("packing_fraction"), f("slope_left_deg"), f("slope_right_deg")
+            );
+            println!(
+                "  walls   : gap {:.1} d, removed at |x| = {:.1} d; wall time {:.1} s, peak memory {:.0} MiB",
+                f("wall_gap"), f("walls_removed_at"), f("wall_s"), f("peak_memory_mib")
+            );
+            for p in files {
+                println!("  wrote {}", p.display());
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
         }
     }
 }

@@ -62,6 +62,12 @@ impl Scene {
 
     /// The scene of a scenario with the given grains (positions in the plate frame at rest).
     pub fn with_grains(s: &Scenario, grains: &[Sphere]) -> Scene {
+        Scene::with_plate(s, grains, plate::bumps(s))
+    }
+
+    /// The scene with the given grains on the given plate spheres (a prepared heap's or an
+    /// imported file's own plate; plate frame, centres at z = 0 for the scenario's plate).
+    pub fn with_plate(s: &Scenario, grains: &[Sphere], bumps: Vec<Sphere>) -> Scene {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -1.0);
         world.integration_parameters = integration_parameters(s);
@@ -92,7 +98,6 @@ impl Scene {
                 }
             })
             .collect();
-        let bumps = plate::bumps(s);
         let plate_rb = match s.drive.method {
             DriveMethod::BodyForce => RigidBodyBuilder::fixed(),
             DriveMethod::KinematicPlate => RigidBodyBuilder::kinematic_position_based(),

@@ -4,8 +4,10 @@
 pub mod analysis_files;
 pub mod analysis_output;
 pub mod atomic_file;
+pub mod lammps_dumps;
 pub mod mcap_reader;
 pub mod mcap_recorder;
+pub mod prep_log;
 pub mod progress;
 pub mod summary;
 pub mod timeseries_csv;

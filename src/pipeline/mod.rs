@@ -4,6 +4,8 @@ pub mod analysis_bench;
 pub mod analyze;
 pub mod bench;
 pub mod frame;
+pub mod prepare;
 pub mod run;
 pub mod simulation;
+pub mod start;
 pub mod validate;

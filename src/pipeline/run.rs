@@ -5,6 +5,7 @@ use crate::analysis::basal_friction::BasalForceMeter;
 use crate::analysis::profile::ProfileGrid;
 use crate::output::analysis_output::AnalysisOutput;
 use crate::output::atomic_file::AtomicFile;
+use crate::output::lammps_dumps::LammpsDumps;
 use crate::output::mcap_recorder::McapRecorder;
 use crate::output::progress::Progress;
 use crate::output::summary::{RunSummary, Shape};
@@ -35,6 +36,8 @@ pub enum RunError {
         error: SimError,
         summary: Box<RunSummary>,
     },
+    /// The run could not start: bad heap or LAMMPS file, or the preparation failed.
+    Start(super::start::StartError),
 }
 
 impl std::fmt::Display for RunError {
@@ -42,6 +45,7 @@ impl std::fmt::Display for RunError {
         match self {
             RunError::Io { path, error } => write!(f, "cannot write {}: {error}", path.display()),
             RunError::Sim { error, .. } => write!(f, "{error}"),
+            RunError::Start(e) => write!(f, "{e}"),
         }
     }
 }
@@ -62,7 +66,7 @@ pub fn profile_grid(sim: &Simulation) -> ProfileGrid {
 
 /// The standard observers: MCAP log and time series, in `out_dir`.
 pub fn standard_outputs(s: &Scenario, out_dir: &Path) -> Vec<Box<dyn Output>> {
-    vec![
+    let mut v: Vec<Box<dyn Output>> = vec![
         Box::new(AnalysisOutput::new(
             out_dir.join(format!("{}.analysis", s.name)),
         )),
@@ -70,14 +74,25 @@ pub fn standard_outputs(s: &Scenario, out_dir: &Path) -> Vec<Box<dyn Output>> {
         Box::new(TimeseriesCsv::new(
             out_dir.join(format!("{}.timeseries.csv", s.name)),
         )),
-    ]
+    ];
+    if s.output.lammps_dump {
+        v.push(Box::new(LammpsDumps::new(
+            out_dir.join(format!("{}.dumps", s.name)),
+        )));
+    }
+    v
 }
 
 /// Runs a scenario with the standard outputs and writes `<name>.summary.json`.
 pub fn run(s: &Scenario, source_ron: &str, opts: &RunOptions) -> Result<RunSummary, RunError> {
     std::fs::create_dir_all(&opts.out_dir).map_err(io_err(&opts.out_dir))?;
-    let outputs = standard_outputs(s, &opts.out_dir);
-    let mut sim = Simulation::new(s);
+    let prep = super::prepare::PrepOptions {
+        progress: opts.progress,
+        interrupt: opts.interrupt.clone(),
+    };
+    let (mut sim, _) =
+        super::start::simulation(s, &opts.out_dir, &prep).map_err(RunError::Start)?;
+    let outputs = standard_outputs(&sim.scenario, &opts.out_dir);
     run_with(&mut sim, source_ron, outputs, opts)
 }
 
@@ -105,8 +120,15 @@ pub fn run_with(
     let max_steps = (s.settle.max_time / s.solver.dt).ceil() as u64;
     progress.stage("settle", max_steps);
     let dt = s.solver.dt;
-    let settled = sim
-        .settle(|t, ke| progress.update((t / dt) as u64, format!("t = {t:.1}, KE/grain {ke:.2e}")));
+    // A heap from a file or the preparation is already at rest: t = 0 is now.
+    let settled = if s.start == crate::scenario::Start::Generated {
+        sim.settle(|t, ke| {
+            progress.update((t / dt) as u64, format!("t = {t:.1}, KE/grain {ke:.2e}"))
+        })
+        .map(Some)
+    } else {
+        Ok(None)
+    };
     summary.settle_wall_s = wall0.elapsed().as_secs_f64();
     let fail = |error: SimError, mut summary: RunSummary, files: Vec<String>| {
         summary.error = Some(error.to_string());
@@ -121,7 +143,7 @@ pub fn run_with(
         }
     };
     match settled {
-        Ok(r) => summary.settle = Some(r),
+        Ok(r) => summary.settle = r,
         Err(e) => {
             progress.done();
             return Err(fail(e, summary, vec![]));

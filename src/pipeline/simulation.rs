@@ -215,7 +215,7 @@ impl Simulation {
     }
 
     /// Refuses grains below the plate, at the box ends, or not finite.
-    fn check(&self, t: f64) -> Result<(), SimError> {
+    pub fn check(&self, t: f64) -> Result<(), SimError> {
         let half_lx = self.scenario.domain.lx / 2.0;
         let (off, _) = self.lab_offset();
         for (i, g) in self.scene.grains.iter().enumerate() {

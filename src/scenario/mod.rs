@@ -7,11 +7,13 @@
 mod analysis;
 pub(crate) mod derived;
 mod load;
+pub mod preparation;
 mod validate;
 
 pub use analysis::Analysis;
 pub use derived::Derived;
 pub use load::{load_file, parse_str, ScenarioError};
+pub use preparation::{Preparation, Start};
 
 use serde::{Deserialize, Serialize};
 
@@ -56,6 +58,12 @@ pub struct Scenario {
     /// When the study's measurements are taken (the defaults are the study's).
     #[serde(default)]
     pub analysis: Analysis,
+    /// Where the grains come from at t = 0 (default: generated and quickly settled).
+    #[serde(default)]
+    pub start: Start,
+    /// The study's preparation protocol (used by `start: Prepared` and `grainspread prepare`).
+    #[serde(default)]
+    pub preparation: Preparation,
 }
 
 fn default_seed() -> u64 {
@@ -297,6 +305,8 @@ pub struct Output {
     pub frame_every_eighths: u32,
     /// A 3D scene (`/scene`, spheres with true radii) every this many frames.
     pub scene_every_frames: u32,
+    /// Also write every frame as a LAMMPS text dump, `<name>.dumps/<name>.<frame>.dump`.
+    pub lammps_dump: bool,
 }
 
 impl Default for Output {
@@ -304,6 +314,7 @@ impl Default for Output {
         Output {
             frame_every_eighths: 1,
             scene_every_frames: 10,
+            lammps_dump: false,
         }
     }
 }

@@ -174,6 +174,8 @@ pub(crate) fn validate(s: &Scenario) -> Result<(), Invalid> {
             1e5,
         )?;
     }
+    super::preparation::validate(&s.preparation, g.diameter_max)
+        .map_err(|(field, message)| Invalid { field, message })?;
     // Geometry that only the derived values can judge.
     let der = Derived::of(s);
     let (field, base) = match g.heap {

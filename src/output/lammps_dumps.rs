@@ -1,0 +1,82 @@
+//! `<name>.dumps/<name>.<frame>.dump`: every logged frame as a LAMMPS text dump (grains type 1,
+//! plate spheres type 2, lab frame), for OVITO and LAMMPS tools. On with `output.lammps_dump`.
+
+use super::atomic_file::AtomicFile;
+use super::{Output, RunInfo, Sample};
+use crate::geometry::Sphere;
+use crate::io::lammps_dump::frame_of;
+use crate::scenario::Domain;
+use std::io;
+use std::path::PathBuf;
+
+pub struct LammpsDumps {
+    dir: PathBuf,
+    name: String,
+    dt: f64,
+    amplitude: f64,
+    omega: f64,
+    domain: Domain,
+    bumps: Vec<Sphere>,
+    files: Vec<PathBuf>,
+}
+
+impl LammpsDumps {
+    pub fn new(dir: PathBuf) -> LammpsDumps {
+        LammpsDumps {
+            dir,
+            name: String::new(),
+            dt: 1.0,
+            amplitude: 0.0,
+            omega: 0.0,
+            domain: Domain::default(),
+            bumps: Vec::new(),
+            files: Vec::new(),
+        }
+    }
+}
+
+impl Output for LammpsDumps {
+    fn setup(&mut self, info: &RunInfo) -> io::Result<()> {
+        std::fs::create_dir_all(&self.dir)?;
+        self.name = info.scenario.name.clone();
+        self.dt = info.scenario.solver.dt;
+        self.amplitude = info.scenario.drive.amplitude;
+        self.omega = info.derived.omega;
+        self.domain = info.scenario.domain.clone();
+        self.bumps = info.bumps.to_vec();
+        Ok(())
+    }
+
+    fn write(&mut self, s: &Sample) -> io::Result<()> {
+        if !s.is_frame {
+            return Ok(());
+        }
+        let f = s.frame;
+        let step = (f.t / self.dt).round() as u64;
+        let plate_v = self.amplitude * self.omega * (self.omega * f.t).cos();
+        let frame = frame_of(
+            step,
+            &f.positions,
+            &f.velocities,
+            &f.radii,
+            &self.bumps,
+            f.plate_x,
+            plate_v,
+            &self.domain,
+        );
+        let path = self
+            .dir
+            .join(format!("{}.{:06}.dump", self.name, s.frame_index));
+        self.files
+            .push(AtomicFile::write_all(&path, frame.to_text().as_bytes())?);
+        Ok(())
+    }
+
+    fn finish(&mut self) -> io::Result<Vec<PathBuf>> {
+        Ok(if self.files.is_empty() {
+            vec![]
+        } else {
+            vec![self.dir.clone()]
+        })
+    }
+}

@@ -1,0 +1,567 @@
+//! The study's preparation protocol (droplet-study.md, "Preparing the droplet"), as stages:
+//! pour (pluviation from a randomly diluted simple cubic lattice between two walls) -> settle ->
+//! shake the whole box at Gamma 4.38 -> relax -> open the walls slowly, remove them once no
+//! grain touches them -> final relaxation until the kinetic energy per grain is small and steady.
+//! Parameters: the scenario's `preparation` section (src/scenario/preparation.rs).
+//!
+//! The heap settles on the scenario's own plate; the contacts are the scenario's throughout
+//! (the walls are frictionless, with grain/grain restitution). The shake is applied as the body
+//! force of the box frame (plate and walls fixed, grains feel -x_box''), with the box moving as
+//! x_box(t) = a (1 - cos w t), so that it starts and stops at rest.
+
+use super::run::profile_grid;
+use super::simulation::{SimError, Simulation};
+use crate::analysis::profile::Profile;
+use crate::dynamics::scene::Scene;
+use crate::dynamics::ColliderKind;
+use crate::geometry::Sphere;
+use crate::io::heap_file::{self, HeapFile};
+use crate::output::progress::Progress;
+use crate::scenario::Scenario;
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+use rapier3d::prelude::*;
+use serde::Serialize;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Bumped when the protocol's code changes what a heap looks like (it enters the cache hash).
+pub const PROTOCOL_CODE_VERSION: u32 = 1;
+
+/// Half thickness of the x walls, in d.
+const WALL_HALF: f64 = 2.5;
+/// Time between checks, KE samples and progress updates, in sqrt(d/g).
+const SAMPLE_EVERY: f64 = 0.1;
+
+/// How to prepare.
+pub struct PrepOptions {
+    pub progress: bool,
+    /// Set (by Ctrl-C) to stop; nothing is written then.
+    pub interrupt: Arc<AtomicBool>,
+}
+
+/// Why a preparation did not produce a heap.
+#[derive(Debug, thiserror::Error)]
+pub enum PrepError {
+    #[error("preparation stage `{stage}`: {error}")]
+    Sim {
+        stage: &'static str,
+        error: SimError,
+    },
+    #[error("preparation interrupted in stage `{0}`; no heap written")]
+    Interrupted(&'static str),
+}
+
+/// One stage, as numbers.
+#[derive(Debug, Clone, Serialize)]
+pub struct StageReport {
+    pub name: &'static str,
+    /// Simulated time of the stage, in sqrt(d/g).
+    pub time: f64,
+    pub steps: u64,
+    /// Kinetic energy per grain at the end, in m g d.
+    pub ke_end: f64,
+    /// Relaxations: the criterion was met (false: relax_max_time ended it). Open: the walls
+    /// came free before reaching the box ends.
+    pub converged: bool,
+    pub wall_s: f64,
+}
+
+/// One sample of the kinetic-energy log.
+#[derive(Debug, Clone, Serialize)]
+pub struct KeSample {
+    /// Preparation time since the pour began, in sqrt(d/g).
+    pub t: f64,
+    pub stage: &'static str,
+    /// Kinetic energy per grain (translation + rotation, box frame), in m g d.
+    pub ke_per_grain: f64,
+    /// Position of the right wall's face, in d (NaN once removed).
+    pub wall_x: f64,
+}
+
+/// What the preparation measured on the final heap.
+#[derive(Debug, Clone, Serialize)]
+pub struct PrepReport {
+    pub protocol: String,
+    pub n_grains: usize,
+    pub n_plate_spheres: usize,
+    /// Initial wall gap, in d.
+    pub wall_gap: f64,
+    /// Height of the pouring lattice's top layer, in d.
+    pub lattice_top: f64,
+    /// Where the walls were removed (face position, |x|), in d.
+    pub walls_removed_at: f64,
+    pub stages: Vec<StageReport>,
+    /// Contact width W and height H of the final heap (the study's profile definitions), in d.
+    pub width: f64,
+    pub height: f64,
+    /// Width of the flat top: bins within 1 d of the maximum, in d.
+    pub top_width: f64,
+    /// Packing fraction of the core: grain volume with centres in |x| < W/4,
+    /// plate_top + 1 d < z < profile top - 1 d, over that box's volume.
+    pub packing_fraction: f64,
+    /// Angles of the two slip faces, degrees: straight-line fit of the profile where it is
+    /// between 20 % and 80 % of H.
+    pub slope_left_deg: f64,
+    pub slope_right_deg: f64,
+    pub wall_s: f64,
+    /// Peak resident memory of the process, in MiB (Linux VmHWM; 0 elsewhere).
+    pub peak_memory_mib: f64,
+}
+
+/// The pouring lattice: a simple cubic lattice of step `lattice_step` between the walls, filled
+/// layer by layer from the bottom, each site kept with probability `occupancy`, until `n` grains.
+/// Diameters uniform in [diameter_min, diameter_max]. Returns the grains and the top layer's height.
+pub fn pour_lattice(s: &Scenario, n: usize, gap: f64) -> (Vec<Sphere>, f64) {
+    let p = &s.preparation;
+    let der = crate::scenario::Derived::of(s);
+    let (dmin, dmax) = (s.grains.diameter_min, s.grains.diameter_max);
+    let margin = dmax / 2.0 + 0.01 * dmax;
+    let step = p.lattice_step;
+    let nx = (((gap - 2.0 * margin) / step).floor() as i64 + 1).max(1);
+    let ny = (((s.domain.ly - 2.0 * margin) / step).floor() as i64 + 1).max(1);
+    let x0 = -((nx - 1) as f64) * step / 2.0;
+    let y0 = s.domain.ly / 2.0 - ((ny - 1) as f64) * step / 2.0;
+    let z0 = der.plate_top + margin + 0.05 * dmax;
+    let mut rng = Pcg64::seed_from_u64(s.seed ^ 0x5eed_0f_9a11);
+    let mut out = Vec::with_capacity(n);
+    let mut k = 0i64;
+    let mut top = z0;
+    while out.len() < n {
+        let z = z0 + k as f64 * step;
+        for j in 0..ny {
+            for i in 0..nx {
+                if out.len() < n && rng.random_bool(p.occupancy) {
+                    let d = if dmax > dmin {
+                        rng.random_range(dmin..dmax)
+                    } else {
+                        dmin
+                    };
+                    out.push(Sphere {
+                        centre: [x0 + i as f64 * step, y0 + j as f64 * step, z],
+                        radius: d / 2.0,
+                    });
+                    top = z;
+                }
+            }
+        }
+        k += 1;
+    }
+    (out, top)
+}
+
+/// The preparation in progress: the simulation, the walls, the log.
+struct Prep<'a> {
+    sim: Simulation,
+    opts: &'a PrepOptions,
+    progress: Progress,
+    /// Right wall face position (the left is at -wall_x), in d.
+    wall_x: f64,
+    walls: Option<[RigidBodyHandle; 2]>,
+    t: f64,
+    every: u64,
+    log: Vec<KeSample>,
+    stages: Vec<StageReport>,
+}
+
+impl Prep<'_> {
+    fn dt(&self) -> f64 {
+        self.sim.scenario.solver.dt
+    }
+
+    fn ke(&self) -> f64 {
+        self.sim.frame().kinetic_energy_per_grain()
+    }
+
+    /// One step with horizontal body force `gx` (box frame); walls moved to `wall_x`.
+    /// Every SAMPLE_EVERY: checks, logs, and returns Some(KE).
+    fn step(&mut self, stage: &'static str, gx: f64, k: u64) -> Result<Option<f64>, PrepError> {
+        if let Some([l, r]) = self.walls {
+            let off = (self.wall_x + WALL_HALF) as Real;
+            let w = &mut self.sim.scene.world;
+            w.bodies[l].set_next_kinematic_translation(Vector::new(-off, 0.0, 0.0));
+            w.bodies[r].set_next_kinematic_translation(Vector::new(off, 0.0, 0.0));
+        }
+        self.sim.raw_step(Vector::new(gx as Real, 0.0, -1.0), None);
+        self.t += self.dt();
+        if (k + 1) % self.every != 0 {
+            return Ok(None);
+        }
+        self.sim
+            .check(self.t)
+            .map_err(|error| PrepError::Sim { stage, error })?;
+        if self.opts.interrupt.load(Ordering::Relaxed) {
+            return Err(PrepError::Interrupted(stage));
+        }
+        let ke = self.ke();
+        self.log.push(KeSample {
+            t: self.t,
+            stage,
+            ke_per_grain: ke,
+            wall_x: if self.walls.is_some() {
+                self.wall_x
+            } else {
+                f64::NAN
+            },
+        });
+        Ok(Some(ke))
+    }
+
+    fn finish_stage(&mut self, name: &'static str, steps: u64, converged: bool, wall0: Instant) {
+        self.stages.push(StageReport {
+            name,
+            time: steps as f64 * self.dt(),
+            steps,
+            ke_end: self.ke(),
+            converged,
+            wall_s: wall0.elapsed().as_secs_f64(),
+        });
+    }
+
+    /// Relaxes until KE per grain < ke_threshold for steady_time, or relax_max_time.
+    fn relax(&mut self, name: &'static str) -> Result<(), PrepError> {
+        let p = self.sim.scenario.preparation.clone();
+        let wall0 = Instant::now();
+        let max_steps = (p.relax_max_time / self.dt()).ceil() as u64;
+        self.progress.stage(name, max_steps);
+        let mut below_since: Option<f64> = None;
+        let mut converged = false;
+        let mut k = 0;
+        while k < max_steps {
+            let ke = self.step(name, 0.0, k)?;
+            k += 1;
+            if let Some(ke) = ke {
+                if ke < p.ke_threshold {
+                    let since = *below_since.get_or_insert(self.t);
+                    if self.t - since >= p.steady_time - 1e-9 {
+                        converged = true;
+                        break;
+                    }
+                } else {
+                    below_since = None;
+                }
+                self.progress.update(
+                    k,
+                    format!(
+                        "t = {:.1}, KE/grain {ke:.2e} (< {:.0e} steady)",
+                        self.t, p.ke_threshold
+                    ),
+                );
+            }
+        }
+        self.finish_stage(name, k, converged, wall0);
+        Ok(())
+    }
+
+    /// Shakes the whole box: x_box(t) = a (1 - cos w t), body force -a w^2 cos(w t).
+    fn shake(&mut self) -> Result<(), PrepError> {
+        let p = self.sim.scenario.preparation.clone();
+        let wall0 = Instant::now();
+        let omega = (p.shake_gamma / p.shake_amplitude.max(1e-300)).sqrt();
+        let period = 2.0 * std::f64::consts::PI / omega;
+        let dt = self.dt();
+        let n = if p.shake_gamma > 0.0 && p.shake_amplitude > 0.0 {
+            (p.shake_periods * period / dt).round() as u64
+        } else {
+            0
+        };
+        self.progress.stage("shake", n);
+        for k in 0..n {
+            let tm = (k as f64 + 0.5) * dt;
+            let gx = -p.shake_amplitude * omega * omega * (omega * tm).cos();
+            if let Some(ke) = self.step("shake", gx, k)? {
+                self.progress.update(
+                    k + 1,
+                    format!(
+                        "period {:.1}/{} at Gamma {}, KE/grain {ke:.2e}",
+                        (k + 1) as f64 * dt / period,
+                        p.shake_periods,
+                        p.shake_gamma
+                    ),
+                );
+            }
+        }
+        self.finish_stage("shake", n, true, wall0);
+        Ok(())
+    }
+
+    /// Moves both walls apart at wall_speed; removes them once no grain is within touch_gap of
+    /// either, or when they reach the box ends.
+    fn open(&mut self) -> Result<(), PrepError> {
+        let p = self.sim.scenario.preparation.clone();
+        let wall0 = Instant::now();
+        let dt = self.dt();
+        let end = self.sim.scenario.domain.lx / 2.0 - self.sim.scenario.drive.amplitude - 2.0;
+        let total = ((end - self.wall_x).max(0.0) / p.wall_speed / dt).ceil() as u64;
+        self.progress.stage("open", total);
+        let mut k = 0;
+        let mut free = false;
+        while self.wall_x < end {
+            self.wall_x = (self.wall_x + p.wall_speed * dt).min(end);
+            let sampled = self.step("open", 0.0, k)?;
+            k += 1;
+            if sampled.is_some() {
+                let touching = self.touching(p.touch_gap);
+                self.progress.update(
+                    k,
+                    format!(
+                        "walls at +/-{:.1} d, {touching} grains touching",
+                        self.wall_x
+                    ),
+                );
+                if touching == 0 {
+                    free = true;
+                    break;
+                }
+            }
+        }
+        self.remove_walls();
+        self.finish_stage("open", k, free, wall0);
+        Ok(())
+    }
+
+    /// Grains whose surface is within `gap` of either wall face.
+    fn touching(&self, gap: f64) -> usize {
+        let w = self.wall_x;
+        self.sim
+            .scene
+            .grains
+            .iter()
+            .filter(|g| {
+                let x = self.sim.scene.world.bodies[g.body].translation().x as f64;
+                x.abs() + g.radius as f64 > w - gap
+            })
+            .count()
+    }
+
+    fn remove_walls(&mut self) {
+        if let Some(walls) = self.walls.take() {
+            let w = &mut self.sim.scene.world;
+            for h in walls {
+                w.remove_body(h);
+            }
+        }
+    }
+}
+
+/// Adds the two x walls (kinematic, faces at +/-gap/2) and y walls tall enough for the lattice.
+fn add_walls(sim: &mut Simulation, gap: f64, top: f64) -> [RigidBodyHandle; 2] {
+    let s = &sim.scenario;
+    let (ly, half_lx) = (s.domain.ly, s.domain.lx / 2.0);
+    let half_z = (top + 20.0) / 2.0;
+    let hooks = if s.solver.hooks {
+        ActiveHooks::MODIFY_SOLVER_CONTACTS
+    } else {
+        ActiveHooks::empty()
+    };
+    let w = &mut sim.scene.world;
+    let mut bodies = [RigidBodyHandle::invalid(); 2];
+    for (i, sign) in [-1.0f64, 1.0].into_iter().enumerate() {
+        let rb = RigidBodyBuilder::kinematic_position_based()
+            .translation(Vector::new(
+                (sign * (gap / 2.0 + WALL_HALF)) as Real,
+                0.0,
+                0.0,
+            ))
+            .build();
+        let h = w.bodies.insert(rb);
+        let c =
+            ColliderBuilder::cuboid(WALL_HALF as Real, (ly / 2.0 + 3.0) as Real, half_z as Real)
+                .translation(Vector::new(0.0, (ly / 2.0) as Real, (half_z - 3.0) as Real))
+                .user_data(ColliderKind::Wall as u128)
+                .active_hooks(hooks);
+        w.colliders.insert_with_parent(c.build(), h, &mut w.bodies);
+        bodies[i] = h;
+    }
+    // The scene's y walls reach z = 1.5 lz; the pour starts higher. Frictionless like them.
+    for y in [-WALL_HALF, ly + WALL_HALF] {
+        let c = ColliderBuilder::cuboid(half_lx as Real, WALL_HALF as Real, half_z as Real)
+            .translation(Vector::new(0.0, y as Real, half_z as Real))
+            .user_data(ColliderKind::Wall as u128);
+        w.colliders.insert(c.build());
+    }
+    bodies
+}
+
+fn peak_memory_mib() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
+        })
+        .map_or(0.0, |kb| kb / 1024.0)
+}
+
+/// Runs the protocol on scenario `s`. Returns the heap (with its report) and the KE log.
+pub fn prepare(s: &Scenario, opts: &PrepOptions) -> Result<(HeapFile, Vec<KeSample>), PrepError> {
+    let wall0 = Instant::now();
+    let n = heap_file::scenario_grain_count(s);
+    let gap = s.preparation.gap(n, s.domain.ly);
+    let (grains, lattice_top) = pour_lattice(s, n, gap);
+    let mut sim = Simulation::from_scene(s, Scene::with_grains(s, &grains));
+    let walls = add_walls(&mut sim, gap, lattice_top);
+    let every = ((SAMPLE_EVERY / s.solver.dt).round() as u64).max(1);
+    let mut prep = Prep {
+        sim,
+        opts,
+        progress: Progress::new(0, opts.progress),
+        wall_x: gap / 2.0,
+        walls: Some(walls),
+        t: 0.0,
+        every,
+        log: Vec::new(),
+        stages: Vec::new(),
+    };
+    let result = (|| {
+        prep.relax("pour")?;
+        prep.shake()?;
+        prep.relax("relax")?;
+        prep.open()?;
+        let removed_at = prep.wall_x;
+        prep.relax("final")?;
+        Ok(removed_at)
+    })();
+    prep.progress.done();
+    let removed_at = result?;
+
+    let sim = &prep.sim;
+    let frame = sim.frame();
+    let grid = profile_grid(sim);
+    let profile = grid.measure(&frame.positions, &frame.radii, 0.0);
+    let (slope_left_deg, slope_right_deg) = slopes(&profile);
+    let report = PrepReport {
+        protocol: s.preparation.protocol_label(),
+        n_grains: n,
+        n_plate_spheres: sim.scene.bumps.len(),
+        wall_gap: gap,
+        lattice_top,
+        walls_removed_at: removed_at,
+        stages: prep.stages.clone(),
+        width: profile.width,
+        height: profile.height,
+        top_width: top_width(&profile),
+        packing_fraction: core_packing_fraction(
+            &frame.positions,
+            &frame.radii,
+            &profile,
+            sim.derived.plate_top,
+            s.domain.ly,
+        ),
+        slope_left_deg,
+        slope_right_deg,
+        wall_s: wall0.elapsed().as_secs_f64(),
+        peak_memory_mib: peak_memory_mib(),
+    };
+    let grains = (0..frame.len())
+        .map(|i| {
+            let (p, v, w) = (frame.positions[i], frame.velocities[i], frame.spins[i]);
+            [
+                p[0],
+                p[1],
+                p[2],
+                frame.radii[i],
+                v[0],
+                v[1],
+                v[2],
+                w[0],
+                w[1],
+                w[2],
+            ]
+        })
+        .collect();
+    let heap = HeapFile {
+        format: heap_file::FORMAT.to_string(),
+        version: heap_file::VERSION,
+        name: s.name.clone(),
+        preparation_hash: heap_file::preparation_hash(s),
+        protocol: report.protocol.clone(),
+        scenario_ron: s.to_ron(),
+        domain: s.domain.clone(),
+        plate: s.plate.clone(),
+        bumps: sim
+            .scene
+            .bumps
+            .iter()
+            .map(|b| [b.centre[0], b.centre[1], b.centre[2], b.radius])
+            .collect(),
+        grains,
+        report: serde_json::to_value(&report).unwrap_or_default(),
+    };
+    Ok((heap, prep.log))
+}
+
+/// Width of the flat top: the bins within 1 d of the profile's maximum, in d.
+pub fn top_width(p: &Profile) -> f64 {
+    let max = p.z.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let (lo, hi) = p.span;
+    (lo..=hi).filter(|&i| p.z[i] > max - 1.0).count() as f64 * p.cell
+}
+
+/// Slip-face angles (left, right), degrees: least-squares line through the profile bins between
+/// 20 % and 80 % of H above the profile's minimum, on each side of the highest bin.
+pub fn slopes(p: &Profile) -> (f64, f64) {
+    let zmin = p.z.iter().cloned().fold(f64::INFINITY, f64::min);
+    let (lo, hi) = p.span;
+    if hi <= lo {
+        return (f64::NAN, f64::NAN);
+    }
+    let peak = (lo..=hi).fold(lo, |b, i| if p.z[i] > p.z[b] { i } else { b });
+    let fit = |range: Vec<usize>| {
+        let pts: Vec<(f64, f64)> = range
+            .into_iter()
+            .filter(|&i| {
+                let h = p.z[i] - zmin;
+                h > 0.2 * p.height && h < 0.8 * p.height
+            })
+            .map(|i| (p.x0 + (i as f64 + 0.5) * p.cell, p.z[i]))
+            .collect();
+        if pts.len() < 2 {
+            return f64::NAN;
+        }
+        let n = pts.len() as f64;
+        let mx = pts.iter().map(|q| q.0).sum::<f64>() / n;
+        let mz = pts.iter().map(|q| q.1).sum::<f64>() / n;
+        let sxz: f64 = pts.iter().map(|q| (q.0 - mx) * (q.1 - mz)).sum();
+        let sxx: f64 = pts.iter().map(|q| (q.0 - mx).powi(2)).sum();
+        (sxz / sxx).abs().atan().to_degrees()
+    };
+    (fit((lo..=peak).collect()), fit((peak..=hi).collect()))
+}
+
+/// Packing fraction of the heap's core: the volume of grains whose centres lie in
+/// |x - centre| < W/4, plate_top + 1 d < z < (lowest profile top over that x range) - 1 d,
+/// 0 < y < ly, over the volume of that box. NaN when the heap is too small for a core.
+pub fn core_packing_fraction(
+    positions: &[[f32; 3]],
+    radii: &[f32],
+    p: &Profile,
+    plate_top: f64,
+    ly: f64,
+) -> f64 {
+    let half = p.width / 4.0;
+    let (x_lo, x_hi) = (p.centre - half, p.centre + half);
+    let top = (0..p.z.len())
+        .filter(|&i| {
+            let x = p.x0 + (i as f64 + 0.5) * p.cell;
+            x > x_lo && x < x_hi
+        })
+        .map(|i| p.z[i])
+        .fold(f64::INFINITY, f64::min);
+    let (z_lo, z_hi) = (plate_top + 1.0, top - 1.0);
+    if !(z_hi > z_lo && x_hi > x_lo) {
+        return f64::NAN;
+    }
+    let vol: f64 = positions
+        .iter()
+        .zip(radii)
+        .filter(|(q, _)| {
+            let (x, z) = (q[0] as f64, q[2] as f64);
+            x > x_lo && x < x_hi && z > z_lo && z < z_hi
+        })
+        .map(|(_, &r)| 4.0 / 3.0 * std::f64::consts::PI * (r as f64).powi(3))
+        .sum();
+    vol / ((x_hi - x_lo) * (z_hi - z_lo) * ly)
+}
