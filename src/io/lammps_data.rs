@@ -90,6 +90,28 @@ fn real(file: &str, line: usize, what: &str, s: &str) -> Result<f64, LammpsError
     Ok(v)
 }
 
+/// Header keywords, longest first (so that `atom types` is not read as `types`).
+const HEADER_KEYWORDS: [&str; 18] = [
+    "extra dihedral per atom",
+    "extra improper per atom",
+    "extra special per atom",
+    "extra angle per atom",
+    "extra bond per atom",
+    "dihedral types",
+    "improper types",
+    "angle types",
+    "bond types",
+    "atom types",
+    "dihedrals",
+    "impropers",
+    "xy xz yz",
+    "xlo xhi",
+    "ylo yhi",
+    "zlo zhi",
+    "angles",
+    "atoms",
+];
+
 const SECTIONS: [&str; 18] = [
     "Atoms",
     "Velocities",
@@ -139,9 +161,15 @@ pub fn parse(text: &str, file: &str) -> Result<LammpsData, LammpsError> {
             break;
         }
         let w: Vec<&str> = l.split_whitespace().collect();
-        let keyword = w[1..].join(" ");
+        let keyword = HEADER_KEYWORDS
+            .iter()
+            .find(|k| l.ends_with(*k) && w.len() > k.split(' ').count())
+            .map_or_else(|| w[1..].join(" "), |k| k.to_string());
         match keyword.as_str() {
-            "atoms" if w.len() == 2 => n_atoms = Some((num(file, ln, "atoms", w[0])?, ln)),
+            "atoms" | "atom types" if w.len() != keyword.split(' ').count() + 1 => {
+                return err(file, ln, format!("`{l}`: expected `N {keyword}`"));
+            }
+            "atoms" => n_atoms = Some((num(file, ln, "atoms", w[0])?, ln)),
             "atom types" => {
                 let t: u32 = num(file, ln, "atom types", w[0])?;
                 if !(1..=2).contains(&t) {

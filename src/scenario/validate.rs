@@ -194,7 +194,8 @@ pub(crate) fn validate(s: &Scenario) -> Result<(), Invalid> {
         )?;
     }
     let top = der.heap_lattice_height + der.plate_top + g.diameter_max;
-    if top > s.domain.lz {
+    // (only the generated start builds that lattice)
+    if top > s.domain.lz && s.start == super::Start::Generated {
         bad(
             field,
             format!(
