@@ -313,3 +313,60 @@ fn a_run_starts_from_a_lammps_file_and_its_mcap_exports_to_dumps_an_independent_
         "{err}"
     );
 }
+
+/// LAMMPS itself (`lmp`, e.g. `apt-get install lammps`) reads our data file, and its own dump of
+/// it holds our values; its `write_data` output is read back by our importer with the same
+/// positions. Skipped with a message where `lmp` is not installed.
+#[test]
+fn lammps_itself_reads_our_data_file_and_we_read_its_write_data() {
+    let dir = common::temp_dir("lammps-peer");
+    let ours = lammps_data::parse(&with_images_and_velocities(), "ours").unwrap();
+    std::fs::write(dir.join("ours.data"), ours.to_text()).unwrap();
+    let input = "units lj\natom_style sphere\natom_modify map array\nboundary m p m\n\
+                 read_data ours.data\n\
+                 write_dump all custom lmp.dump id type x y z vx vy vz radius modify sort id format float %.17g\n\
+                 write_data lmp.data\n";
+    std::fs::write(dir.join("in.check"), input).unwrap();
+    let out = match std::process::Command::new("lmp")
+        .args(["-in", "in.check", "-log", "none"])
+        .current_dir(&dir)
+        .output()
+    {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("SKIPPED: LAMMPS (lmp) not installed: {e}");
+            return;
+        }
+    };
+    assert!(
+        out.status.success(),
+        "lmp: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let dump = lammps_dump::parse(&std::fs::read_to_string(dir.join("lmp.dump")).unwrap()).unwrap();
+    assert_eq!(dump[0].atoms.len(), ours.atoms.len());
+    for (d, a) in dump[0].atoms.iter().zip(&ours.atoms) {
+        assert_eq!((d.id, d.kind), (a.id, a.kind));
+        assert_eq!(d.position, a.position, "atom {}", a.id);
+        assert_eq!(d.velocity, a.velocity, "atom {}", a.id);
+        assert_eq!(d.radius, a.diameter / 2.0, "atom {}", a.id);
+    }
+    let mut back = lammps_data::read(&dir.join("lmp.data")).unwrap();
+    back.atoms.sort_by_key(|a| a.id);
+    assert!(back.title.starts_with("LAMMPS data file via write_data"));
+    assert_eq!(back.atoms.len(), ours.atoms.len());
+    for (b, a) in back.atoms.iter().zip(&ours.atoms) {
+        assert_eq!(
+            (b.id, b.kind, b.position, b.diameter),
+            (a.id, a.kind, a.position, a.diameter)
+        );
+        assert_eq!(
+            (b.velocity, b.omega),
+            (a.velocity, a.omega),
+            "atom {}",
+            a.id
+        );
+        // LAMMPS keeps mass, not density: the density comes back to the last bits
+        assert!((b.density - a.density).abs() < 1e-12 * a.density);
+    }
+}

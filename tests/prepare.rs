@@ -267,3 +267,24 @@ fn heaps_that_do_not_match_the_run_are_refused_and_the_hash_follows_the_preparat
     assert_eq!(Preparation::default().shake_periods, 130.0);
     assert_eq!(Preparation::default().shake_gamma, 4.38);
 }
+
+#[test]
+fn bad_preparation_values_name_the_field_and_line() {
+    let text = common::quick_with(&[("shake_periods: 10.0", "shake_periods: -1.0")]);
+    let e = grainspread::scenario::parse_str(&text, "bad.ron").unwrap_err();
+    assert_eq!(e.field, "preparation.shake_periods", "{e}");
+    let line = text
+        .lines()
+        .position(|l| l.contains("shake_periods: -1.0"))
+        .unwrap()
+        + 1;
+    assert_eq!(e.line, line, "{e}");
+    assert!(e.message.contains("value -1 is out of range"), "{e}");
+    let text = common::quick_with(&[("wall_speed: 0.5", "wall_speed: 0.0")]);
+    let e = grainspread::scenario::parse_str(&text, "bad.ron").unwrap_err();
+    assert_eq!(e.field, "preparation.wall_speed", "{e}");
+    assert!(e.message.contains("allowed: (0, 10]"), "{e}");
+    let text = common::quick_with(&[("start: Generated", "start: Heap(\"x\")")]);
+    let e = grainspread::scenario::parse_str(&text, "bad.ron").unwrap_err();
+    assert_eq!(e.field, "start", "{e}");
+}
