@@ -25,6 +25,9 @@ struct Cli {
     /// No progress bar.
     #[arg(long, global = true)]
     quiet: bool,
+    /// Replace existing outputs (each only once its new version is complete).
+    #[arg(long, global = true)]
+    force: bool,
 }
 
 #[derive(Subcommand)]
@@ -96,6 +99,22 @@ enum Command {
         /// An MCAP log, a heap file (.heap.json) or a LAMMPS data file.
         input: PathBuf,
     },
+    /// Rewrite what a cut-short MCAP log holds (e.g. `<name>.mcap.partial` of a killed run) into
+    /// a complete, indexed MCAP file.
+    Recover {
+        /// The damaged or unfinished log.
+        input: PathBuf,
+        /// The complete file to write (default: INPUT without `.partial`, else `<stem>.recovered.mcap`).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
+    /// The hard cases (shaking hard, tiny bumps, deep piles, fast impacts, large time steps,
+    /// watchdog and CCD cost); prints a table and writes it to validation/stability.md.
+    Stability {
+        /// Where the table goes.
+        #[arg(long, default_value = "validation/stability.md")]
+        table: PathBuf,
+    },
 }
 
 fn load(path: &Path) -> Result<(Scenario, String), ExitCode> {
@@ -117,20 +136,30 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         None => match quick() {
-            Ok(s) => run_cmd(&s, scenario::QUICK_RON, &cli.out, !cli.quiet),
+            Ok(s) => run_cmd(&s, scenario::QUICK_RON, &cli.out, !cli.quiet, cli.force),
             Err(code) => code,
         },
         Some(Command::Run { scenario }) => match load(&scenario) {
-            Ok((s, text)) => run_cmd(&s, &text, &cli.out, !cli.quiet),
+            Ok((s, text)) => run_cmd(&s, &text, &cli.out, !cli.quiet, cli.force),
             Err(code) => code,
         },
+        Some(Command::Recover { input, output }) => recover_cmd(&input, output, cli.force),
+        Some(Command::Stability { table }) => {
+            let report = grainspread::pipeline::stability::report(|m| eprintln!("{m}"));
+            print!("{report}");
+            write_table(&table, &report)
+        }
         Some(Command::Check { scenario }) => match load(&scenario) {
             Ok((s, _)) => {
+                warn_dt(&s);
                 println!("// {}: valid. Resolved scenario:", scenario.display());
                 println!("{}", s.to_ron());
                 println!("// Derived values:");
                 let d = Derived::of(&s);
                 println!("{}", serde_json::to_string_pretty(&d).unwrap_or_default());
+                let lim = grainspread::scenario::dt_limit::DtLimit::of(&s);
+                println!("// Stable time step (solver.dt must not exceed dt):");
+                println!("{}", serde_json::to_string_pretty(&lim).unwrap_or_default());
                 ExitCode::SUCCESS
             }
             Err(code) => code,
@@ -344,7 +373,63 @@ fn print_report(r: &grainspread::analysis::analyzer::Report) {
     );
 }
 
-fn run_cmd(s: &Scenario, source: &str, out: &Path, progress: bool) -> ExitCode {
+/// Warns (on stderr) when solver.dt is beyond the stable limit derived for the scenario.
+fn warn_dt(s: &Scenario) {
+    let lim = grainspread::scenario::dt_limit::DtLimit::of(s);
+    if let Some(w) = lim.warning(s) {
+        eprintln!("warning: {w}");
+    }
+}
+
+fn recover_cmd(input: &Path, output: Option<PathBuf>, force: bool) -> ExitCode {
+    use grainspread::output::mcap_check;
+    let output = output.unwrap_or_else(|| {
+        let name = input.to_string_lossy();
+        match name.strip_suffix(".partial") {
+            Some(stem) => PathBuf::from(stem),
+            None => input.with_extension("recovered.mcap"),
+        }
+    });
+    if output == input {
+        eprintln!(
+            "error: the output must differ from the input {}",
+            input.display()
+        );
+        return ExitCode::from(2);
+    }
+    if let Err(e) = grainspread::output::preflight::check_output_file(&output, force) {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
+    match mcap_check::recover(input, &output) {
+        Ok(r) => {
+            println!(
+                "recovered {} messages, {} attachments, {} metadata records from {} into {}{}",
+                r.messages,
+                r.attachments,
+                r.metadata,
+                input.display(),
+                r.output.display(),
+                r.stopped
+                    .map(|e| format!(" (the input ends early: {e})"))
+                    .unwrap_or_default()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run_cmd(s: &Scenario, source: &str, out: &Path, progress: bool, force: bool) -> ExitCode {
+    warn_dt(s);
+    let outputs = grainspread::pipeline::run::output_paths(s, out);
+    if let Err(e) = grainspread::output::preflight::check_outputs(&outputs, force) {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
     let interrupt = Arc::new(AtomicBool::new(false));
     let flag = interrupt.clone();
     if let Err(e) = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed)) {

@@ -184,9 +184,18 @@ fn mcap_round_trip_rust_and_python() {
 #[test]
 fn same_seed_gives_a_bit_identical_run() {
     let s = common::small("det", 120, 0.5);
-    let (_, a) = run_captured(&s, &common::temp_dir("det-a"));
-    let (_, b) = run_captured(&s, &common::temp_dir("det-b"));
+    let (da, db) = (common::temp_dir("det-a"), common::temp_dir("det-b"));
+    let (_, a) = run_captured(&s, &da);
+    let (_, b) = run_captured(&s, &db);
     assert_eq!(a, b);
+    // The whole files, byte for byte (log times are simulated time, attachments carry no clock).
+    for f in ["det.mcap", "det.timeseries.csv"] {
+        let (x, y) = (
+            std::fs::read(da.join(f)).unwrap(),
+            std::fs::read(db.join(f)).unwrap(),
+        );
+        assert!(x == y, "{f} differs between two runs of the same scenario");
+    }
     let mut other = s.clone();
     other.seed = 2;
     let (_, c) = run_captured(&other, &common::temp_dir("det-c"));

@@ -83,7 +83,8 @@ impl Scene {
                 let [x, y, z] = g.centre;
                 let rb = RigidBodyBuilder::dynamic()
                     .translation(Vector::new(x as Real, y as Real, z as Real))
-                    .can_sleep(false);
+                    .can_sleep(false)
+                    .ccd_enabled(s.solver.ccd);
                 let r = g.radius as Real;
                 let col = ColliderBuilder::ball(r)
                     .density(rho)

@@ -5,31 +5,54 @@ use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-/// A file being written at `<path>.partial`, renamed to `<path>` by `commit`.
+/// A file being written at `<path>.partial`, renamed to `<path>` by `commit`. Dropped without
+/// `commit` (an error ended the writing), the partial file is removed. A killed process leaves
+/// it (`grainspread recover` reads what a killed run's `.mcap.partial` holds).
 pub struct AtomicFile {
     tmp: PathBuf,
     path: PathBuf,
+    committed: bool,
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
 }
 
 impl AtomicFile {
     pub fn create(path: &Path) -> io::Result<(AtomicFile, File)> {
+        Self::create_with_suffix(path, ".partial")
+    }
+
+    /// As `create`, the temporary file at `<path><suffix>`.
+    pub fn create_with_suffix(path: &Path, suffix: &str) -> io::Result<(AtomicFile, File)> {
         let mut tmp = path.as_os_str().to_owned();
-        tmp.push(".partial");
+        tmp.push(suffix);
         let tmp = PathBuf::from(tmp);
         let file = File::create(&tmp)?;
         Ok((
             AtomicFile {
                 tmp,
                 path: path.to_path_buf(),
+                committed: false,
             },
             file,
         ))
     }
 
     /// Moves the finished file into place.
-    pub fn commit(self) -> io::Result<PathBuf> {
+    pub fn commit(mut self) -> io::Result<PathBuf> {
         std::fs::rename(&self.tmp, &self.path)?;
-        Ok(self.path)
+        self.committed = true;
+        Ok(self.path.clone())
+    }
+
+    /// The temporary path being written.
+    pub fn partial_path(&self) -> &Path {
+        &self.tmp
     }
 
     /// Writes `bytes` to `path` atomically.

@@ -67,6 +67,7 @@ pub struct McapRecorder {
     path: PathBuf,
     period: f64,
     scene_every: u64,
+    flush_every: u64,
     bumps: Vec<Sphere>,
     open: Option<Open>,
 }
@@ -77,6 +78,7 @@ impl McapRecorder {
             path,
             period: 1.0,
             scene_every: 10,
+            flush_every: 8,
             bumps: Vec::new(),
             open: None,
         }
@@ -138,6 +140,7 @@ impl Output for McapRecorder {
     fn setup(&mut self, info: &RunInfo) -> io::Result<()> {
         self.period = info.derived.period;
         self.scene_every = info.scenario.output.scene_every_frames as u64;
+        self.flush_every = info.scenario.output.flush_every_samples.max(1) as u64;
         self.bumps = info.bumps.to_vec();
         let (atomic, file) = AtomicFile::create(&self.path)?;
         let ctx = Context::new();
@@ -304,6 +307,10 @@ impl Output for McapRecorder {
             metrics.to_string().as_bytes(),
             foxglove::PartialMetadata::with_log_time(ns),
         );
+        if (s.index + 1) % self.flush_every == 0 {
+            // Ends the chunk and flushes the file: a killed run keeps everything up to here.
+            o.writer.flush().map_err(io::Error::other)?;
+        }
         Ok(())
     }
 

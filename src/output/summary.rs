@@ -1,5 +1,6 @@
 //! `<name>.summary.json` and the closing lines printed after a run.
 
+use crate::pipeline::overlap::Overlaps;
 use crate::pipeline::simulation::SettleReport;
 use serde::Serialize;
 use std::fmt;
@@ -39,6 +40,8 @@ pub struct RunSummary {
     pub frames: u64,
     pub samples: u64,
     pub mcap_bytes_per_frame: f64,
+    /// Deepest grain/grain and grain/plate overlaps of the driven run (checked every step), in d.
+    pub max_overlap: Overlaps,
     /// Whether Ctrl-C ended the run early.
     pub interrupted: bool,
     /// Why the run stopped early, if the physics failed.
@@ -87,11 +90,21 @@ impl fmt::Display for RunSummary {
             "  log      : {} frames, {} samples, {:.0} MCAP bytes per frame",
             self.frames, self.samples, self.mcap_bytes_per_frame
         )?;
+        let o = &self.max_overlap;
+        writeln!(
+            f,
+            "  overlap  : deepest grain/grain {:.4} d (grains {} and {}), grain/plate {:.4} d (grain {})",
+            o.grain_grain.overlap,
+            o.grain_grain.grain,
+            o.grain_grain.other.unwrap_or(0),
+            o.grain_plate.overlap,
+            o.grain_plate.grain
+        )?;
         if self.interrupted {
             writeln!(
                 f,
-                "  INTERRUPTED after {} of {} steps; files are complete up to there",
-                self.steps, self.steps_planned
+                "  INTERRUPTED at t/T = {:.3} (step {} of {}); files are complete up to there",
+                self.periods_done, self.steps, self.steps_planned
             )?;
         }
         if let Some(e) = &self.error {

@@ -189,7 +189,7 @@ impl Prep<'_> {
             return Ok(None);
         }
         self.sim
-            .check(self.t)
+            .check(k + 1, self.t)
             .map_err(|error| PrepError::Sim { stage, error })?;
         if self.opts.interrupt.load(Ordering::Relaxed) {
             return Err(PrepError::Interrupted(stage));

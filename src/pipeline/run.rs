@@ -83,6 +83,14 @@ pub fn standard_outputs(s: &Scenario, out_dir: &Path) -> Vec<Box<dyn Output>> {
     v
 }
 
+/// Every file `run` writes in `out_dir`.
+pub fn output_paths(s: &Scenario, out_dir: &Path) -> Vec<PathBuf> {
+    ["mcap", "timeseries.csv", "summary.json"]
+        .iter()
+        .map(|ext| out_dir.join(format!("{}.{ext}", s.name)))
+        .collect()
+}
+
 /// Runs a scenario with the standard outputs and writes `<name>.summary.json`.
 pub fn run(s: &Scenario, source_ron: &str, opts: &RunOptions) -> Result<RunSummary, RunError> {
     std::fs::create_dir_all(&opts.out_dir).map_err(io_err(&opts.out_dir))?;
@@ -234,6 +242,7 @@ pub fn run_with(
     summary.run_wall_s = run0.elapsed().as_secs_f64();
     summary.steps = sim.steps;
     summary.periods_done = sim.t / der.period;
+    summary.max_overlap = sim.watchdog.peaks;
     summary.steps_per_s = sim.steps as f64 / summary.run_wall_s.max(1e-9);
     summary.us_per_grain_step =
         1e6 * summary.run_wall_s / (sim.steps.max(1) as f64 * sim.n_grains().max(1) as f64);

@@ -1,56 +1,15 @@
 //! One simulation: the rapier scene, the drive and the hooks, stepped in time.
 
 use super::frame::Frame;
+use super::overlap::Overlaps;
+use super::watchdog::{GrainState, Watchdog};
 use crate::dynamics::contact_hooks::ContactHooks;
 use crate::dynamics::drive::Drive;
 use crate::dynamics::scene::Scene;
 use crate::scenario::{ContactLaw, Derived, DriveMethod, Scenario};
 use rapier3d::prelude::*;
-use std::fmt;
 
-/// A run that cannot go on: the physics left the allowed region.
-#[derive(Debug, Clone, PartialEq)]
-pub enum SimError {
-    /// A grain's centre went below the plate.
-    Leaked {
-        grain: usize,
-        t: f64,
-        position: [f32; 3],
-    },
-    /// A grain reached the end of the box in x.
-    Escaped {
-        grain: usize,
-        t: f64,
-        position: [f32; 3],
-        half_lx: f64,
-    },
-    /// A grain's state stopped being a number.
-    NotFinite { grain: usize, t: f64 },
-}
-
-impl fmt::Display for SimError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            SimError::Leaked { grain, t, position: p } => write!(
-                f,
-                "grain {grain} leaked below the plate at t = {t:.3}: centre ({:.3}, {:.3}, {:.3}); \
-                 try a smaller solver.dt or more solver.substeps",
-                p[0], p[1], p[2]
-            ),
-            SimError::Escaped { grain, t, position: p, half_lx } => write!(
-                f,
-                "grain {grain} reached the box end |x| = {half_lx} at t = {t:.3}: centre ({:.3}, {:.3}, {:.3}); \
-                 make box.lx larger or the run shorter",
-                p[0], p[1], p[2]
-            ),
-            SimError::NotFinite { grain, t } => {
-                write!(f, "grain {grain} has a non-finite state at t = {t:.3}: the integration blew up")
-            }
-        }
-    }
-}
-
-impl std::error::Error for SimError {}
+pub use super::watchdog::SimError;
 
 /// A scenario's rapier scene, stepped through settling and the driven run.
 pub struct Simulation {
@@ -65,6 +24,9 @@ pub struct Simulation {
     pub steps: u64,
     /// Whether the drive is on (false while settling).
     pub driven: bool,
+    /// Checks every step; holds the deepest overlaps of the current phase.
+    pub watchdog: Watchdog,
+    states: Vec<GrainState>,
 }
 
 /// How the settling went.
@@ -77,6 +39,8 @@ pub struct SettleReport {
     pub ke_per_grain: f64,
     /// Whether the threshold was reached (else max_time ended it).
     pub converged: bool,
+    /// Deepest overlaps while settling, in d.
+    pub max_overlap: Overlaps,
 }
 
 impl Simulation {
@@ -86,6 +50,8 @@ impl Simulation {
 
     pub fn from_scene(scenario: &Scenario, scene: Scene) -> Simulation {
         Simulation {
+            watchdog: Watchdog::new(scenario, &scene),
+            states: Vec::new(),
             scenario: scenario.clone(),
             derived: Derived::of(scenario),
             hooks: ContactHooks::new(&scenario.contacts),
@@ -135,6 +101,8 @@ impl Simulation {
         );
         let mut steps = 0u64;
         let mut ke = self.frame().kinetic_energy_per_grain();
+        self.watchdog.reset(&self.scenario, false);
+        self.watchdog.set_reference(ke);
         loop {
             let time = steps as f64 * dt;
             if time >= max_time {
@@ -143,12 +111,13 @@ impl Simulation {
                     steps,
                     ke_per_grain: ke,
                     converged: false,
+                    max_overlap: self.watchdog.peaks,
                 });
             }
             self.raw_step(Vector::new(0.0, 0.0, -1.0), None);
             steps += 1;
+            self.check(steps, steps as f64 * dt)?;
             if steps % check_every == 0 {
-                self.check(steps as f64 * dt)?;
                 ke = self.frame().kinetic_energy_per_grain();
                 tick(steps as f64 * dt, ke);
                 if steps as f64 * dt >= 2.0 && ke < threshold {
@@ -157,6 +126,7 @@ impl Simulation {
                         steps,
                         ke_per_grain: ke,
                         converged: true,
+                        max_overlap: self.watchdog.peaks,
                     });
                 }
             }
@@ -168,6 +138,7 @@ impl Simulation {
     pub fn start_drive(&mut self) {
         self.driven = true;
         self.t = 0.0;
+        self.watchdog.reset(&self.scenario, true);
         if self.drive.method == DriveMethod::BodyForce {
             let v0 = self.drive.velocity(0.0) as Real;
             for g in &self.scene.grains {
@@ -176,6 +147,8 @@ impl Simulation {
                 rb.set_linvel(Vector::new(v.x - v0, v.y, v.z), true);
             }
         }
+        let ke = self.frame().kinetic_energy_per_grain();
+        self.watchdog.set_reference(ke);
     }
 
     /// One driven step of dt.
@@ -195,7 +168,7 @@ impl Simulation {
         self.raw_step(gravity, plate_to);
         self.steps += 1;
         self.t = self.steps as f64 * dt;
-        self.check(self.t)
+        self.check(self.steps, self.t)
     }
 
     /// One step of dt with the given body force per unit mass (gravity), and the kinematic plate
@@ -214,33 +187,28 @@ impl Simulation {
         }
     }
 
-    /// Refuses grains below the plate, at the box ends, or not finite.
-    pub fn check(&self, t: f64) -> Result<(), SimError> {
-        let half_lx = self.scenario.domain.lx / 2.0;
-        let (off, _) = self.lab_offset();
-        for (i, g) in self.scene.grains.iter().enumerate() {
-            let p = self.scene.world.bodies[g.body].translation();
-            let pos = [p.x, p.y, p.z];
-            if !(p.is_finite() && self.scene.world.bodies[g.body].linvel().is_finite()) {
-                return Err(SimError::NotFinite { grain: i, t });
-            }
-            if (p.z as f64) < self.scene.leak_height {
-                return Err(SimError::Leaked {
-                    grain: i,
-                    t,
-                    position: pos,
-                });
-            }
-            if (p.x as f64 + off).abs() >= half_lx {
-                return Err(SimError::Escaped {
-                    grain: i,
-                    t,
-                    position: pos,
-                    half_lx,
-                });
-            }
+    /// The watchdog's checks on the state now (see `watchdog`): step and t name it in errors.
+    pub fn check(&mut self, step: u64, t: f64) -> Result<(), SimError> {
+        let (dx, dv) = self.lab_offset();
+        // Kinematic plate: positions are lab-frame; the watchdog wants the plate frame.
+        let plate_dx = match self.scene.plate_body {
+            Some(h) => self.scene.world.bodies[h].translation().x as f64,
+            None => 0.0,
+        };
+        self.states.clear();
+        for g in &self.scene.grains {
+            let rb = &self.scene.world.bodies[g.body];
+            let (p, v, w) = (rb.translation(), rb.linvel(), rb.angvel());
+            self.states.push(GrainState {
+                centre: [(p.x as f64 - plate_dx) as f32, p.y, p.z],
+                lab_x: dx + plate_dx,
+                velocity: [(v.x as f64 + dv) as f32, v.y, v.z],
+                spin: [w.x, w.y, w.z],
+                radius: g.radius,
+                mass: g.mass,
+            });
         }
-        Ok(())
+        self.watchdog.check(&self.states, step, t)
     }
 
     /// Offsets (x, v_x) from simulated to lab values now.

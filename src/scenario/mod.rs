@@ -6,6 +6,7 @@
 
 mod analysis;
 pub(crate) mod derived;
+pub mod dt_limit;
 mod load;
 pub mod preparation;
 mod validate;
@@ -257,6 +258,10 @@ pub struct Solver {
     /// Set e_n and mu_p per pair kind in a contact hook (true), or leave rapier's defaults (false:
     /// e_n = 0, mu = 0.5; only for measuring what the hook costs).
     pub hooks: bool,
+    /// Continuous collision detection on every grain (rapier's `ccd_enabled`): no grain passes
+    /// through another or the plate within a step, however fast. Off by default (see README:
+    /// not needed below the dt limit; its measured cost is in validation/stability.md).
+    pub ccd: bool,
 }
 
 impl Default for Solver {
@@ -267,6 +272,7 @@ impl Default for Solver {
             contact_stiffness: 2.0,
             allowed_overlap: 0.001,
             hooks: true,
+            ccd: false,
         }
     }
 }
@@ -307,6 +313,9 @@ pub struct Output {
     pub scene_every_frames: u32,
     /// Also write every frame as a LAMMPS text dump, `<name>.dumps/<name>.<frame>.dump`.
     pub lammps_dump: bool,
+    /// Close the current MCAP chunk and flush the file every this many samples (T/8 each), so
+    /// that a killed run's log is readable up to there (default 8: once a period).
+    pub flush_every_samples: u32,
 }
 
 impl Default for Output {
@@ -315,6 +324,7 @@ impl Default for Output {
             frame_every_eighths: 1,
             scene_every_frames: 10,
             lammps_dump: false,
+            flush_every_samples: 8,
         }
     }
 }

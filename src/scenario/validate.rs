@@ -176,6 +176,12 @@ pub(crate) fn validate(s: &Scenario) -> Result<(), Invalid> {
     }
     super::preparation::validate(&s.preparation, g.diameter_max)
         .map_err(|(field, message)| Invalid { field, message })?;
+    if s.output.flush_every_samples == 0 {
+        bad(
+            "output.flush_every_samples",
+            "value 0 is out of range; allowed: [1, inf)".into(),
+        )?;
+    }
     // Geometry that only the derived values can judge.
     let der = Derived::of(s);
     let (field, base) = match g.heap {
@@ -203,6 +209,9 @@ pub(crate) fn validate(s: &Scenario) -> Result<(), Invalid> {
                 s.domain.lz
             ),
         )?;
+    }
+    if let Some(m) = super::dt_limit::DtLimit::from_derived(s, &der).refusal(s) {
+        bad("solver.dt", m)?;
     }
     Ok(())
 }

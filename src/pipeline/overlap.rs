@@ -1,0 +1,376 @@
+//! Overlaps (penetration depths) of the rigid contacts, measured from the grains' positions.
+//!
+//! Rigid contacts should not overlap; rapier lets them overlap a little (`solver.allowed_overlap`
+//! plus the error of the soft constraints). The overlap of grains i and j is
+//! delta = r_i + r_j - |x_i - x_j| (> 0 when they overlap), in d; against the plate it is
+//! r_i + R_b - |x_i - x_b| for a bump b, or r_i - (z_i - z_top) for the flat slab under it.
+//! Measured with a cell list (cells of at least the largest grain diameter), O(N) per call.
+
+use crate::geometry::Sphere;
+
+/// The deepest overlap found, and where.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, Default)]
+pub struct Peak {
+    /// Overlap delta, in d (0 when nothing overlaps).
+    pub overlap: f64,
+    /// The grain (index in the scene's grain list).
+    pub grain: usize,
+    /// The other grain, for grain/grain overlaps.
+    pub other: Option<usize>,
+}
+
+impl Peak {
+    fn take(&mut self, overlap: f64, grain: usize, other: Option<usize>) {
+        if overlap > self.overlap {
+            *self = Peak {
+                overlap,
+                grain,
+                other,
+            };
+        }
+    }
+
+    /// The deeper of two peaks.
+    pub fn max(self, o: Peak) -> Peak {
+        if o.overlap > self.overlap {
+            o
+        } else {
+            self
+        }
+    }
+}
+
+/// Deepest grain/grain and grain/plate overlaps at one instant.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, Default)]
+pub struct Overlaps {
+    pub grain_grain: Peak,
+    pub grain_plate: Peak,
+}
+
+impl Overlaps {
+    /// Elementwise deepest.
+    pub fn max(self, o: Overlaps) -> Overlaps {
+        Overlaps {
+            grain_grain: self.grain_grain.max(o.grain_grain),
+            grain_plate: self.grain_plate.max(o.grain_plate),
+        }
+    }
+}
+
+/// The plate as the overlap meter sees it, in the plate frame.
+#[derive(Debug, Clone)]
+pub struct PlateShape {
+    /// Bumps (plate frame).
+    pub bumps: Vec<Sphere>,
+    /// Top of the flat slab under the bumps (0 for a smooth plate), in d.
+    pub slab_top: f64,
+}
+
+/// Measures overlaps; keeps its buffers between calls.
+#[derive(Debug, Clone)]
+pub struct OverlapMeter {
+    plate: PlateShape,
+    /// Bumps in 2D (x, y) cells of `bump_cell`.
+    bump_cell: f64,
+    bump_origin: [f64; 2],
+    bump_dims: [usize; 2],
+    bump_start: Vec<u32>,
+    bump_ids: Vec<u32>,
+    r_max: f64,
+    // grain cell list buffers
+    start: Vec<u32>,
+    ids: Vec<u32>,
+    keys: Vec<u32>,
+    sorted: Vec<[f64; 4]>,
+}
+
+/// At most this many cells in the grain cell list (the cell grows beyond: still correct).
+const MAX_CELLS: f64 = 4.0e6;
+
+impl OverlapMeter {
+    /// A meter for grains of radius at most `r_max` on `plate`.
+    pub fn new(plate: PlateShape, r_max: f64) -> OverlapMeter {
+        let rb = plate.bumps.iter().map(|b| b.radius).fold(0.0, f64::max);
+        let cell = (r_max + rb).max(1e-6);
+        let (mut lo, mut hi) = ([f64::MAX; 2], [f64::MIN; 2]);
+        for b in &plate.bumps {
+            for k in 0..2 {
+                lo[k] = lo[k].min(b.centre[k]);
+                hi[k] = hi[k].max(b.centre[k]);
+            }
+        }
+        if plate.bumps.is_empty() {
+            lo = [0.0; 2];
+            hi = [0.0; 2];
+        }
+        let dims = [
+            ((hi[0] - lo[0]) / cell) as usize + 1,
+            ((hi[1] - lo[1]) / cell) as usize + 1,
+        ];
+        let n = dims[0] * dims[1];
+        let cell_of = |c: &[f64; 3]| {
+            let i = ((c[0] - lo[0]) / cell) as usize;
+            let j = ((c[1] - lo[1]) / cell) as usize;
+            i.min(dims[0] - 1) * dims[1] + j.min(dims[1] - 1)
+        };
+        let mut count = vec![0u32; n + 1];
+        for b in &plate.bumps {
+            count[cell_of(&b.centre) + 1] += 1;
+        }
+        for k in 0..n {
+            count[k + 1] += count[k];
+        }
+        let mut fill = count.clone();
+        let mut ids = vec![0u32; plate.bumps.len()];
+        for (i, b) in plate.bumps.iter().enumerate() {
+            let c = cell_of(&b.centre);
+            ids[fill[c] as usize] = i as u32;
+            fill[c] += 1;
+        }
+        OverlapMeter {
+            plate,
+            bump_cell: cell,
+            bump_origin: lo,
+            bump_dims: dims,
+            bump_start: count,
+            bump_ids: ids,
+            r_max,
+            start: Vec::new(),
+            ids: Vec::new(),
+            keys: Vec::new(),
+            sorted: Vec::new(),
+        }
+    }
+
+    /// Deepest overlaps of grains at `centres` (plate frame: subtract the plate's x offset first)
+    /// with radii `radii`.
+    pub fn measure(&mut self, centres: &[[f64; 3]], radii: &[f64]) -> Overlaps {
+        let mut out = Overlaps::default();
+        self.grain_plate(centres, radii, &mut out.grain_plate);
+        self.grain_grain(centres, radii, &mut out.grain_grain);
+        out
+    }
+
+    fn grain_plate(&self, centres: &[[f64; 3]], radii: &[f64], peak: &mut Peak) {
+        let p = &self.plate;
+        let (cell, lo, dims) = (self.bump_cell, self.bump_origin, self.bump_dims);
+        for (i, (c, &r)) in centres.iter().zip(radii).enumerate() {
+            peak.take(r - (c[2] - p.slab_top), i, None);
+            if p.bumps.is_empty() || c[2] > cell + r {
+                continue;
+            }
+            let fi = ((c[0] - lo[0]) / cell).floor() as i64;
+            let fj = ((c[1] - lo[1]) / cell).floor() as i64;
+            for ci in (fi - 1).max(0)..=(fi + 1).min(dims[0] as i64 - 1) {
+                for cj in (fj - 1).max(0)..=(fj + 1).min(dims[1] as i64 - 1) {
+                    let k = ci as usize * dims[1] + cj as usize;
+                    for &b in
+                        &self.bump_ids[self.bump_start[k] as usize..self.bump_start[k + 1] as usize]
+                    {
+                        let b = &p.bumps[b as usize];
+                        let d = dist(c, &b.centre);
+                        peak.take(r + b.radius - d, i, None);
+                    }
+                }
+            }
+        }
+    }
+
+    fn grain_grain(&mut self, centres: &[[f64; 3]], radii: &[f64], peak: &mut Peak) {
+        let n = centres.len();
+        if n < 2 {
+            return;
+        }
+        let (mut lo, mut hi) = ([f64::MAX; 3], [f64::MIN; 3]);
+        for c in centres {
+            for k in 0..3 {
+                if c[k].is_finite() {
+                    lo[k] = lo[k].min(c[k]);
+                    hi[k] = hi[k].max(c[k]);
+                }
+            }
+        }
+        if lo[0] > hi[0] {
+            return;
+        }
+        let mut cell = (2.0 * self.r_max).max(1e-6);
+        let dims = loop {
+            let d = [0, 1, 2].map(|k| ((hi[k] - lo[k]) / cell) as usize + 1);
+            if (d[0] * d[1] * d[2]) as f64 <= MAX_CELLS {
+                break d;
+            }
+            cell *= 2.0;
+        };
+        let cell_of = |c: &[f64; 3]| -> [usize; 3] {
+            [0, 1, 2].map(|k| {
+                let v = (c[k] - lo[k]) / cell;
+                if v.is_finite() {
+                    (v.max(0.0) as usize).min(dims[k] - 1)
+                } else {
+                    0
+                }
+            })
+        };
+        let flat = |q: [usize; 3]| (q[0] * dims[1] + q[1]) * dims[2] + q[2];
+        let ncell = dims[0] * dims[1] * dims[2];
+        self.start.clear();
+        self.start.resize(ncell + 1, 0);
+        self.keys.clear();
+        for c in centres {
+            let k = flat(cell_of(c)) as u32;
+            self.keys.push(k);
+            self.start[k as usize + 1] += 1;
+        }
+        for k in 0..ncell {
+            self.start[k + 1] += self.start[k];
+        }
+        self.ids.clear();
+        self.ids.resize(n, 0);
+        {
+            let mut cursor: Vec<u32> = self.start[..ncell].to_vec();
+            for (i, &k) in self.keys.iter().enumerate() {
+                self.ids[cursor[k as usize] as usize] = i as u32;
+                cursor[k as usize] += 1;
+            }
+        }
+        // Grains sorted by cell, for locality.
+        self.sorted.clear();
+        self.sorted.extend(self.ids.iter().map(|&i| {
+            let c = centres[i as usize];
+            [c[0], c[1], c[2], radii[i as usize]]
+        }));
+        // Each pair once: the grain's own cell (later grains only) and the 13 cells "after" it.
+        const HALF: [[i64; 3]; 13] = [
+            [0, 0, 1],
+            [0, 1, -1],
+            [0, 1, 0],
+            [0, 1, 1],
+            [1, -1, -1],
+            [1, -1, 0],
+            [1, -1, 1],
+            [1, 0, -1],
+            [1, 0, 0],
+            [1, 0, 1],
+            [1, 1, -1],
+            [1, 1, 0],
+            [1, 1, 1],
+        ];
+        let mut best = (peak.overlap, usize::MAX, usize::MAX);
+        for q0 in 0..dims[0] {
+            for q1 in 0..dims[1] {
+                for q2 in 0..dims[2] {
+                    let k = flat([q0, q1, q2]);
+                    let (s, e) = (self.start[k] as usize, self.start[k + 1] as usize);
+                    if s == e {
+                        continue;
+                    }
+                    for a in s..e {
+                        let ga = self.sorted[a];
+                        for b in a + 1..e {
+                            let o = overlap4(&ga, &self.sorted[b]);
+                            if o > best.0 {
+                                best = (o, a, b);
+                            }
+                        }
+                        for off in HALF {
+                            let q = [q0 as i64 + off[0], q1 as i64 + off[1], q2 as i64 + off[2]];
+                            if q[0] >= dims[0] as i64
+                                || q[1] < 0
+                                || q[1] >= dims[1] as i64
+                                || q[2] < 0
+                                || q[2] >= dims[2] as i64
+                            {
+                                continue;
+                            }
+                            let kk = flat([q[0] as usize, q[1] as usize, q[2] as usize]);
+                            for b in self.start[kk] as usize..self.start[kk + 1] as usize {
+                                let o = overlap4(&ga, &self.sorted[b]);
+                                if o > best.0 {
+                                    best = (o, a, b);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        if best.1 != usize::MAX {
+            let (i, j) = (self.ids[best.1] as usize, self.ids[best.2] as usize);
+            *peak = Peak {
+                overlap: best.0,
+                grain: i.min(j),
+                other: Some(i.max(j)),
+            };
+        }
+    }
+}
+
+fn overlap4(a: &[f64; 4], b: &[f64; 4]) -> f64 {
+    a[3] + b[3] - ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn brute(centres: &[[f64; 3]], radii: &[f64]) -> f64 {
+        let mut m = 0.0f64;
+        for i in 0..centres.len() {
+            for j in i + 1..centres.len() {
+                m = m.max(radii[i] + radii[j] - dist(&centres[i], &centres[j]));
+            }
+        }
+        m
+    }
+
+    #[test]
+    fn cell_list_finds_the_same_deepest_overlap_as_all_pairs() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+        for trial in 0..20 {
+            let n = 300;
+            let centres: Vec<[f64; 3]> = (0..n)
+                .map(|_| {
+                    [
+                        rng.random_range(-10.0..10.0),
+                        rng.random_range(0.0..4.0),
+                        rng.random_range(0.0..6.0),
+                    ]
+                })
+                .collect();
+            let radii: Vec<f64> = (0..n).map(|_| rng.random_range(0.4..0.6)).collect();
+            let plate = PlateShape {
+                bumps: vec![],
+                slab_top: -100.0,
+            };
+            let mut m = OverlapMeter::new(plate, 0.6);
+            let got = m.measure(&centres, &radii).grain_grain.overlap;
+            assert!(
+                (got - brute(&centres, &radii).max(0.0)).abs() < 1e-12,
+                "trial {trial}"
+            );
+        }
+    }
+
+    #[test]
+    fn plate_overlap_against_slab_and_bump() {
+        let plate = PlateShape {
+            bumps: vec![Sphere {
+                centre: [0.0, 0.5, 0.0],
+                radius: 0.5,
+            }],
+            slab_top: -0.4,
+        };
+        let mut m = OverlapMeter::new(plate, 0.6);
+        // Resting on the bump, 0.05 d into it.
+        let o = m.measure(&[[0.0, 0.5, 0.95]], &[0.5]);
+        assert!((o.grain_plate.overlap - 0.05).abs() < 1e-12, "{o:?}");
+        // Between bumps, sitting 0.1 d into the slab.
+        let o = m.measure(&[[5.0, 0.5, 0.0]], &[0.5]);
+        assert!((o.grain_plate.overlap - 0.1).abs() < 1e-12, "{o:?}");
+    }
+}

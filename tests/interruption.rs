@@ -1,0 +1,152 @@
+//! Interruption: SIGTERM finishes a valid log and says at which t/T the run stopped; after
+//! kill -9 the `.mcap.partial` is readable up to its last flushed chunk (Python `mcap`,
+//! record by record) and `grainspread recover` turns it into a complete log.
+
+mod common;
+use grainspread::output::mcap_check::{open_mcap, McapError};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn spawn_long_run(name: &str, dir: &Path) -> (Child, PathBuf) {
+    let mut s = common::small(name, 150, 500.0);
+    s.output.flush_every_samples = 1;
+    let path = dir.join(format!("{name}.ron"));
+    std::fs::write(&path, s.to_ron()).unwrap();
+    let child = Command::new(env!("CARGO_BIN_EXE_grainspread"))
+        .args([
+            "run",
+            path.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+            "--quiet",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    (child, dir.join(format!("{name}.mcap.partial")))
+}
+
+/// Waits until the partial log holds a few flushed samples.
+fn wait_for_samples(partial: &Path) {
+    let t0 = Instant::now();
+    let mut last = 0;
+    let mut grown = 0;
+    while grown < 4 {
+        assert!(t0.elapsed().as_secs() < 180, "the drive never started");
+        let len = std::fs::metadata(partial).map(|m| m.len()).unwrap_or(0);
+        if len > last {
+            last = len;
+            grown += 1;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+#[test]
+fn sigterm_finishes_the_log_and_says_where_it_stopped() {
+    let dir = common::temp_dir("sigterm");
+    let (child, partial) = spawn_long_run("term", &dir);
+    wait_for_samples(&partial);
+    let ok = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(ok.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("INTERRUPTED at t/T = "), "{text}");
+    assert!(!partial.exists());
+    let log = open_mcap(&dir.join("term.mcap")).expect("a complete log");
+    assert!(log.summary.stats.unwrap().message_count > 0);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("term.summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["interrupted"], true);
+    assert!(json["periods_done"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn after_kill_9_the_log_is_readable_and_recoverable() {
+    let dir = common::temp_dir("kill9");
+    let (mut child, partial) = spawn_long_run("killed", &dir);
+    wait_for_samples(&partial);
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    assert!(partial.exists() && !dir.join("killed.mcap").exists());
+    // Rerunning into the same folder would start that log afresh: refused.
+    let again = Command::new(env!("CARGO_BIN_EXE_grainspread"))
+        .args([
+            "run",
+            dir.join("killed.ron").to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(again.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("grainspread recover"));
+    assert!(partial.exists());
+
+    // Our reader says it is cut short, and how much is readable.
+    let readable = match open_mcap(&partial) {
+        Err(McapError::Truncated { messages, .. }) => messages,
+        Err(e) => panic!("{e}"),
+        Ok(_) => panic!("a killed run's log cannot be complete"),
+    };
+    assert!(readable > 0);
+
+    // The reference Python reader, record by record (no summary needed).
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/python/read_partial.py");
+    let py = Command::new("python3")
+        .args([script, partial.to_str().unwrap()])
+        .output();
+    let mut python_count = None;
+    match py {
+        Ok(o) if o.status.success() => {
+            let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+            assert_eq!(v["complete"], false, "{v}");
+            let m = v["messages"].as_object().unwrap();
+            assert!(
+                m["/grains"].as_u64().unwrap() > 0 && m["/metrics"].as_u64().unwrap() > 0,
+                "{v}"
+            );
+            python_count = Some(m.values().map(|n| n.as_u64().unwrap()).sum::<u64>());
+        }
+        Ok(o)
+            if std::env::var_os("CI").is_none()
+                && String::from_utf8_lossy(&o.stderr).contains("ModuleNotFoundError") =>
+        {
+            eprintln!("SKIPPED python check (pip install mcap)");
+        }
+        Ok(o) => panic!("python: {}", String::from_utf8_lossy(&o.stderr)),
+        Err(e) if std::env::var_os("CI").is_none() => eprintln!("SKIPPED: no python3: {e}"),
+        Err(e) => panic!("{e}"),
+    }
+    if let Some(n) = python_count {
+        assert_eq!(n, readable, "Python and Rust read the same messages");
+    }
+
+    // Recovery into a complete log, with the metadata and attachments.
+    let out = Command::new(env!("CARGO_BIN_EXE_grainspread"))
+        .args(["recover", partial.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let log = open_mcap(&dir.join("killed.mcap")).expect("recovered log is complete");
+    assert_eq!(log.summary.stats.as_ref().unwrap().message_count, readable);
+    assert_eq!(log.summary.attachment_indexes.len(), 2);
+    assert_eq!(log.summary.metadata_indexes.len(), 1);
+    // A second recover does not overwrite it without --force.
+    let again = Command::new(env!("CARGO_BIN_EXE_grainspread"))
+        .args(["recover", partial.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(again.status.code(), Some(2));
+}

@@ -1,0 +1,87 @@
+//! Property test over the scenario parser: no input makes it panic. 3 x 1000 cases per run
+//! (arbitrary text, byte-level mutations of quick.ron, random numbers in every numeric field);
+//! every refusal names the file, and every accepted scenario round-trips.
+
+use grainspread::scenario::{parse_str, QUICK_RON};
+use proptest::prelude::*;
+
+fn check(text: &str) {
+    match parse_str(text, "fuzz.ron") {
+        Ok(s) => {
+            let again =
+                parse_str(&s.to_ron(), "resolved").expect("an accepted scenario round-trips");
+            assert_eq!(s, again);
+        }
+        Err(e) => {
+            assert!(e.to_string().starts_with("fuzz.ron"), "{e}");
+            assert!(!e.message.is_empty());
+        }
+    }
+}
+
+fn numbers() -> impl Strategy<Value = String> {
+    prop_oneof![
+        any::<f64>().prop_map(|v| format!("{v:?}")),
+        any::<i64>().prop_map(|v| v.to_string()),
+        Just("inf".to_string()),
+        Just("-inf".to_string()),
+        Just("NaN".to_string()),
+        Just("1e400".to_string()),
+        Just("-0.0".to_string()),
+        Just("\"text\"".to_string()),
+        Just("()".to_string()),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 1000, ..ProptestConfig::default() })]
+
+    #[test]
+    fn arbitrary_text_never_panics(text in "\\PC{0,300}") {
+        check(&text);
+    }
+
+    #[test]
+    fn mutated_quick_scenario_never_panics(
+        edits in proptest::collection::vec((0usize..10_000, 0usize..4, any::<char>()), 1..6)
+    ) {
+        let mut text: Vec<char> = QUICK_RON.chars().collect();
+        for (pos, kind, c) in edits {
+            let at = pos % (text.len() + 1);
+            match kind {
+                0 if at < text.len() => { text.remove(at); }
+                1 => text.insert(at, c),
+                2 if at < text.len() => text[at] = c,
+                _ => text.truncate(at),
+            }
+        }
+        check(&text.into_iter().collect::<String>());
+    }
+
+    #[test]
+    fn random_numbers_in_every_field_never_panic(values in proptest::collection::vec(numbers(), 40)) {
+        // Replace the k-th numeric literal of quick.ron by values[k].
+        let mut out = String::new();
+        let mut k = 0;
+        let mut chars = QUICK_RON.char_indices().peekable();
+        let bytes = QUICK_RON.as_bytes();
+        while let Some((i, c)) = chars.next() {
+            let prev_ident = i > 0 && (bytes[i - 1].is_ascii_alphanumeric() || bytes[i - 1] == b'_');
+            if c.is_ascii_digit() && !prev_ident && !in_comment(QUICK_RON, i) {
+                while let Some(&(_, d)) = chars.peek() {
+                    if d.is_ascii_digit() || d == '.' || d == 'e' || d == '-' { chars.next(); } else { break; }
+                }
+                out.push_str(&values[k % values.len()]);
+                k += 1;
+            } else {
+                out.push(c);
+            }
+        }
+        check(&out);
+    }
+}
+
+fn in_comment(text: &str, i: usize) -> bool {
+    let line_start = text[..i].rfind('\n').map_or(0, |p| p + 1);
+    text[line_start..i].contains("//")
+}
