@@ -6,6 +6,7 @@
 //! with `analysis` (measurements) used by both.
 
 pub mod analysis;
+pub mod contact_reference;
 pub mod dynamics;
 pub mod geometry;
 pub mod io;

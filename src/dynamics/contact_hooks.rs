@@ -1,21 +1,138 @@
-//! The one extension point into rapier's solver: per-pair-kind restitution and friction.
+//! The one extension point into rapier's solver: per-pair-kind restitution and friction, and
+//! (mode `Full`) the tangential outcome of the study's soft contact on new contacts.
 
 use super::ColliderKind;
-use crate::scenario::{ContactLaw, Contacts};
+use crate::scenario::{ContactLaw, Contacts, HookMode};
 use rapier3d::prelude::*;
 
 /// Sets e_n and mu_p on every manifold from the pair kind (grain/grain, grain/plate,
 /// grain/wall). Rapier imposes the restitution at the velocity level on new contacts;
 /// resting contacts get none (see README).
+///
+/// With [`HookMode::Full`], a contact that bore no load in the previous step (rapier's own
+/// test for "new, bouncy", so exactly the contacts that get restitution) also gets the
+/// tangential outcome of a rigid collision with the study's e_t and mu_p (Walton's model):
+/// with v_n, v_t the approach speed and relative contact-point tangential velocity at the start
+/// of the step, the target outgoing tangential velocity is
+/// v_t' = v_t - min((1 + e_t) |v_t|, (m_eff / m_t) mu_p (1 + e_n) v_n) v_t / |v_t|
+/// (m_eff / m_t = 7/2 for solid spheres), i.e. -e_t v_t when the contact sticks and the
+/// Coulomb impulse mu_p J_n when it slides. It is imposed through `tangent_velocity = -v_t'`
+/// (rapier's friction drives the relative tangential velocity to -tangent_velocity), with the
+/// friction cap raised to `fresh_friction_margin` mu_p (1 + e_n): rapier caps friction with the
+/// normal impulse of the substeps, which at best stops the approach (m v_n, less when a
+/// speculative contact closes part of the gap) and never includes the restitution impulse
+/// applied after them, so the plain cap is mu_p / (1 + e_n) of Coulomb's or less in sliding
+/// impacts (measured in the README's "Contact fidelity" section).
+///
+/// Resting contacts keep mu_p and no tangent velocity, so sustained friction is Coulomb's.
 #[derive(Debug, Clone)]
 pub struct ContactHooks {
     pub grain_grain: ContactLaw,
     pub grain_plate: ContactLaw,
     /// The y walls: frictionless, grain/grain restitution.
     pub grain_wall: ContactLaw,
+    /// What the hook sets (`Off` is handled by not running the hook at all).
+    pub mode: HookMode,
+    /// Friction cap on new contacts in mode `Full`, as a multiple of mu_p (1 + e_n)
+    /// (see [`FRESH_FRICTION_MARGIN`]).
+    pub fresh_friction_margin: f64,
+    /// The time step dt, in sqrt(d/g) (for the impact-time normal of new sphere contacts).
+    pub dt: f64,
 }
 
+/// A ball collider as the hook sees it (world frame).
+struct BallState {
+    centre: Vector,
+    radius: Real,
+    vel: Vector,
+    /// On a dynamic body (a grain), not a fixed or kinematic one (a bump).
+    free: bool,
+    /// Mass of the body, in m (used only when `free`).
+    mass: Real,
+}
+
+impl BallState {
+    /// Inverse mass and inverse moment of inertia (solid sphere, 2/5 m r^2); zero if not free.
+    fn inverse_mass(&self) -> (Real, Real) {
+        if self.free && self.mass > 0.0 {
+            (
+                1.0 / self.mass,
+                1.0 / (0.4 * self.mass * self.radius * self.radius),
+            )
+        } else {
+            (0.0, 0.0)
+        }
+    }
+}
+
+/// The tangential contact-point velocity change that rapier's end-of-step restitution impulse
+/// (e_n times the approach-stopping impulse, along n) adds when the lever arms dp1, dp2 are not
+/// parallel to n. Rapier's friction runs before that impulse and never sees it, so the hook
+/// subtracts it from the friction target.
+fn restitution_spin_error(
+    s1: &BallState,
+    s2: &BallState,
+    dp1: Vector,
+    dp2: Vector,
+    n: Vector,
+    e_n: Real,
+) -> Vector {
+    let (im1, ii1) = s1.inverse_mass();
+    let (im2, ii2) = s2.inverse_mass();
+    let f = -n;
+    let (t1, t2) = (dp1.cross(f), dp2.cross(-f));
+    let k = im1 + im2 + t1.length_squared() * ii1 + t2.length_squared() * ii2;
+    if k <= 0.0 {
+        return Vector::ZERO;
+    }
+    let v = s1.vel - s2.vel;
+    let approach = v.dot(n).max(0.0);
+    // Impulse of the restitution stage on body 1 along f (rapier's force_dir1).
+    let lambda = e_n * approach / k;
+    let (w1, w2) = (t1 * (ii1 * lambda), t2 * (ii2 * lambda));
+    let dv = w1.cross(dp1) - w2.cross(dp2);
+    dv - n * dv.dot(n)
+}
+
+/// For two balls about to touch: the unit normal from 1 to 2 when they touch, moving on straight
+/// lines at their current velocities, within two steps `dt`, the gap along it now, and o = (v2 - v1) t
+/// (the relative displacement until impact; t < 0 if they touched during the previous step and
+/// overlap now). `None` if they are not approaching or touch more than one step away: rapier's
+/// normal is kept.
+fn impact_normal(s1: &BallState, s2: &BallState, dt: f64) -> Option<(Vector, Real, Vector)> {
+    let d = s2.centre - s1.centre;
+    let w = s2.vel - s1.vel;
+    let r = s1.radius + s2.radius;
+    let (a, b, c) = (w.dot(w), 2.0 * d.dot(w), d.dot(d) - r * r);
+    if b >= 0.0 || a <= 0.0 {
+        return None;
+    }
+    let disc = b * b - 4.0 * a * c;
+    if disc < 0.0 {
+        return None;
+    }
+    // The first root: within two steps (rapier's speculative contact may already act when the
+    // impact is a little more than a step away), or (overlapping) in the previous step.
+    let t = (-b - disc.sqrt()) / (2.0 * a);
+    if !(t as f64 >= -dt && t as f64 <= 2.0 * dt) {
+        return None;
+    }
+    let o = w * t;
+    let n = (d + o) / r;
+    Some((n, d.dot(n) - r, o))
+}
+
+/// Default of [`ContactHooks::fresh_friction_margin`]: the cap only has to exceed the Walton
+/// impulse, which the target velocity already bounds; the margin covers substep normal
+/// impulses smaller than m v_n (measured by `grainspread bench contacts`).
+pub const FRESH_FRICTION_MARGIN: f64 = 2.0;
+
+/// m_eff / m_t for two solid spheres (or a solid sphere and a fixed body) touching at their
+/// surfaces: 1 + m_eff sum(r_i^2 / I_i) = 7/2.
+const TANGENTIAL_MASS_RATIO: f64 = 3.5;
+
 impl ContactHooks {
+    /// The hooks of a scenario's contact laws, in mode `Full`.
     pub fn new(c: &Contacts) -> ContactHooks {
         ContactHooks {
             grain_grain: c.grain_grain,
@@ -25,7 +142,22 @@ impl ContactHooks {
                 e_t: 0.0,
                 mu_p: 0.0,
             },
+            mode: HookMode::Full,
+            fresh_friction_margin: FRESH_FRICTION_MARGIN,
+            dt: 0.01,
         }
+    }
+
+    /// The same laws with the time step of the solver.
+    pub fn with_dt(mut self, dt: f64) -> ContactHooks {
+        self.dt = dt;
+        self
+    }
+
+    /// The same laws with another mode.
+    pub fn with_mode(mut self, mode: HookMode) -> ContactHooks {
+        self.mode = mode;
+        self
     }
 
     /// The law for a pair of collider kinds.
@@ -44,9 +176,105 @@ impl PhysicsHooks for ContactHooks {
         let k1 = ColliderKind::from_user_data(ctx.colliders[ctx.collider1].user_data);
         let k2 = ColliderKind::from_user_data(ctx.colliders[ctx.collider2].user_data);
         let law = *self.law(k1, k2);
-        if let Some(m) = ctx.rigid_mut() {
-            *m.restitution = law.e_n as Real;
-            *m.friction = law.mu_p as Real;
+        let bodies = ctx.bodies;
+        let colliders = ctx.colliders;
+        let ball = |h: ColliderHandle| {
+            let co = &colliders[h];
+            let r = co.shape().as_ball()?.radius;
+            let centre = co.translation();
+            let body = co.parent().and_then(|b| bodies.get(b));
+            Some(BallState {
+                centre,
+                radius: r,
+                vel: body.map_or(Vector::ZERO, |b| b.velocity_at_point(centre)),
+                free: body.is_some_and(|b| b.is_dynamic()),
+                mass: body.map_or(0.0, |b| b.mass()),
+            })
+        };
+        let ctx_balls = if self.mode == HookMode::Full {
+            (ball(ctx.collider1), ball(ctx.collider2))
+        } else {
+            (None, None)
+        };
+        let (b1, b2) = (ctx.rigid_body1, ctx.rigid_body2);
+        let full = self.mode == HookMode::Full;
+        let Some(m) = ctx.rigid_mut() else {
+            return;
+        };
+        *m.restitution = law.e_n as Real;
+        *m.friction = law.mu_p as Real;
+        if !full || m.solver_contacts.is_empty() {
+            return;
+        }
+        let mut spin_error = Vector::ZERO;
+        // Two spheres (grain/grain, grain/bump): the normal of a new contact is taken at the time
+        // of impact within the step (centres moving on straight lines), not from the positions
+        // at the start of the step, which in oblique impacts are offset by v_t times up to dt.
+        if let (Some(s1), Some(s2)) = (
+            ctx_balls.0.filter(|_| m.solver_contacts.len() == 1),
+            ctx_balls.1,
+        ) {
+            let fresh = m
+                .manifold
+                .points
+                .get(m.solver_contacts[0].contact_indices()[0] as usize)
+                .is_none_or(|p| p.data.impulse == 0.0);
+            if fresh {
+                if let Some((n, gap, o)) = impact_normal(&s1, &s2, self.dt) {
+                    // Lever point: exact for the free body when the other is fixed, the offset
+                    // o split in half between two free grains.
+                    let lambda = match (s1.free, s2.free) {
+                        (true, false) => 0.0,
+                        (false, true) => -1.0,
+                        _ => -0.5,
+                    };
+                    let p = s1.centre + n * s1.radius + o * lambda;
+                    spin_error = restitution_spin_error(
+                        &s1,
+                        &s2,
+                        p - s1.centre,
+                        p - s2.centre,
+                        n,
+                        law.e_n as Real,
+                    );
+                    let c = &mut m.solver_contacts[0];
+                    c.anchor1 = p - n * (0.5 * gap);
+                    c.anchor2 = p + n * (0.5 * gap);
+                    c.dist = gap;
+                    *m.normal = n;
+                }
+            }
+        }
+        let n = *m.normal;
+        let vel = |h: Option<RigidBodyHandle>, p: Vector| {
+            h.and_then(|h| bodies.get(h))
+                .map_or(Vector::ZERO, |b| b.velocity_at_point(p))
+        };
+        let mut fresh = false;
+        let slide = law.mu_p * (1.0 + law.e_n) * TANGENTIAL_MASS_RATIO;
+        for c in m.solver_contacts.iter_mut() {
+            let id = c.contact_indices()[0] as usize;
+            let new = m
+                .manifold
+                .points
+                .get(id)
+                .is_none_or(|p| p.data.impulse == 0.0);
+            if !new {
+                continue;
+            }
+            fresh = true;
+            let v = vel(b1, c.anchor1) - vel(b2, c.anchor2);
+            let v_n = v.dot(n);
+            let v_t = v - n * v_n;
+            let speed = v_t.length() as f64;
+            if speed > 0.0 {
+                let impulse = ((1.0 + law.e_t) * speed).min(slide * v_n.abs() as f64);
+                let out = v_t * (1.0 - impulse / speed) as Real;
+                c.tangent_velocity = spin_error - out;
+            }
+        }
+        if fresh {
+            *m.friction = (self.fresh_friction_margin * law.mu_p * (1.0 + law.e_n)) as Real;
         }
     }
 }

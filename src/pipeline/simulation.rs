@@ -88,7 +88,9 @@ impl Simulation {
         Simulation {
             scenario: scenario.clone(),
             derived: Derived::of(scenario),
-            hooks: ContactHooks::new(&scenario.contacts),
+            hooks: ContactHooks::new(&scenario.contacts)
+                .with_mode(scenario.solver.hook_mode)
+                .with_dt(scenario.solver.dt),
             drive: Drive::of(scenario),
             scene,
             t: 0.0,
@@ -119,6 +121,7 @@ impl Simulation {
                 e_n: e,
                 ..self.hooks.grain_wall
             },
+            ..self.hooks.clone()
         };
         let run_hooks = std::mem::replace(&mut self.hooks, settling);
         let report = self.settle_inner(tick);

@@ -257,6 +257,19 @@ pub struct Solver {
     /// Set e_n and mu_p per pair kind in a contact hook (true), or leave rapier's defaults (false:
     /// e_n = 0, mu = 0.5; only for measuring what the hook costs).
     pub hooks: bool,
+    /// What the hook sets when `hooks` is true (hook mode "none" is `hooks: false`).
+    pub hook_mode: HookMode,
+}
+
+/// What the contact hook sets (see `src/dynamics/contact_hooks.rs` and the README's
+/// "Contact fidelity" section for the measured error and cost of each).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum HookMode {
+    /// e_n and mu_p per pair kind only.
+    Restitution,
+    /// Also, on new contacts, e_t (tangential restitution) and the sliding-friction fix
+    /// mu_p (1 + e_n).
+    Full,
 }
 
 impl Default for Solver {
@@ -267,6 +280,7 @@ impl Default for Solver {
             contact_stiffness: 2.0,
             allowed_overlap: 0.001,
             hooks: true,
+            hook_mode: HookMode::Full,
         }
     }
 }
