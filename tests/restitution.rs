@@ -120,3 +120,93 @@ fn without_the_hook_rapier_does_not_bounce() {
     let v = coast(&mut sim, 1.3);
     assert!(v[0].z.abs() < 0.05, "vz = {}", v[0].z);
 }
+
+use grainspread::pipeline::contact_fidelity::{cases, rapier_at, reference, Setting, LEADS};
+use grainspread::scenario::HookMode;
+
+#[test]
+fn head_on_e_n_within_1_percent_for_every_pair_kind_and_hook_mode() {
+    // Equal and 0.8 d / 1.2 d grain pairs, 1 d and 1.2 d grains on the flat plate, on bumps of
+    // lambda 0.25, 0.5, 1; impact speeds 0.2 to 5 sqrt(g d), four arrival phases in a step; the
+    // soft-sphere reference gives the scenario's e_n (checked in tests/contact_reference.rs).
+    let s = common::scenario(&[]);
+    for mode in [HookMode::Restitution, HookMode::Full] {
+        let setting = Setting {
+            dt: s.solver.dt,
+            substeps: s.solver.substeps,
+            mode: Some(mode),
+        };
+        for c in cases(&[0.2, 0.5, 1.0, 2.0, 5.0], &[0.0]) {
+            let target = reference(&s, &c).e_n;
+            for lead in LEADS {
+                let e = rapier_at(&s, &c, &setting, lead, |_| {}).e_n;
+                assert!(
+                    (e / target - 1.0).abs() < 0.01,
+                    "{mode:?} {} v_n {}: e_n {e}, reference {target}",
+                    c.pair_label(),
+                    c.v_n
+                );
+            }
+        }
+    }
+}
+
+/// Drops a 1 d grain from rest with its bottom `h` above the flat plate, under gravity, and
+/// returns the effective restitution sqrt(h_up / h) of the first bounce (h_up: apex after it).
+fn drop_restitution(h: f64) -> f64 {
+    let s = plate_scenario("plate: Smooth");
+    let r = 0.5;
+    let grain = Sphere {
+        centre: [0.0, s.domain.ly / 2.0, r + h],
+        radius: r,
+    };
+    let mut sim = Simulation::from_scene(&s, Scene::with_grains(&s, &[grain]));
+    let body = sim.scene.grains[0].body;
+    let (mut bounced, mut apex) = (false, 0.0f64);
+    let steps = (4.0 * (2.0 * h).sqrt() / s.solver.dt).ceil() as usize + 20;
+    for _ in 0..steps {
+        sim.raw_step(Vector::new(0.0, 0.0, -1.0), None);
+        let b = &sim.scene.world.bodies[body];
+        if b.linvel().z > 0.0 {
+            bounced = true;
+        }
+        if bounced {
+            apex = apex.max(b.translation().z as f64 - r);
+        }
+    }
+    (apex.max(0.0) / h).sqrt()
+}
+
+#[test]
+fn slow_drops_and_resting_contacts() {
+    // Rigid restitution acts on every new contact, at any speed; what differs from the
+    // spring-dashpot (speed-independent e_n) at low speed is the time step under gravity:
+    // rapier's target is e_n times the approach speed at the start of the impact step, so the
+    // speed gained during the fraction of a step before contact bounces with e = 0 (and the
+    // study's soft contact lasts 5e-3, less than a step). Measured on the flat plate (e_n 0.8,
+    // dt 1e-2, 4 substeps), effective e = sqrt(apex / drop height):
+    // impact 1 -> 0.791, 0.5 -> 0.782, 0.2 -> 0.754, 0.1 -> 0.707, 0.05 -> 0.615.
+    for (v, lo, hi) in [(1.0, 0.784, 0.8), (0.2, 0.736, 0.8), (0.05, 0.55, 0.68)] {
+        let e = drop_restitution(v * v / 2.0);
+        assert!(e > lo && e <= hi, "drop at impact speed {v}: e = {e}");
+    }
+    // Resting contacts get no restitution: a grain placed on the plate stays there.
+    assert!(drop_apex_is_tiny());
+}
+
+/// A grain resting on the plate never rises more than 1e-3 d.
+fn drop_apex_is_tiny() -> bool {
+    let s = plate_scenario("plate: Smooth");
+    let grain = Sphere {
+        centre: [0.0, s.domain.ly / 2.0, 0.5],
+        radius: 0.5,
+    };
+    let mut sim = Simulation::from_scene(&s, Scene::with_grains(&s, &[grain]));
+    let body = sim.scene.grains[0].body;
+    let mut top = 0.0f64;
+    for _ in 0..300 {
+        sim.raw_step(Vector::new(0.0, 0.0, -1.0), None);
+        top = top.max(sim.scene.world.bodies[body].translation().z as f64 - 0.5);
+    }
+    top < 1e-3
+}
