@@ -97,7 +97,13 @@ fn contact(a: &Ball, b: &Partner) -> (V3, f64, V3, V3, V3) {
         Partner::Bump { radius, pos } => {
             let d = a.pos - pos;
             let l = d.norm();
-            (d / l, a.radius + radius - l, *radius, V3::zeros(), V3::zeros())
+            (
+                d / l,
+                a.radius + radius - l,
+                *radius,
+                V3::zeros(),
+                V3::zeros(),
+            )
         }
         Partner::Flat => (V3::z(), a.radius - a.pos.z, 0.0, V3::zeros(), V3::zeros()),
     };
@@ -129,8 +135,8 @@ pub fn collide(a: Ball, b: Partner, law: &SoftLaw, steps_per_contact: u32) -> Ou
         Partner::Bump { radius, .. } => radius,
         Partner::Flat => 0.0,
     };
-    let m_t = 1.0
-        / (1.0 / a.mass + 1.0 / m_b + a.radius * a.radius / i_a + arm_b_len * arm_b_len / i_b);
+    let m_t =
+        1.0 / (1.0 / a.mass + 1.0 / m_b + a.radius * a.radius / i_a + arm_b_len * arm_b_len / i_b);
     let (bn, bt) = (-law.e_n.ln(), -law.e_t.max(1e-12).ln());
     let w0n = (law.k_n / m_eff).sqrt();
     let eta_n = bn * w0n / (PI * PI + bn * bn).sqrt();
@@ -144,7 +150,10 @@ pub fn collide(a: Ball, b: Partner, law: &SoftLaw, steps_per_contact: u32) -> Ou
 
     let (_, _, v0, _, _) = contact(&a, &b);
     let (n0, _, _, _, _) = contact(&a, &b);
-    assert!(v0.dot(&n0) < 0.0, "reference collision: bodies not approaching");
+    assert!(
+        v0.dot(&n0) < 0.0,
+        "reference collision: bodies not approaching"
+    );
 
     let mut a = a;
     let mut b = b;

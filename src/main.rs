@@ -96,6 +96,20 @@ enum Command {
         /// An MCAP log, a heap file (.heap.json) or a LAMMPS data file.
         input: PathBuf,
     },
+    /// Contact fidelity: every single-collision case against the soft-sphere reference for a
+    /// grid of dt x substeps x hook modes, with the cost on a dense heap; writes
+    /// validation/contact_fidelity.md and validation/contact_fidelity.svg/.png.
+    BenchContacts {
+        /// Grains of the dense heap the cost is measured on.
+        #[arg(long, default_value_t = 5000)]
+        grains: u64,
+        /// Timed steps per setting on the heap.
+        #[arg(long, default_value_t = 40)]
+        steps: usize,
+        /// Where the table goes (the plot goes beside it).
+        #[arg(long, default_value = "validation/contact_fidelity.md")]
+        table: PathBuf,
+    },
 }
 
 fn load(path: &Path) -> Result<(Scenario, String), ExitCode> {
@@ -176,6 +190,33 @@ fn main() -> ExitCode {
                     ExitCode::from(2)
                 }
             }
+        }
+        Some(Command::BenchContacts {
+            grains,
+            steps,
+            table,
+        }) => {
+            use grainspread::pipeline::contact_bench::{bench_contacts, ContactBenchOptions};
+            if grains == 0 || steps == 0 {
+                eprintln!("error: --grains and --steps must be > 0");
+                return ExitCode::from(2);
+            }
+            let opts = ContactBenchOptions {
+                heap_grains: grains,
+                cost_steps: steps,
+                progress: !cli.quiet,
+                ..Default::default()
+            };
+            let dir = table
+                .parent()
+                .filter(|d| !d.as_os_str().is_empty())
+                .unwrap_or(Path::new("."));
+            let (report, plots) = bench_contacts(&opts, dir, |m| eprintln!("{m}"));
+            print!("{report}");
+            for p in plots {
+                eprintln!("plot written to {}", p.display());
+            }
+            write_table(&table, &report)
         }
         Some(Command::Analyze { logs }) => analyze_cmd(&logs, &cli.out, !cli.quiet),
         Some(Command::Prepare { scenario }) => match load(&scenario) {

@@ -263,7 +263,12 @@ pub fn rapier(base: &Scenario, case: &Case, setting: &Setting) -> Outcome {
 
 /// The case at every arrival phase of [`LEADS`]: the outcome whose tangential velocity is
 /// farthest from `reference`'s (ties: the first).
-pub fn rapier_worst(base: &Scenario, case: &Case, setting: &Setting, reference: &Outcome) -> Outcome {
+pub fn rapier_worst(
+    base: &Scenario,
+    case: &Case,
+    setting: &Setting,
+    reference: &Outcome,
+) -> Outcome {
     LEADS
         .iter()
         .map(|&l| rapier_at(base, case, setting, l, |_| {}))
