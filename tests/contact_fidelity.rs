@@ -30,7 +30,11 @@ fn tangential_outcome_within_the_bar_across_the_angle_sweep() {
     // |v| = 2 and 5 are in `validation/contact_fidelity.md`, with where and why they miss).
     let s = base();
     let setting = default_setting(&s);
-    assert_eq!(setting.mode, Some(HookMode::Full), "the default is the full hook");
+    assert_eq!(
+        setting.mode,
+        Some(HookMode::Full),
+        "the default is the full hook"
+    );
     let mut worst = (0.0, String::new());
     for c in cases(&[0.2, 1.0], &RATIOS) {
         let r = reference(&s, &c);

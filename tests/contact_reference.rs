@@ -38,7 +38,13 @@ fn hit(kind: &str, d_a: f64, v_n: f64, v_t: f64) -> (Outcome, SoftLaw, f64) {
 
 /// As `hit`, with mu_p replaced when `mu_p` is not NaN.
 fn hit_with(kind: &str, d_a: f64, v_n: f64, v_t: f64, mu_p: f64) -> (Outcome, SoftLaw, f64) {
-    let pick = |l: SoftLaw| if mu_p.is_nan() { l } else { SoftLaw { mu_p, ..l } };
+    let pick = |l: SoftLaw| {
+        if mu_p.is_nan() {
+            l
+        } else {
+            SoftLaw { mu_p, ..l }
+        }
+    };
     let (gg, gp) = (pick(GG), pick(GP));
     let r_a = d_a / 2.0;
     match kind {
@@ -76,7 +82,11 @@ fn head_on_restitution_is_e_n_from_the_damping() {
             let e = o.v_n / v_n;
             assert!((e - law.e_n).abs() < 1e-3, "{kind} v_n {v_n}: e_n {e}");
             // Contact time t_n ~ 5e-3 (study), independent of speed.
-            assert!(o.duration > 2e-3 && o.duration < 1e-2, "{kind}: t {}", o.duration);
+            assert!(
+                o.duration > 2e-3 && o.duration < 1e-2,
+                "{kind}: t {}",
+                o.duration
+            );
         }
     }
 }
@@ -121,7 +131,11 @@ fn sliding_contacts_get_the_coulomb_impulse_and_its_spin() {
         let m_a = d_a.powi(3);
         let v_a0 = match kind {
             "grain" | "poly" => {
-                let mb = if kind == "grain" { 1.0f64 } else { 1.2f64.powi(3) };
+                let mb = if kind == "grain" {
+                    1.0f64
+                } else {
+                    1.2f64.powi(3)
+                };
                 v_t * mb / (m_a + mb)
             }
             _ => v_t,

@@ -101,7 +101,10 @@ fn sphere_rolls_below_and_slips_above_its_coulomb_angle() {
     let (v, slip) = sphere_on_incline(theta);
     // Rolling without slipping: a = 5/7 g sin(theta).
     let expect = 5.0 / 7.0 * theta.to_radians().sin() * TIME;
-    assert!((v / expect - 1.0).abs() < 0.02, "{theta:.2} deg: v = {v}, rolling {expect}");
+    assert!(
+        (v / expect - 1.0).abs() < 0.02,
+        "{theta:.2} deg: v = {v}, rolling {expect}"
+    );
     assert!(slip.abs() < 0.01, "{theta:.2} deg: slip {slip}");
     let theta = slip_angle + 2.0;
     let t = theta.to_radians();

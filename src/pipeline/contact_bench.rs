@@ -233,8 +233,47 @@ pub fn bench_contacts(
             default_rows = rows;
         }
     }
+    // The hook's cost at the default dt and substeps, the three modes interleaved three times
+    // with twice the steps (the machine is shared: the grid's single timings are noisy).
+    bar.stage("hook cost", 9);
+    let mut hook_cost = Vec::new();
+    for mode in modes() {
+        hook_cost.push((Setting { mode, ..default }, Vec::with_capacity(3)));
+    }
+    for rep in 0..3 {
+        for (i, (setting, times)) in hook_cost.iter_mut().enumerate() {
+            bar.update((3 * rep + i) as u64, setting.mode_label().to_string());
+            times.push(cost(&heap, setting, 2 * opts.cost_steps));
+        }
+    }
     bar.done();
-    let report = report(&base, opts, &heap.1, &summaries, &default_rows, &default);
+    let mut report = report(&base, opts, &heap.1, &summaries, &default_rows, &default);
+    let _ = writeln!(
+        report,
+        "\n## Hook cost at the default dt and substeps\n\n{} driven steps of the {}-grain heap \
+         per timing, the three modes interleaved, three times; median (min - max).\n\n\
+         | hook mode | us / grain-step | vs none |\n|---|---|---|",
+        2 * opts.cost_steps,
+        heap.1.len()
+    );
+    let median = |t: &[f64]| {
+        let mut t = t.to_vec();
+        t.sort_by(f64::total_cmp);
+        t[t.len() / 2]
+    };
+    let none = median(&hook_cost[0].1);
+    for (setting, times) in &hook_cost {
+        let m = median(times);
+        let (lo, hi) = times
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+        let _ = writeln!(
+            report,
+            "| {} | {m:.2} ({lo:.2} - {hi:.2}) | {:+.0} % |",
+            setting.mode_label(),
+            100.0 * (m / none - 1.0)
+        );
+    }
     let plot = plot(&summaries, plot_dir).unwrap_or_else(|e| {
         log(&format!("bench-contacts: plot not written: {e}"));
         Vec::new()
