@@ -235,7 +235,7 @@ impl Default for Contacts {
 pub struct ContactLaw {
     /// Normal restitution e_n, in [0, 1].
     pub e_n: f64,
-    /// Tangential restitution e_t, in [0, 1] (stored; applied by the contact-fidelity work).
+    /// Tangential restitution e_t, in [0, 1] (applied on new contacts with `hook_mode: Full`).
     pub e_t: f64,
     /// Coulomb friction coefficient mu_p, >= 0.
     pub mu_p: f64,
