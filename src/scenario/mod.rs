@@ -236,7 +236,7 @@ impl Default for Contacts {
 pub struct ContactLaw {
     /// Normal restitution e_n, in [0, 1].
     pub e_n: f64,
-    /// Tangential restitution e_t, in [0, 1] (stored; applied by the contact-fidelity work).
+    /// Tangential restitution e_t, in [0, 1] (applied on new contacts with `hook_mode: Full`).
     pub e_t: f64,
     /// Coulomb friction coefficient mu_p, >= 0.
     pub mu_p: f64,
@@ -262,6 +262,19 @@ pub struct Solver {
     /// through another or the plate within a step, however fast. Off by default (see README:
     /// not needed below the dt limit; its measured cost is in validation/stability.md).
     pub ccd: bool,
+    /// What the hook sets when `hooks` is true (hook mode "none" is `hooks: false`).
+    pub hook_mode: HookMode,
+}
+
+/// What the contact hook sets (see `src/dynamics/contact_hooks.rs` and the README's
+/// "Contact fidelity" section for the measured error and cost of each).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum HookMode {
+    /// e_n and mu_p per pair kind only.
+    Restitution,
+    /// Also, on new contacts, e_t (tangential restitution) and the sliding-friction fix
+    /// mu_p (1 + e_n).
+    Full,
 }
 
 impl Default for Solver {
@@ -273,6 +286,7 @@ impl Default for Solver {
             allowed_overlap: 0.001,
             hooks: true,
             ccd: false,
+            hook_mode: HookMode::Full,
         }
     }
 }
