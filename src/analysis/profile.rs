@@ -108,7 +108,8 @@ impl ProfileGrid {
 
     fn cell_index(&self, x: f64, y: f64) -> Option<usize> {
         let i = ((x - self.x_min) / self.cell()).floor();
-        let j = (y / (self.ly / self.ny() as f64))
+        // y is periodic (walls keep every centre inside [0, ly) anyway).
+        let j = (y.rem_euclid(self.ly) / (self.ly / self.ny() as f64))
             .floor()
             .clamp(0.0, (self.ny() - 1) as f64);
         (i >= 0.0 && (i as usize) < self.nx()).then(|| i as usize * self.ny() + j as usize)

@@ -44,9 +44,14 @@ impl PhysicsHooks for ContactHooks {
         let k1 = ColliderKind::from_user_data(ctx.colliders[ctx.collider1].user_data);
         let k2 = ColliderKind::from_user_data(ctx.colliders[ctx.collider2].user_data);
         let law = *self.law(k1, k2);
+        // Periodic y: a body carrying part of a grain (see dynamics::periodic); 1 otherwise.
+        let split = super::periodic::split_mass_ratio(ctx);
         if let Some(m) = ctx.rigid_mut() {
             *m.restitution = law.e_n as Real;
             *m.friction = law.mu_p as Real;
+            if split != 1.0 {
+                super::periodic::compensate(m, split);
+            }
         }
     }
 }

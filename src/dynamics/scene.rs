@@ -1,9 +1,10 @@
 //! Builds the rapier world of a scenario: grains, plate (bumps on a thick backing, or a thick
 //! flat slab) and the frictionless y walls.
 
+use super::periodic::{self, PeriodicY};
 use super::ColliderKind;
 use crate::geometry::{heap, plate, Sphere};
-use crate::scenario::{DriveMethod, Plate, Scenario};
+use crate::scenario::{DriveMethod, Plate, Scenario, YBoundary};
 use rapier3d::prelude::*;
 
 /// Half thickness of the plate's backing slab and of the walls, in d. Thick, so that no grain
@@ -37,6 +38,8 @@ pub struct Scene {
     pub plate_body: Option<RigidBodyHandle>,
     /// A grain centre below this height (plate frame, in d) has leaked through the plate.
     pub leak_height: f64,
+    /// The periodic-y ghosts (`YBoundary::Periodic`), or None between walls.
+    pub periodic: Option<PeriodicY>,
 }
 
 /// rapier's integration parameters for a scenario's solver settings.
@@ -50,6 +53,8 @@ pub fn integration_parameters(s: &Scenario) -> IntegrationParameters {
     p.contact_softness.natural_frequency *= v.contact_stiffness as Real;
     p.static_contact_softness.natural_frequency *= v.contact_stiffness as Real;
     p.normalized_allowed_linear_error = v.allowed_overlap as Real;
+    // Only the periodic ghosts' joints exist; warm-started like the contacts.
+    p.warmstart_joints = s.domain.y_boundary == YBoundary::Periodic;
     p
 }
 
@@ -77,6 +82,7 @@ impl Scene {
             ActiveHooks::empty()
         };
         let rho = s.grains.density as Real;
+        let periodic_y = s.domain.y_boundary == YBoundary::Periodic;
         let grain_bodies = grains
             .iter()
             .map(|g| {
@@ -85,10 +91,13 @@ impl Scene {
                     .translation(Vector::new(x as Real, y as Real, z as Real))
                     .can_sleep(false);
                 let r = g.radius as Real;
-                let col = ColliderBuilder::ball(r)
+                let mut col = ColliderBuilder::ball(r)
                     .density(rho)
                     .user_data(ColliderKind::Grain as u128)
                     .active_hooks(hooks);
+                if periodic_y {
+                    col = col.collision_groups(periodic::real_grain_groups());
+                }
                 let (body, _) = world.insert(rb, col);
                 let mass = world.bodies[body].mass();
                 GrainBody {
@@ -110,9 +119,15 @@ impl Scene {
             // Below the bumps' equator: grains never reach it unless they tunnel.
             Plate::Bumpy { lambda } => -0.4 * lambda,
         };
-        let slab = plate_col(ColliderBuilder::cuboid(
+        // Periodic: the y-invariant slab reaches past the seam and only real grains touch it.
+        let slab_half_y = if periodic_y {
+            ly / 2.0 + 2.0 * SLAB_HALF
+        } else {
+            ly / 2.0
+        };
+        let mut slab = plate_col(ColliderBuilder::cuboid(
             half_x as Real,
-            (ly / 2.0) as Real,
+            slab_half_y as Real,
             SLAB_HALF as Real,
         ))
         .translation(Vector::new(
@@ -120,18 +135,39 @@ impl Scene {
             (ly / 2.0) as Real,
             (backing_top - SLAB_HALF) as Real,
         ));
+        if periodic_y {
+            slab = slab.collision_groups(periodic::slab_groups());
+        }
         world
             .colliders
             .insert_with_parent(slab.build(), plate_body, &mut world.bodies);
-        for b in &bumps {
+        let images = if periodic_y {
+            periodic::image_bumps(&bumps, ly, s.grains.diameter_max)
+        } else {
+            Vec::new()
+        };
+        let real = bumps.iter().map(|b| (b, false));
+        for (b, image) in real.chain(images.iter().map(|b| (b, true))) {
             let [x, y, z] = b.centre;
-            let c = plate_col(ColliderBuilder::ball(b.radius as Real))
+            let mut c = plate_col(ColliderBuilder::ball(b.radius as Real))
                 .translation(Vector::new(x as Real, y as Real, z as Real));
+            if image {
+                c = c
+                    .collision_groups(periodic::image_plate_groups())
+                    .user_data(ColliderKind::Plate as u128 | periodic::IMAGE_FLAG);
+            } else if periodic_y {
+                c = c.collision_groups(periodic::plate_groups());
+            }
             world
                 .colliders
                 .insert_with_parent(c.build(), plate_body, &mut world.bodies);
         }
-        for y in [-SLAB_HALF, ly + SLAB_HALF] {
+        let walls = if periodic_y {
+            vec![]
+        } else {
+            vec![-SLAB_HALF, ly + SLAB_HALF]
+        };
+        for y in walls {
             let wall = ColliderBuilder::cuboid(half_x as Real, SLAB_HALF as Real, lz as Real)
                 .translation(Vector::new(0.0, y as Real, (lz / 2.0) as Real))
                 .user_data(ColliderKind::Wall as u128);
@@ -143,6 +179,8 @@ impl Scene {
             bumps,
             plate_body: (s.drive.method == DriveMethod::KinematicPlate).then_some(plate_body),
             leak_height: 0.0,
+            periodic: periodic_y
+                .then(|| PeriodicY::new(ly, s.grains.diameter_max, s.grains.density, grains.len())),
         }
     }
 }

@@ -5,7 +5,7 @@
 //! under gravity the heap has about the target height, base and top widths.
 
 use super::Sphere;
-use crate::scenario::derived::{lattice_stretch, LATTICE_GAP};
+use crate::scenario::derived::{lattice_stretch, lattice_y_planes, LATTICE_GAP};
 use crate::scenario::{Derived, Heap, Scenario};
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
@@ -64,8 +64,7 @@ fn lattice_sites(s: &Scenario, der: &Derived, scale: f64) -> Vec<[f64; 3]> {
         der.heap_height * scale,
     );
     let z0 = der.plate_top + r + 0.05 * dmax;
-    let y0 = r + 0.01 * dmax;
-    let ny = ((s.domain.ly - 2.0 * y0) / half_cell).floor() as i64 + 1;
+    let (y0, step_y, ny) = lattice_y_planes(s);
     let nz = (height * stretch / half_cell).floor() as i64 + 1;
     let nx = (base / 2.0 / half_cell).ceil() as i64;
     let mut out = Vec::new();
@@ -84,7 +83,7 @@ fn lattice_sites(s: &Scenario, der: &Derived, scale: f64) -> Vec<[f64; 3]> {
                 if x.abs() > half_width {
                     continue;
                 }
-                out.push([x, y0 + j as f64 * half_cell, z0 + h * stretch]);
+                out.push([x, y0 + j as f64 * step_y, z0 + h * stretch]);
             }
         }
     }

@@ -206,11 +206,17 @@ impl Simulation {
                 .set_next_kinematic_translation(Vector::new(x as Real, 0.0, 0.0));
         }
         let w = &mut self.scene.world;
+        if let Some(p) = &mut self.scene.periodic {
+            p.prepare(w, &self.scene.grains);
+        }
         w.gravity = gravity;
         if self.scenario.solver.hooks {
             w.step_with_events(&self.hooks, &());
         } else {
             w.step();
+        }
+        if let Some(p) = &mut self.scene.periodic {
+            p.merge(w, &self.scene.grains);
         }
     }
 
@@ -289,10 +295,13 @@ impl Simulation {
             spins: Vec::with_capacity(n),
             masses: Vec::with_capacity(n),
         };
+        let periodic = self.scene.periodic.as_ref();
         for g in &self.scene.grains {
             let rb = &self.scene.world.bodies[g.body];
             let (p, v, w) = (rb.translation(), rb.linvel(), rb.angvel());
-            f.positions.push([(p.x as f64 + dx) as f32, p.y, p.z]);
+            // Periodic y: positions wrapped into [0, ly).
+            let y = periodic.map_or(p.y, |per| per.wrap(p.y));
+            f.positions.push([(p.x as f64 + dx) as f32, y, p.z]);
             f.velocities.push([(v.x as f64 + dv) as f32, v.y, v.z]);
             f.spins.push([w.x, w.y, w.z]);
             f.radii.push(g.radius);

@@ -98,6 +98,27 @@ impl Derived {
     }
 }
 
+/// The y planes of the generation lattice: (first y, step, count). Between walls: from
+/// r_max + 0.01 d_max in steps of the fcc half cell, as many as fit; periodic y: an even number
+/// of planes (the fcc parity must close across the seam) tiling ly, step >= the half cell.
+pub(crate) fn lattice_y_planes(s: &Scenario) -> (f64, f64, i64) {
+    let dmax = s.grains.diameter_max;
+    let half_cell = LATTICE_GAP * dmax / 2f64.sqrt();
+    let ly = s.domain.ly;
+    match s.domain.y_boundary {
+        super::YBoundary::Walls => {
+            let y0 = dmax / 2.0 + 0.01 * dmax;
+            let n = ((ly - 2.0 * y0) / half_cell).floor().max(0.0) as i64 + 1;
+            (y0, half_cell, n)
+        }
+        super::YBoundary::Periodic => {
+            let n = (((ly / half_cell).floor() as i64) / 2 * 2).max(2);
+            let step = ly / n as f64;
+            (step / 2.0, step, n)
+        }
+    }
+}
+
 /// <d^3> for diameters uniform in [dmin, dmax].
 pub(crate) fn mean_cube(dmin: f64, dmax: f64) -> f64 {
     if dmax > dmin {
@@ -113,8 +134,7 @@ pub(crate) fn mean_cube(dmin: f64, dmax: f64) -> f64 {
 pub(crate) fn lattice_stretch(s: &Scenario) -> f64 {
     let (dmin, dmax) = (s.grains.diameter_min, s.grains.diameter_max);
     let half_cell = LATTICE_GAP * dmax / 2f64.sqrt();
-    let y0 = dmax / 2.0 + 0.01 * dmax;
-    let planes = ((s.domain.ly - 2.0 * y0) / half_cell).floor().max(0.0) + 1.0;
+    let planes = lattice_y_planes(s).2 as f64;
     // each y plane holds a square lattice of step 2 half_cell rotated 45 degrees: 1 / (2 h^2)
     let density = planes / s.domain.ly / (2.0 * half_cell * half_cell);
     let lattice_phi = density * PI / 6.0 * mean_cube(dmin, dmax);

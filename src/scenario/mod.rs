@@ -118,10 +118,22 @@ pub enum Heap {
 pub struct Domain {
     /// Box length in x, in d (study: 900).
     pub lx: f64,
-    /// Box depth in y, in d (study: 10). Frictionless walls at y = 0 and y = ly for now.
+    /// Box depth in y, in d (study: 10); the period in y, or the distance between the walls.
     pub ly: f64,
     /// Box height in z, in d (study: 30); only a bound for sanity checks.
     pub lz: f64,
+    /// How the box ends in y (see README, "Periodic boundary in y").
+    pub y_boundary: YBoundary,
+}
+
+/// The y boundary of the box.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum YBoundary {
+    /// Periodic with period ly, as in the study (split ghosts, `dynamics::periodic`).
+    #[default]
+    Periodic,
+    /// Frictionless walls at y = 0 and y = ly (restitution = grain/grain e_n): the cheap alternative.
+    Walls,
 }
 
 impl Default for Domain {
@@ -130,6 +142,7 @@ impl Default for Domain {
             lx: 200.0,
             ly: 10.0,
             lz: 30.0,
+            y_boundary: YBoundary::default(),
         }
     }
 }
