@@ -64,18 +64,30 @@ fn grain_crossing_ly_comes_back_at_zero_unchanged() {
     let s = periodic_scenario(10.0);
     let v = [0.3, 1.5, -0.2];
     let w = [0.7, -0.4, 1.1];
-    // Starts at y = 9.0, moves +1.5 per time unit: crosses y = 10 at t = 0.67.
-    for (time, expect_y) in [(0.5, 9.75), (1.0, 0.5), (6.0, 8.0)] {
-        let out = coast(&s, &[([0.0, 9.0, 10.0], 0.5, v, w)], time);
-        let g = out[0];
+    // Starts at y = 9.0, moves +1.5 per time unit: crosses y = 10 at t = 0.67 and y = 1.3 (the
+    // ghost band's end) at t = 1.5. The control is the same grain in mid-box (y = 4.0 + 5.0 k).
+    for (time, expect_y) in [(0.5, 9.75), (1.0, 0.5), (2.0, 2.0), (6.0, 8.0)] {
+        let out = coast(&s, &[([0.0, 9.0, 10.0], 0.5, v, w)], time)[0];
+        let ctl = coast(&s, &[([0.0, 4.0, 10.0], 0.5, v, w)], time)[0];
         assert!(
-            (0.0..10.0).contains(&g.p[1]) && (g.p[1] - expect_y).abs() < 1e-3,
+            (0.0..10.0).contains(&out.p[1]) && (out.p[1] - expect_y).abs() < 1e-3,
             "t = {time}: y = {} (expected {expect_y})",
-            g.p[1]
+            out.p[1]
         );
+        assert!((out.p[0] - ctl.p[0]).abs() < 1e-5 && (out.p[2] - ctl.p[2]).abs() < 1e-5);
         for k in 0..3 {
-            assert!((g.v[k] - v[k]).abs() < 1e-5, "t = {time}: v = {:?}", g.v);
-            assert!((g.w[k] - w[k]).abs() < 1e-5, "t = {time}: w = {:?}", g.w);
+            assert!(
+                (out.v[k] - ctl.v[k]).abs() < 1e-6 && (out.v[k] - v[k]).abs() < 1e-5,
+                "t = {time}: v = {:?}, mid-box {:?}",
+                out.v,
+                ctl.v
+            );
+            assert!(
+                (out.w[k] - ctl.w[k]).abs() < 1e-6,
+                "t = {time}: w = {:?}, mid-box {:?}",
+                out.w,
+                ctl.w
+            );
         }
     }
 }
@@ -175,4 +187,106 @@ fn collisions_across_the_seam_match_mid_box() {
     }
     eprintln!("worst: velocities {:.2e}, spins {:.2e}", worst.0, worst.1);
     assert!(worst.0 < 0.01 && worst.1 < 0.01, "worst mismatch {worst:?}");
+}
+
+/// Total linear momentum and angular momentum about the y axis (through the origin), with the
+/// scales they are compared to (sum of |m v| and of |m (z v_x - x v_z)| + |I w_y|).
+fn momenta(sim: &Simulation) -> ([f64; 3], f64, f64, f64) {
+    let f = sim.frame();
+    let (mut p, mut l, mut ps, mut ls) = ([0.0f64; 3], 0.0, 0.0, 0.0);
+    for i in 0..f.len() {
+        let m = f.masses[i] as f64;
+        let r = f.radii[i] as f64;
+        let [x, _, z] = f.positions[i].map(|c| c as f64);
+        let [vx, vy, vz] = f.velocities[i].map(|c| c as f64);
+        let wy = f.spins[i][1] as f64;
+        p[0] += m * vx;
+        p[1] += m * vy;
+        p[2] += m * vz;
+        ps += m * (vx * vx + vy * vy + vz * vz).sqrt();
+        let inertia = 0.4 * m * r * r;
+        l += m * (z * vx - x * vz) + inertia * wy;
+        ls += m * ((z * vx).abs() + (x * vz).abs()) + inertia * wy.abs();
+    }
+    (p, l, ps, ls)
+}
+
+/// Two clusters colliding (centred on y = `shift`, wrapped): max relative drift of P and L_y,
+/// and the kinetic energy before and after.
+fn cluster_run(shift: f64, mu: f64) -> ((f64, f64), f64, f64) {
+    use rand::{Rng, SeedableRng};
+    let mut s = periodic_scenario(10.0);
+    s.contacts.grain_grain.mu_p = mu;
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+    // Two 3 x 3 x 2 clusters, one below the seam moving +y, one above it moving -y, random
+    // sizes, jitter and spins: they meet across y = 0.
+    let mut grains = Vec::new();
+    for (yc, vy) in [(8.2 + shift, 0.8f32), (1.8 + shift, -0.8f32)] {
+        let yc: f64 = yc;
+        for i in 0..3 {
+            for k in 0..3 {
+                for j in 0..2 {
+                    let c = [
+                        i as f64 * 1.35 + rng.random_range(-0.05..0.05),
+                        (yc + j as f64 * 1.35 + rng.random_range(-0.05..0.05)).rem_euclid(10.0),
+                        10.0 + k as f64 * 1.35 + rng.random_range(-0.05..0.05),
+                    ];
+                    let r = rng.random_range(0.4..0.6);
+                    let v = [rng.random_range(-0.2..0.2), vy, rng.random_range(-0.2..0.2)];
+                    let w = [0, 1, 2].map(|_| rng.random_range(-1.0..1.0f32));
+                    grains.push((c, r, v, w));
+                }
+            }
+        }
+    }
+    let spheres: Vec<Sphere> = grains
+        .iter()
+        .map(|(c, r, _, _)| Sphere {
+            centre: *c,
+            radius: *r,
+        })
+        .collect();
+    let mut sim = Simulation::from_scene(&s, Scene::with_grains(&s, &spheres));
+    for (g, (_, _, v, w)) in sim.scene.grains.clone().iter().zip(&grains) {
+        let rb = &mut sim.scene.world.bodies[g.body];
+        rb.set_linvel(Vector::new(v[0], v[1], v[2]), true);
+        rb.set_angvel(Vector::new(w[0], w[1], w[2]), true);
+    }
+    let (p0, l0, ps, ls) = momenta(&sim);
+    let ke0 = sim.frame().kinetic_energy_per_grain();
+    let mut worst = (0.0f64, 0.0f64);
+    for _ in 0..400 {
+        sim.raw_step(Vector::ZERO, None);
+        let (p, l, _, _) = momenta(&sim);
+        let dp = (0..3).map(|k| (p[k] - p0[k]).abs()).fold(0.0, f64::max) / ps;
+        worst = (worst.0.max(dp), worst.1.max((l - l0).abs() / ls));
+    }
+    let ke1 = sim.frame().kinetic_energy_per_grain();
+    (worst, ke0, ke1)
+}
+
+/// The issue's bar is 1e-5 relative on both. Linear momentum meets it. Angular momentum about y
+/// does not even in mid-box, where rapier alone drifts ~1e-4 (measured below, both runs
+/// printed; lever arms frozen at each step's contact update): there the seam may add little:
+/// |dL_y| at most 1.5 x the same collision's drift in mid-box.
+#[test]
+fn free_cluster_across_the_seam_conserves_momentum() {
+    for mu in [0.0, 0.5] {
+        let (worst, ke0, ke1) = cluster_run(0.0, mu);
+        let (ctl, _, _) = cluster_run(5.0, mu);
+        eprintln!(
+            "cluster (mu_p {mu}) across the seam: max |dP|/sum|mv| = {:.2e}, max |dL_y|/scale = {:.2e}; \
+             KE {ke0:.3} -> {ke1:.3}; same collision mid-box: {:.2e}, {:.2e}",
+            worst.0, worst.1, ctl.0, ctl.1
+        );
+        // The clusters did collide across the seam (energy was dissipated).
+        assert!(ke1 < 0.97 * ke0, "no collision: KE {ke0} -> {ke1}");
+        assert!(worst.0 < 1e-5, "linear momentum drift {}", worst.0);
+        assert!(
+            worst.1 < 1.5 * ctl.1.max(1e-5),
+            "L_y drift {} against mid-box {}",
+            worst.1,
+            ctl.1
+        );
+    }
 }
