@@ -96,6 +96,21 @@ enum Command {
         /// An MCAP log, a heap file (.heap.json) or a LAMMPS data file.
         input: PathBuf,
     },
+    /// Cost of the periodic y boundary against the walls (same heap and drive); prints a table
+    /// and writes it to validation/periodic_cost.md.
+    BenchPeriodic {
+        /// Scenario file (RON); the embedded quick scenario if left out.
+        scenario: Option<PathBuf>,
+        /// Grains in the heap.
+        #[arg(long, default_value_t = 5000)]
+        grains: u64,
+        /// Driven periods per run.
+        #[arg(long, default_value_t = 2.0)]
+        periods: f64,
+        /// Where the table goes.
+        #[arg(long, default_value = "validation/periodic_cost.md")]
+        table: PathBuf,
+    },
 }
 
 fn load(path: &Path) -> Result<(Scenario, String), ExitCode> {
@@ -216,6 +231,27 @@ fn main() -> ExitCode {
                 return ExitCode::from(2);
             }
             let report = bench::bench(&s, periods, &bench::plate_variants(), |m| eprintln!("{m}"));
+            print!("{report}");
+            write_table(&table, &report)
+        }
+        Some(Command::BenchPeriodic {
+            scenario,
+            grains,
+            periods,
+            table,
+        }) => {
+            let s = match scenario.map_or_else(quick, |p| load(&p).map(|(s, _)| s)) {
+                Ok(s) => s,
+                Err(code) => return code,
+            };
+            if !(periods > 0.0 && periods.is_finite()) || grains == 0 {
+                eprintln!("error: --periods {periods} --grains {grains}: both must be > 0");
+                return ExitCode::from(2);
+            }
+            let report =
+                grainspread::pipeline::periodic_bench::bench_periodic(&s, grains, periods, |m| {
+                    eprintln!("{m}")
+                });
             print!("{report}");
             write_table(&table, &report)
         }

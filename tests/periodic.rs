@@ -290,3 +290,136 @@ fn free_cluster_across_the_seam_conserves_momentum() {
         );
     }
 }
+
+/// Volume fraction of the slab |y - yc| < half (periodic) inside the window |x| < xw,
+/// z0 < z < z1, from plane cuts every 0.05 d (disk areas of spheres centred in the window).
+fn slab_fraction(
+    f: &grainspread::pipeline::frame::Frame,
+    ly: f64,
+    yc: f64,
+    half: f64,
+    xw: f64,
+    z: (f64, f64),
+) -> f64 {
+    let n = (2.0 * half / 0.05).round() as usize;
+    let mut total = 0.0;
+    for k in 0..n {
+        let y = yc - half + (k as f64 + 0.5) * 0.05;
+        let mut area = 0.0;
+        for i in 0..f.len() {
+            let [px, py, pz] = f.positions[i].map(|c| c as f64);
+            if px.abs() >= xw || pz <= z.0 || pz >= z.1 {
+                continue;
+            }
+            let dy = (py - y + ly / 2.0).rem_euclid(ly) - ly / 2.0;
+            let r = f.radii[i] as f64;
+            if dy.abs() < r {
+                area += std::f64::consts::PI * (r * r - dy * dy);
+            }
+        }
+        total += area / (2.0 * xw * (z.1 - z.0));
+    }
+    total / n as f64
+}
+
+/// Overlaps of touching pairs with both centres in the window: (pair midpoint y, overlap, crosses
+/// the seam).
+fn overlaps(
+    f: &grainspread::pipeline::frame::Frame,
+    ly: f64,
+    xw: f64,
+    z: (f64, f64),
+) -> Vec<(f64, f64, bool)> {
+    let mut out = Vec::new();
+    let inside = |p: [f64; 3]| p[0].abs() < xw && p[2] > z.0 && p[2] < z.1;
+    for i in 0..f.len() {
+        let pi = f.positions[i].map(|c| c as f64);
+        if !inside(pi) {
+            continue;
+        }
+        for j in i + 1..f.len() {
+            let pj = f.positions[j].map(|c| c as f64);
+            if (pi[0] - pj[0]).abs() > 1.3 || (pi[2] - pj[2]).abs() > 1.3 {
+                continue;
+            }
+            let raw = pj[1] - pi[1];
+            let dy = (raw + ly / 2.0).rem_euclid(ly) - ly / 2.0;
+            let d = ((pi[0] - pj[0]).powi(2) + dy * dy + (pi[2] - pj[2]).powi(2)).sqrt();
+            let delta = (f.radii[i] + f.radii[j]) as f64 - d;
+            if delta > 0.0 {
+                let ym = (pi[1] + dy / 2.0).rem_euclid(ly);
+                out.push((ym, delta, (raw - dy).abs() > 1e-6));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn settled_heap_has_no_seam() {
+    let mut s = common::scenario(&[("heap: Count(3000)", "heap: Count(1500)")]);
+    s.domain.lx = 80.0;
+    s.domain.y_boundary = YBoundary::Periodic;
+    s.settle.max_time = 25.0;
+    let ly = s.domain.ly;
+    let mut sim = Simulation::new(&s);
+    let rep = sim.settle(|_, _| {}).expect("settles");
+    let f = sim.frame();
+    let xw = sim.derived.heap_top_width / 2.0;
+    let zr = (
+        sim.derived.plate_top + 0.6,
+        sim.derived.plate_top + 0.6 + 0.6 * sim.derived.heap_height,
+    );
+    // Five slabs 2 d wide, the first centred on the seam y = 0.
+    let phis: Vec<f64> = (0..5)
+        .map(|k| slab_fraction(&f, ly, 2.0 * k as f64, 1.0, xw, zr))
+        .collect();
+    let ov = overlaps(&f, ly, xw, zr);
+    let slab_of = |y: f64| (((y + 1.0) / 2.0).floor() as usize) % 5;
+    let mut mean_ov = [0.0f64; 5];
+    let mut count = [0usize; 5];
+    for &(y, d, _) in &ov {
+        let k = slab_of(y);
+        mean_ov[k] += d;
+        count[k] += 1;
+    }
+    for k in 0..5 {
+        mean_ov[k] /= count[k].max(1) as f64;
+    }
+    let stats = |v: &[f64]| {
+        let m = v.iter().sum::<f64>() / v.len() as f64;
+        let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt();
+        (m, sd)
+    };
+    let (phi_b, phi_sd) = stats(&phis[1..]);
+    let (ov_b, ov_sd) = stats(&mean_ov[1..]);
+    let bulk_max = ov
+        .iter()
+        .filter(|o| slab_of(o.0) != 0)
+        .map(|o| o.1)
+        .fold(0.0, f64::max);
+    let seam_max = ov.iter().filter(|o| o.2).map(|o| o.1).fold(0.0, f64::max);
+    let n_cross = ov.iter().filter(|o| o.2).count();
+    eprintln!(
+        "settled heap ({} grains, settle {:.1} t, KE {:.1e}, {} ghosts): slab packing fractions {:?}; \
+         seam {:.4} against bulk {:.4} +- {:.4} (sd of 4 slabs); mean overlap per contact {:?} (seam {:.2e}, bulk {:.2e} +- {:.2e}); \\
+         max overlap across the seam {:.2e} ({} pairs), bulk max {:.2e}",
+        sim.n_grains(), rep.time, rep.ke_per_grain, sim.scene.periodic.as_ref().unwrap().n_ghosts(),
+        phis.iter().map(|p| (p * 1e4).round() / 1e4).collect::<Vec<_>>(),
+        phis[0], phi_b, phi_sd, mean_ov.map(|o| (o * 1e6).round() / 1e6), mean_ov[0], ov_b, ov_sd,
+        seam_max, n_cross, bulk_max
+    );
+    assert!(n_cross > 20, "too few contacts across the seam: {n_cross}");
+    assert!(
+        (phis[0] - phi_b).abs() < 3.0 * phi_sd.max(1e-3),
+        "packing fraction seam"
+    );
+    assert!(
+        (mean_ov[0] - ov_b).abs() < 3.0 * ov_sd.max(1e-5),
+        "mean overlap seam"
+    );
+    assert!(
+        seam_max <= bulk_max,
+        "overlap across the seam {seam_max} > bulk max {bulk_max}"
+    );
+}

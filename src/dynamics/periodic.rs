@@ -325,7 +325,8 @@ pub fn split_mass_ratio(ctx: &ContactModificationContext) -> Real {
 /// Corrects a manifold of a split body for the solver's use of the part mass (`ratio` = true over
 /// split effective mass, >= 1): an impact is resolved on one half alone within the step (the
 /// joint passes it on afterwards), so the total normal impulse (1 + e) r u is restored with
-/// e' = ratio (1 + e) - 1 on new contacts and mu' = ratio mu; the penetration depth the soft
+/// e' = ratio (1 + e) - 1 on new contacts (mu' = ratio mu only if [`FRICTION_COMPENSATION`]:
+/// measured worse, off); the penetration depth the soft
 /// contact sees is scaled by `ratio` (rapier's stiffness is proportional to the projected mass).
 pub fn compensate(m: &mut ModifiableManifold, ratio: Real) {
     let is_new = m
@@ -335,10 +336,17 @@ pub fn compensate(m: &mut ModifiableManifold, ratio: Real) {
     if is_new && *m.restitution > 0.0 {
         *m.restitution = ratio * (1.0 + *m.restitution) - 1.0;
     }
-    *m.friction *= ratio;
+    if FRICTION_COMPENSATION {
+        *m.friction *= ratio;
+    }
     for c in m.solver_contacts.iter_mut() {
         if c.dist < 0.0 {
             c.dist *= ratio;
         }
     }
 }
+
+/// Whether [`compensate`] scales mu_p (a switch for measuring its effect). Measured on the settled
+/// heap of tests/periodic.rs: on, the seam slab's max overlap across the seam was 1.2 x the bulk
+/// maximum (2.18e-4 against 1.78e-4); off, 0.85 x (1.54e-4 against 1.82e-4).
+pub const FRICTION_COMPENSATION: bool = false;

@@ -4,6 +4,7 @@ pub mod analysis_bench;
 pub mod analyze;
 pub mod bench;
 pub mod frame;
+pub mod periodic_bench;
 pub mod prepare;
 pub mod run;
 pub mod simulation;
