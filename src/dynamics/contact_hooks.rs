@@ -198,11 +198,16 @@ impl PhysicsHooks for ContactHooks {
         };
         let (b1, b2) = (ctx.rigid_body1, ctx.rigid_body2);
         let full = self.mode == HookMode::Full;
+        // Periodic y: a body carrying part of a grain (see dynamics::periodic); 1 otherwise.
+        let split = super::periodic::split_mass_ratio(ctx);
         let Some(m) = ctx.rigid_mut() else {
             return;
         };
         *m.restitution = law.e_n as Real;
         *m.friction = law.mu_p as Real;
+        if split != 1.0 {
+            super::periodic::compensate(m, split);
+        }
         if !full || m.solver_contacts.is_empty() {
             return;
         }

@@ -7,6 +7,7 @@ pub mod contact_bench;
 pub mod contact_fidelity;
 pub mod frame;
 pub mod overlap;
+pub mod periodic_bench;
 pub mod prepare;
 pub mod run;
 pub mod simulation;

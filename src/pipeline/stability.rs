@@ -26,6 +26,8 @@ pub fn base(name: &str, grains: u64) -> Scenario {
         lx: 100.0,
         ly: 4.0,
         lz: 30.0,
+        // The hard cases were measured with walls (before the periodic boundary landed).
+        y_boundary: crate::scenario::YBoundary::Walls,
     };
     s.grains.heap = Heap::Count(grains);
     s
