@@ -113,7 +113,7 @@ impl Analyzer {
             },
             n_grains: 0,
             ly: s.domain.ly,
-            periodic: false,
+            periodic: s.domain.y_boundary == crate::scenario::YBoundary::Periodic,
             grid,
             derived,
             rows: Vec::new(),
