@@ -303,6 +303,8 @@ fn a_run_starts_from_a_lammps_file_and_its_mcap_exports_to_dumps_an_independent_
             "--out",
             dir.to_str().unwrap(),
             "--quiet",
+            // the earlier run's outputs are there (issue 8: kept unless --force)
+            "--force",
         ])
         .output()
         .unwrap();

@@ -182,6 +182,8 @@ fn the_protocol_makes_a_heap_with_two_slip_faces_and_a_flat_top_that_runs_reuse(
             "--out",
             dir.to_str().unwrap(),
             "--quiet",
+            // the earlier run's outputs are there (issue 8: kept unless --force)
+            "--force",
         ])
         .output()
         .unwrap();
