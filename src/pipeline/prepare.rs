@@ -401,7 +401,11 @@ pub fn prepare(s: &Scenario, opts: &PrepOptions) -> Result<(HeapFile, Vec<KeSamp
     let n = heap_file::scenario_grain_count(s);
     let gap = s.preparation.gap(n, s.domain.ly);
     let (grains, lattice_top) = pour_lattice(s, n, gap);
-    let mut sim = Simulation::from_scene(s, Scene::with_grains(s, &grains));
+    // The protocol's box has frictionless y walls (its own, added below with the x walls); the
+    // periodic y boundary is not combined with preparation yet.
+    let mut walled = s.clone();
+    walled.domain.y_boundary = crate::scenario::YBoundary::Walls;
+    let mut sim = Simulation::from_scene(&walled, Scene::with_grains(&walled, &grains));
     let walls = add_walls(&mut sim, gap, lattice_top);
     let every = ((SAMPLE_EVERY / s.solver.dt).round() as u64).max(1);
     let mut prep = Prep {
