@@ -130,7 +130,11 @@ pub fn cases(speeds: &[f64], ratios: &[f64]) -> Vec<Case> {
 fn case_scenario(base: &Scenario, case: &Case, setting: &Setting) -> Scenario {
     let mut s = base.clone();
     s.domain.lx = 20.0;
-    s.domain.ly = 4.0;
+    // Wide enough that the grain is outside the periodic seam band (|y| < d_max + 0.3 d is
+    // split in two bodies, see dynamics::periodic): one collision mid-box. At ly = 4 a grain on
+    // the bump nearest y = 2 was split and came out with e_n 0.81 and, at one arrival phase, the
+    // tangential velocity reversed (issue 4's seam, not the contact law).
+    s.domain.ly = 8.0;
     s.plate = match case.partner {
         PairKind::Bump { lambda } => Plate::Bumpy { lambda },
         _ => Plate::Smooth,
