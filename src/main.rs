@@ -264,7 +264,7 @@ fn main() -> ExitCode {
         }
         Some(Command::Analyze { logs }) => analyze_cmd(&logs, &cli.out, !cli.quiet),
         Some(Command::Prepare { scenario }) => match load(&scenario) {
-            Ok((s, _)) => prepare_cmd(&s, &cli.out, !cli.quiet),
+            Ok((s, _)) => prepare_cmd(&s, &cli.out, !cli.quiet, cli.force),
             Err(code) => code,
         },
         Some(Command::Export { input }) => {
@@ -551,7 +551,7 @@ fn interrupt_flag() -> Arc<AtomicBool> {
     interrupt
 }
 
-fn prepare_cmd(s: &Scenario, out: &Path, progress: bool) -> ExitCode {
+fn prepare_cmd(s: &Scenario, out: &Path, progress: bool, force: bool) -> ExitCode {
     use grainspread::io::heap_file;
     use grainspread::pipeline::prepare::PrepOptions;
     let path = if out.extension().is_some_and(|e| e == "json") {
@@ -559,6 +559,12 @@ fn prepare_cmd(s: &Scenario, out: &Path, progress: bool) -> ExitCode {
     } else {
         heap_file::cache_path(s, out)
     };
+    let mut outputs = vec![path.clone()];
+    outputs.extend(grainspread::output::prep_log::paths(&path));
+    if let Err(e) = grainspread::output::preflight::check_outputs(&outputs, force) {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
     let opts = PrepOptions {
         progress,
         interrupt: interrupt_flag(),

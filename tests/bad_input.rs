@@ -280,4 +280,20 @@ fn open_mcap_tells_missing_foreign_and_truncated_files_apart() {
     assert!(stderr(&o).contains("not an MCAP file"), "{}", stderr(&o));
     let o = bin(&["recover", dir.join("none.mcap").to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
+    // `analyze` and `export` refuse the truncated log (exit 2, naming it and the way to recover)
+    // and write nothing.
+    for cmd in ["analyze", "export"] {
+        let dest = dir.join(format!("{cmd}-out"));
+        let o = bin(&[cmd, cut.to_str().unwrap(), "--out", dest.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{cmd}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(
+            e.contains("cut.mcap") && e.contains("truncated") && e.contains("grainspread recover"),
+            "{cmd}: {e}"
+        );
+        let written = std::fs::read_dir(&dest).map_or(0, |d| d.count());
+        assert_eq!(written, 0, "{cmd} wrote into {}", dest.display());
+        let o = bin(&[cmd, csv.to_str().unwrap(), "--out", dest.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{cmd}: {}", stderr(&o));
+    }
 }

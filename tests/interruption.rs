@@ -28,6 +28,14 @@ fn spawn_long_run(name: &str, dir: &Path) -> (Child, PathBuf) {
     (child, dir.join(format!("{name}.mcap.partial")))
 }
 
+fn sigterm(child: &Child) {
+    let ok = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(ok.success());
+}
+
 /// Waits until the partial log holds a few flushed samples.
 fn wait_for_samples(partial: &Path) {
     let t0 = Instant::now();
@@ -49,11 +57,7 @@ fn sigterm_finishes_the_log_and_says_where_it_stopped() {
     let dir = common::temp_dir("sigterm");
     let (child, partial) = spawn_long_run("term", &dir);
     wait_for_samples(&partial);
-    let ok = Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(ok.success());
+    sigterm(&child);
     let out = child.wait_with_output().unwrap();
     assert_eq!(out.status.code(), Some(130));
     let text = String::from_utf8_lossy(&out.stdout);
@@ -149,4 +153,43 @@ fn after_kill_9_the_log_is_readable_and_recoverable() {
         .output()
         .unwrap();
     assert_eq!(again.status.code(), Some(2));
+}
+
+#[test]
+fn sigterm_during_prepare_names_the_stage_and_time_and_keeps_the_old_heap() {
+    let dir = common::temp_dir("sigterm-prepare");
+    // The study's protocol (130 shaking periods) on a small heap: long enough to interrupt.
+    let mut s = common::small("prep-term", 300, 1.0);
+    s.preparation.shake_periods = 130.0;
+    let scenario = dir.join("prep-term.ron");
+    std::fs::write(&scenario, s.to_ron()).unwrap();
+    let heap = dir.join("old.heap.json");
+    std::fs::write(&heap, "the user's earlier heap").unwrap();
+    let child = Command::new(env!("CARGO_BIN_EXE_grainspread"))
+        .args(["prepare", scenario.to_str().unwrap(), "--out"])
+        .arg(&heap)
+        .args(["--force", "--quiet"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_secs(3));
+    sigterm(&child);
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(
+        err.contains("preparation interrupted in stage `") && err.contains(" at t = "),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(&heap).unwrap(),
+        "the user's earlier heap"
+    );
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .filter(|n| n.contains("partial") || n.contains(".ke."))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
 }

@@ -5,6 +5,8 @@
 use grainspread::scenario::{parse_str, QUICK_RON};
 use proptest::prelude::*;
 
+mod common;
+
 fn check(text: &str) {
     match parse_str(text, "fuzz.ron") {
         Ok(s) => {
@@ -19,20 +21,6 @@ fn check(text: &str) {
     }
 }
 
-fn numbers() -> impl Strategy<Value = String> {
-    prop_oneof![
-        any::<f64>().prop_map(|v| format!("{v:?}")),
-        any::<i64>().prop_map(|v| v.to_string()),
-        Just("inf".to_string()),
-        Just("-inf".to_string()),
-        Just("NaN".to_string()),
-        Just("1e400".to_string()),
-        Just("-0.0".to_string()),
-        Just("\"text\"".to_string()),
-        Just("()".to_string()),
-    ]
-}
-
 proptest! {
     #![proptest_config(ProptestConfig { cases: 1000, ..ProptestConfig::default() })]
 
@@ -45,21 +33,11 @@ proptest! {
     fn mutated_quick_scenario_never_panics(
         edits in proptest::collection::vec((0usize..10_000, 0usize..4, any::<char>()), 1..6)
     ) {
-        let mut text: Vec<char> = QUICK_RON.chars().collect();
-        for (pos, kind, c) in edits {
-            let at = pos % (text.len() + 1);
-            match kind {
-                0 if at < text.len() => { text.remove(at); }
-                1 => text.insert(at, c),
-                2 if at < text.len() => text[at] = c,
-                _ => text.truncate(at),
-            }
-        }
-        check(&text.into_iter().collect::<String>());
+        check(&common::mutate(QUICK_RON, &edits));
     }
 
     #[test]
-    fn random_numbers_in_every_field_never_panic(values in proptest::collection::vec(numbers(), 40)) {
+    fn random_numbers_in_every_field_never_panic(values in proptest::collection::vec(common::fuzz_numbers(), 40)) {
         // Replace the k-th numeric literal of quick.ron by values[k].
         let mut out = String::new();
         let mut k = 0;

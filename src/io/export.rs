@@ -43,7 +43,10 @@ pub fn export(input: &Path, out_dir: &Path) -> Result<Vec<PathBuf>, ExportError>
         .map(|n| n.to_string_lossy().to_string())
         .unwrap_or_default();
     if bytes.starts_with(b"\x89MCAP") {
-        return export_mcap(&bytes, &shown, out_dir);
+        // A truncated (killed run) or damaged log is refused, never half exported.
+        let file = crate::output::mcap_check::open_mcap(input)
+            .map_err(|e| ExportError::Input(e.to_string()))?;
+        return export_mcap(&file.bytes, &shown, out_dir);
     }
     let text = String::from_utf8(bytes)
         .map_err(|_| ExportError::Input(format!("{shown}: neither an MCAP log nor a text file")))?;

@@ -90,17 +90,13 @@ pub fn read_log(
         path: path.to_path_buf(),
         message,
     };
-    let bytes = std::fs::read(path).map_err(|e| err(format!("cannot read: {e}")))?;
-    if !bytes.starts_with(mcap::MAGIC) {
-        return Err(err("not an MCAP file (no MCAP magic at its start)".into()));
-    }
-    if !bytes.ends_with(mcap::MAGIC) {
-        return Err(err(
-            "truncated MCAP file (no end magic: the run was killed before it finished the file); \
-             see the README on recovering a killed run's log"
-                .into(),
-        ));
-    }
+    // Missing, not MCAP, truncated (a killed run: `grainspread recover`) or damaged: told apart.
+    let file = super::mcap_check::open_mcap(path).map_err(|e| {
+        let text = e.to_string();
+        let prefix = format!("{}: ", path.display());
+        err(text.strip_prefix(&prefix).unwrap_or(&text).to_string())
+    })?;
+    let bytes = file.bytes;
     let records = mcap::read::ChunkFlattener::new(&bytes).map_err(|e| err(format!("{e}")))?;
     let mut topics: HashMap<u16, String> = HashMap::new();
     let mut scenario: Option<Scenario> = None;

@@ -97,6 +97,25 @@ where
     root.present().map_err(|e| e.to_string())
 }
 
+/// The heap file's name without `.heap.json` (or `.json`).
+fn stem(heap_path: &Path) -> String {
+    let name = heap_path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
+    name.strip_suffix(".heap.json")
+        .or_else(|| name.strip_suffix(".json"))
+        .unwrap_or(&name)
+        .to_string()
+}
+
+/// The files [`write`] makes for `heap_path`: `<stem>.ke.csv`, `.ke.svg`, `.ke.png`.
+pub fn paths(heap_path: &Path) -> [PathBuf; 3] {
+    let dir = heap_path.parent().unwrap_or(Path::new("."));
+    let stem = stem(heap_path);
+    ["csv", "svg", "png"].map(|e| dir.join(format!("{stem}.ke.{e}")))
+}
+
 /// Writes `<stem>.ke.csv`, `<stem>.ke.svg` and `<stem>.ke.png` next to `heap_path`
 /// (the heap file's name without `.heap.json`). Returns the files written.
 pub fn write(
@@ -105,19 +124,9 @@ pub fn write(
     threshold: f64,
     title: &str,
 ) -> io::Result<Vec<PathBuf>> {
-    let name = heap_path
-        .file_name()
-        .map(|n| n.to_string_lossy().to_string())
-        .unwrap_or_default();
-    let stem = name
-        .strip_suffix(".heap.json")
-        .or_else(|| name.strip_suffix(".json"))
-        .unwrap_or(&name)
-        .to_string();
+    let [csv_path, svg_path, png_path] = paths(heap_path);
     let dir = heap_path.parent().unwrap_or(Path::new("."));
-    let csv_path = dir.join(format!("{stem}.ke.csv"));
-    let svg_path = dir.join(format!("{stem}.ke.svg"));
-    let png_path = dir.join(format!("{stem}.ke.png"));
+    let stem = stem(heap_path);
     let mut files = vec![AtomicFile::write_all(&csv_path, csv(log).as_bytes())?];
     // Text layout needs the font in both backends.
     register_font();

@@ -49,8 +49,16 @@ pub enum PrepError {
         stage: &'static str,
         error: SimError,
     },
-    #[error("preparation interrupted in stage `{0}`; no heap written")]
-    Interrupted(&'static str),
+    /// Ctrl-C or SIGTERM: where it stopped. `t` is the preparation's time, `stage_t` the time
+    /// into the stage, both in sqrt(d/g); `periods` the shaking periods done (shake stage only).
+    #[error("preparation interrupted in stage `{stage}` at t = {t:.2} ({stage_t:.2} into the stage{}); no heap written, nothing replaced",
+        periods.map(|p| format!(", period {p:.2} of the shake")).unwrap_or_default())]
+    Interrupted {
+        stage: &'static str,
+        t: f64,
+        stage_t: f64,
+        periods: Option<f64>,
+    },
 }
 
 /// One stage, as numbers.
@@ -192,7 +200,19 @@ impl Prep<'_> {
             .check(k + 1, self.t)
             .map_err(|error| PrepError::Sim { stage, error })?;
         if self.opts.interrupt.load(Ordering::Relaxed) {
-            return Err(PrepError::Interrupted(stage));
+            let stage_t = (k + 1) as f64 * self.dt();
+            let p = &self.sim.scenario.preparation;
+            let periods = (stage == "shake" && p.shake_gamma > 0.0 && p.shake_amplitude > 0.0)
+                .then(|| {
+                    let omega = (p.shake_gamma / p.shake_amplitude).sqrt();
+                    stage_t * omega / (2.0 * std::f64::consts::PI)
+                });
+            return Err(PrepError::Interrupted {
+                stage,
+                t: self.t,
+                stage_t,
+                periods,
+            });
         }
         let ke = self.ke();
         self.log.push(KeSample {

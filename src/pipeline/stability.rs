@@ -201,10 +201,21 @@ pub struct Pile {
     /// Highest grain top before and after the rest phase, in d.
     pub top_before: f64,
     pub top_after: f64,
+    /// Half width (largest |x| + r) before and after the rest phase, in d.
+    pub half_width_before: f64,
+    pub half_width_after: f64,
     /// Kinetic energy per grain at the end of the rest phase.
     pub ke_rest: f64,
     pub rest_overlap: Overlaps,
     pub wall_s: f64,
+}
+
+fn half_width(sim: &Simulation) -> f64 {
+    sim.scene
+        .grains
+        .iter()
+        .map(|g| sim.scene.world.bodies[g.body].translation().x.abs() as f64 + g.radius as f64)
+        .fold(0.0, f64::max)
 }
 
 fn top(sim: &Simulation) -> f64 {
@@ -243,6 +254,8 @@ pub fn pile(s: &Scenario, walls: Option<f64>, rest: f64) -> Pile {
         settle_overlap: sim.watchdog.peaks,
         top_before: top(&sim),
         top_after: 0.0,
+        half_width_before: half_width(&sim),
+        half_width_after: 0.0,
         ke_rest: 0.0,
         rest_overlap: Overlaps::default(),
         wall_s: 0.0,
@@ -264,6 +277,7 @@ pub fn pile(s: &Scenario, walls: Option<f64>, rest: f64) -> Pile {
         }
     }
     out.top_after = top(&sim);
+    out.half_width_after = half_width(&sim);
     out.ke_rest = sim.frame().kinetic_energy_per_grain();
     out.rest_overlap = sim.watchdog.peaks;
     out.wall_s = t0.elapsed().as_secs_f64();
@@ -455,6 +469,27 @@ pub fn column(width: f64, ly: f64, height: f64) -> (Scenario, f64) {
     (s, width / 2.0 + 0.6)
 }
 
+/// The study's heap height, H(0) = 29 d.
+pub const STUDY_HEIGHT: f64 = 29.0;
+
+/// A heap twice the study's height (58 d) with slip faces at `slope_deg` and a `top_width` flat
+/// top, in a slice `ly` deep between frictionless y walls: the deepest load a droplet run meets,
+/// doubled.
+pub fn twice_study_heap(ly: f64, slope_deg: f64, top_width: f64) -> Scenario {
+    let mut s = base("twice-heap", 1);
+    let h = 2.0 * STUDY_HEIGHT;
+    let base_width = top_width + 2.0 * h / slope_deg.to_radians().tan();
+    s.domain.ly = ly;
+    s.domain.lx = base_width + 40.0;
+    s.domain.lz = 2.0 * h + 20.0;
+    s.grains.heap = Heap::Trapezoid {
+        base_width,
+        top_width,
+        height: h,
+    };
+    s
+}
+
 /// Runs every documented case and returns the Markdown report (validation/stability.md).
 pub fn report(mut log: impl FnMut(&str)) -> String {
     use std::fmt::Write;
@@ -559,6 +594,47 @@ pub fn report(mut log: impl FnMut(&str)) -> String {
         o,
         "\nKE/grain while settling (time: value): {}\n",
         kes.join(", ")
+    );
+
+    // 3b. A heap twice the study's height, at rest.
+    log("stability: heap twice the study's height ...");
+    let mut s = twice_study_heap(3.0, 25.0, 20.0);
+    s.solver.dt = crate::scenario::dt_limit::DtLimit::of(&s).dt;
+    let rest = 20.0;
+    let r = pile(&s, None, rest);
+    let _ = writeln!(
+        o,
+        "## Deep heap: twice the study's height ({:.0} d), slip faces at 25 deg, flat top 20 d, ly = 3 d between frictionless y walls; settled, then {rest:.0} time units at rest; dt = its dt_limit {:.4}\n\n\
+         | grains | error | settling time | KE/grain end of settling | deepest overlap settling gg / gp | top before / after rest | half width before / after rest | KE/grain at rest | deepest overlap at rest gg / gp | wall s |\n|---|---|---|---|---|---|---|---|---|---|\n\
+         | {} | {} | {:.1} | {:.2e} | {:.4} / {:.4} | {:.3} / {:.3} | {:.2} / {:.2} | {:.2e} | {:.4} / {:.4} | {:.0} |\n\n\
+         Stable at rest (no error; top and half width move by less than 0.5 d; KE/grain at rest below the settling threshold {:.0e}; overlaps below the bound): **{}**\n",
+        2.0 * STUDY_HEIGHT,
+        s.solver.dt,
+        r.n_grains,
+        err_text(&r.error),
+        r.settle_time,
+        r.ke.last().map_or(f64::NAN, |k| k.1),
+        r.settle_overlap.grain_grain.overlap,
+        r.settle_overlap.grain_plate.overlap,
+        r.top_before,
+        r.top_after,
+        r.half_width_before,
+        r.half_width_after,
+        r.ke_rest,
+        r.rest_overlap.grain_grain.overlap,
+        r.rest_overlap.grain_plate.overlap,
+        r.wall_s,
+        s.settle.ke_threshold,
+        if r.error.is_none()
+            && (r.top_before - r.top_after).abs() < 0.5
+            && (r.half_width_before - r.half_width_after).abs() < 0.5
+            && r.ke_rest < s.settle.ke_threshold
+            && r.rest_overlap.grain_grain.overlap.max(r.rest_overlap.grain_plate.overlap) <= OVERLAP_BOUND
+        {
+            "yes"
+        } else {
+            "no"
+        }
     );
 
     // 4. Fast impacts.

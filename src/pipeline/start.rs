@@ -36,7 +36,7 @@ impl StartError {
     pub fn exit_code(&self) -> u8 {
         match self {
             StartError::Heap(_) | StartError::Lammps(_) => 2,
-            StartError::Prep(PrepError::Interrupted(_)) => 130,
+            StartError::Prep(PrepError::Interrupted { .. }) => 130,
             _ => 1,
         }
     }

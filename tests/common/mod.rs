@@ -43,3 +43,42 @@ pub fn temp_dir(name: &str) -> std::path::PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+
+/// Character-level edits of `text` for fuzzing: (position, kind, char) with kind 0 delete,
+/// 1 insert, 2 replace, 3 truncate (positions wrap around the text's length).
+pub fn mutate(text: &str, edits: &[(usize, usize, char)]) -> String {
+    let mut text: Vec<char> = text.chars().collect();
+    for &(pos, kind, c) in edits {
+        let at = pos % (text.len() + 1);
+        match kind {
+            0 if at < text.len() => {
+                text.remove(at);
+            }
+            1 => text.insert(at, c),
+            2 if at < text.len() => text[at] = c,
+            _ => text.truncate(at),
+        }
+    }
+    text.into_iter().collect()
+}
+
+/// Number-like tokens for fuzzing numeric fields: any f64 and i64, infinities, NaN, overflow,
+/// negative zero, and a few that are not numbers at all.
+pub fn fuzz_numbers() -> impl proptest::strategy::Strategy<Value = String> {
+    use proptest::prelude::*;
+    prop_oneof![
+        any::<f64>().prop_map(|v| format!("{v:?}")),
+        any::<i64>().prop_map(|v| v.to_string()),
+        Just("inf".to_string()),
+        Just("-inf".to_string()),
+        Just("NaN".to_string()),
+        Just("nan".to_string()),
+        Just("1e400".to_string()),
+        Just("-0.0".to_string()),
+        Just("0".to_string()),
+        Just("x".to_string()),
+        Just("\"text\"".to_string()),
+        Just("()".to_string()),
+        Just(String::new()),
+    ]
+}
