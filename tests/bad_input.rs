@@ -136,6 +136,40 @@ fn malformed_ron_and_missing_fields_name_the_place() {
 }
 
 #[test]
+fn a_start_file_that_does_not_exist_is_refused_at_its_line() {
+    let dir = common::temp_dir("nostart");
+    for (start, kind) in [
+        (
+            "HeapFile(\"nope.heap.json\")",
+            "heap file \"nope.heap.json\"",
+        ),
+        (
+            "LammpsData(\"nope.data\")",
+            "LAMMPS data file \"nope.data\"",
+        ),
+    ] {
+        let text = quick_with(&[("start: Generated", &format!("start: {start}"))]);
+        let line = text.lines().position(|l| l.contains(start)).unwrap() + 1;
+        let p = dir.join("start.ron");
+        std::fs::write(&p, &text).unwrap();
+        let out = dir.join("out");
+        for cmd in ["run", "check"] {
+            let o = bin(&[cmd, p.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+            assert_eq!(o.status.code(), Some(2), "{cmd}: {}", stderr(&o));
+            let e = stderr(&o);
+            assert!(
+                e.contains(&format!("start.ron:{line}:"))
+                    && e.contains("field `start`")
+                    && e.contains(kind)
+                    && e.contains("does not exist"),
+                "{cmd}: {e}"
+            );
+        }
+        assert!(!out.exists(), "nothing is written");
+    }
+}
+
+#[test]
 fn a_time_step_beyond_the_derived_limit_is_refused_naming_the_limit() {
     let s = parse_str(grainspread::scenario::QUICK_RON, "q").unwrap();
     let lim = grainspread::scenario::dt_limit::DtLimit::of(&s);

@@ -49,7 +49,35 @@ pub fn load_file(path: &Path) -> Result<(Scenario, String), ScenarioError> {
         message: format!("cannot read the scenario: {e}"),
     })?;
     let scenario = parse_str(&text, &file)?;
+    start_file_exists(&scenario, &text, &file)?;
     Ok((scenario, text))
+}
+
+/// A `start` that names a file (heap or LAMMPS data) must name one that exists: refused here,
+/// at the scenario's `start` line, before anything runs.
+fn start_file_exists(s: &Scenario, text: &str, file: &str) -> Result<(), ScenarioError> {
+    use super::Start;
+    let (kind, path) = match &s.start {
+        Start::HeapFile(p) => ("heap file", p),
+        Start::LammpsData(p) => ("LAMMPS data file", p),
+        _ => return Ok(()),
+    };
+    if Path::new(path).is_file() {
+        return Ok(());
+    }
+    let (line, col) = locate(text, "start").unwrap_or((0, 0));
+    let cwd = std::env::current_dir()
+        .map(|d| d.display().to_string())
+        .unwrap_or_default();
+    Err(ScenarioError {
+        file: file.to_string(),
+        line,
+        col,
+        field: "start".into(),
+        message: format!(
+            "the {kind} \"{path}\" does not exist (paths are relative to the working directory {cwd})"
+        ),
+    })
 }
 
 /// Parses and validates scenario text; `file` names it in errors.
