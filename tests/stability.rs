@@ -103,3 +103,27 @@ fn a_heap_at_the_time_step_limit_stays_below_the_overlap_bound() {
         );
     }
 }
+
+/// Slow (about 28,000 grains, ~10 min on 2 cores): `cargo test --release --test stability --
+/// --ignored`. Also a row of `grainspread stability` (validation/stability.md).
+#[test]
+#[ignore]
+fn a_heap_twice_the_study_height_is_stable_at_rest() {
+    use grainspread::pipeline::stability::{pile, twice_study_heap, OVERLAP_BOUND};
+    let mut s = twice_study_heap(3.0, 25.0, 20.0);
+    s.solver.dt = grainspread::scenario::dt_limit::DtLimit::of(&s).dt;
+    let r = pile(&s, None, 20.0);
+    eprintln!(
+        "grains {} error {:?} settle {:.1} top {:.3} -> {:.3} half width {:.2} -> {:.2} KE rest {:.2e} overlap settle {:.4}/{:.4} rest {:.4}/{:.4} wall {:.0} s",
+        r.n_grains, r.error.as_ref().map(|e| e.to_string()), r.settle_time, r.top_before, r.top_after,
+        r.half_width_before, r.half_width_after, r.ke_rest,
+        r.settle_overlap.grain_grain.overlap, r.settle_overlap.grain_plate.overlap,
+        r.rest_overlap.grain_grain.overlap, r.rest_overlap.grain_plate.overlap, r.wall_s
+    );
+    assert!(r.error.is_none(), "{:?}", r.error);
+    assert!((r.top_before - r.top_after).abs() < 0.5);
+    assert!((r.half_width_before - r.half_width_after).abs() < 0.5);
+    assert!(r.ke_rest < s.settle.ke_threshold);
+    assert!(r.rest_overlap.grain_grain.overlap <= OVERLAP_BOUND);
+    assert!(r.rest_overlap.grain_plate.overlap <= OVERLAP_BOUND);
+}

@@ -480,7 +480,9 @@ pub fn twice_study_heap(ly: f64, slope_deg: f64, top_width: f64) -> Scenario {
     let h = 2.0 * STUDY_HEIGHT;
     let base_width = top_width + 2.0 * h / slope_deg.to_radians().tan();
     s.domain.ly = ly;
-    s.domain.lx = base_width + 40.0;
+    // Room for the slump: generated loose, the heap settles lower and wider (measured with
+    // base + 40 d: an avalanche reached the box end at t = 24.4, top down from 58 to 49.6 d).
+    s.domain.lx = 1.6 * base_width + 40.0;
     s.domain.lz = 2.0 * h + 20.0;
     s.grains.heap = Heap::Trapezoid {
         base_width,
