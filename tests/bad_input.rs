@@ -56,6 +56,16 @@ fn every_out_of_range_parameter_is_named_with_its_value_and_line() {
         ("gamma: 1.10,", "omega: -2.0,", "drive.omega"),
         ("e_t: 0.35", "e_t: 2.0", "contacts.grain_plate.e_t"),
         (
+            "mu_p: 0.5),\n    ),",
+            "mu_p: 0.5),\n        rolling: (grain_grain: 0.1, grain_plate: -0.1),\n    ),",
+            "contacts.rolling.grain_plate",
+        ),
+        (
+            "mu_p: 0.5),\n    ),",
+            "mu_p: 0.5),\n        rolling: (grain_grain: 1.5),\n    ),",
+            "contacts.rolling.grain_grain",
+        ),
+        (
             "contact_stiffness: 2.0",
             "contact_stiffness: 0.0",
             "solver.contact_stiffness",

@@ -66,6 +66,12 @@ fn out_of_range_values_name_field_value_and_range() {
             "contacts.grain_grain.mu_p",
             "-0.2",
         ),
+        (
+            "grain_plate: (e_n: 0.8, e_t: 0.35, mu_p: 0.5),",
+            "grain_plate: (e_n: 0.8, e_t: 0.35, mu_p: 0.5), rolling: (grain_plate: 2.0),",
+            "contacts.rolling.grain_plate",
+            "allowed: [0, 1]",
+        ),
         ("gamma: 1.10,", "gamma: 0.0,", "drive.gamma", "allowed: (0"),
         ("dt: 0.01,", "dt: 0.0,", "solver.dt", "allowed: (0"),
         ("dt: 0.01,", "dt: -0.01,", "solver.dt", "-0.01"),

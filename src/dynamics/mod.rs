@@ -3,6 +3,7 @@
 pub mod contact_hooks;
 pub mod drive;
 pub mod periodic;
+pub mod rolling_resistance;
 pub mod scene;
 
 /// What a collider is, stored in its `user_data`.

@@ -5,6 +5,7 @@ use super::overlap::Overlaps;
 use super::watchdog::{GrainState, Watchdog};
 use crate::dynamics::contact_hooks::ContactHooks;
 use crate::dynamics::drive::Drive;
+use crate::dynamics::rolling_resistance::RollingResistance;
 use crate::dynamics::scene::Scene;
 use crate::scenario::{ContactLaw, Derived, DriveMethod, Scenario};
 use rapier3d::prelude::*;
@@ -17,6 +18,8 @@ pub struct Simulation {
     pub derived: Derived,
     pub scene: Scene,
     pub hooks: ContactHooks,
+    /// Rolling resistance (`contacts.rolling`), None when off.
+    pub rolling: Option<RollingResistance>,
     pub drive: Drive,
     /// Time since the drive started, t, in sqrt(d/g) (negative while settling is not tracked).
     pub t: f64,
@@ -57,6 +60,7 @@ impl Simulation {
             hooks: ContactHooks::new(&scenario.contacts)
                 .with_mode(scenario.solver.hook_mode)
                 .with_dt(scenario.solver.dt),
+            rolling: RollingResistance::of(&scenario.contacts.rolling),
             drive: Drive::of(scenario),
             scene,
             t: 0.0,
@@ -186,6 +190,9 @@ impl Simulation {
             p.prepare(w, &self.scene.grains);
         }
         w.gravity = gravity;
+        if let Some(r) = &mut self.rolling {
+            r.apply(w);
+        }
         if self.scenario.solver.hooks {
             w.step_with_events(&self.hooks, &());
         } else {

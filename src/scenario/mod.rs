@@ -224,6 +224,29 @@ pub struct Contacts {
     pub grain_grain: ContactLaw,
     /// Grain against the plate (study: e_n 0.8, e_t 0.35, mu_p 0.5).
     pub grain_plate: ContactLaw,
+    /// Rolling resistance (the study's variant; off by default).
+    pub rolling: Rolling,
+}
+
+/// Rolling resistance: at every contact a torque opposing the relative rolling of the two
+/// bodies, at most mu_r R_eff F_n (R_eff = r1 r2 / (r1 + r2), the grain's radius on the flat
+/// plate; F_n the contact's normal force), the elastic-plastic spring-dashpot model in its
+/// rigid limit (see `src/dynamics/rolling_resistance.rs` and the README, "Rolling resistance").
+/// Both 0 (the default): off, nothing is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Rolling {
+    /// Rolling friction coefficient mu_r of grain/grain contacts (dimensionless), in [0, 1].
+    pub grain_grain: f64,
+    /// Rolling friction coefficient mu_r of grain/plate contacts (dimensionless), in [0, 1].
+    pub grain_plate: f64,
+}
+
+impl Rolling {
+    /// Whether any pair kind has rolling resistance.
+    pub fn is_on(&self) -> bool {
+        self.grain_grain > 0.0 || self.grain_plate > 0.0
+    }
 }
 
 impl Default for Contacts {
@@ -239,6 +262,7 @@ impl Default for Contacts {
                 e_t: 0.35,
                 mu_p: 0.5,
             },
+            rolling: Rolling::default(),
         }
     }
 }

@@ -107,6 +107,21 @@ pub(crate) fn validate(s: &Scenario) -> Result<(), Invalid> {
     }
     law("contacts.grain_grain", &s.contacts.grain_grain)?;
     law("contacts.grain_plate", &s.contacts.grain_plate)?;
+    let r = &s.contacts.rolling;
+    range(
+        "contacts.rolling.grain_grain",
+        r.grain_grain,
+        0.0,
+        false,
+        1.0,
+    )?;
+    range(
+        "contacts.rolling.grain_plate",
+        r.grain_plate,
+        0.0,
+        false,
+        1.0,
+    )?;
     let v = &s.solver;
     range("solver.dt", v.dt, 0.0, true, 0.05)?;
     if v.substeps == 0 || v.substeps > 64 {
