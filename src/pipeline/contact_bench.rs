@@ -48,6 +48,8 @@ pub const SPEEDS: [f64; 5] = [0.05, 0.2, 1.0, 2.0, 5.0];
 pub const RATIOS: [f64; 8] = [0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 5.0];
 /// The tangential bar is checked up to this impact speed (droplet relative speeds).
 pub const BAR_SPEED: f64 = 1.0;
+/// mu_r of the rolling-resistance cost row.
+pub const ROLLING_MU_R: f64 = 0.1;
 
 fn modes() -> [Option<HookMode>; 3] {
     [None, Some(HookMode::Restitution), Some(HookMode::Full)]
@@ -122,8 +124,22 @@ fn settled_heap(base: &Scenario, grains: u64) -> (Scenario, Vec<Sphere>) {
 /// Wall time per grain-step of `steps` driven steps of the heap under `setting` (after 5
 /// untimed steps), in microseconds.
 fn cost(heap: &(Scenario, Vec<Sphere>), setting: &Setting, steps: usize) -> f64 {
+    cost_with_rolling(heap, setting, 0.0, steps)
+}
+
+/// [`cost`] with rolling resistance mu_r on both pair kinds (0: off).
+fn cost_with_rolling(
+    heap: &(Scenario, Vec<Sphere>),
+    setting: &Setting,
+    mu_r: f64,
+    steps: usize,
+) -> f64 {
     let mut s = heap.0.clone();
     setting.apply(&mut s);
+    s.contacts.rolling = crate::scenario::Rolling {
+        grain_grain: mu_r,
+        grain_plate: mu_r,
+    };
     let mut sim = Simulation::from_scene(&s, Scene::with_grains(&s, &heap.1));
     sim.start_drive();
     for _ in 0..5 {
@@ -233,17 +249,25 @@ pub fn bench_contacts(
             default_rows = rows;
         }
     }
-    // The hook's cost at the default dt and substeps, the three modes interleaved three times
-    // with twice the steps (the machine is shared: the grid's single timings are noisy).
-    bar.stage("hook cost", 9);
+    // The hook's cost at the default dt and substeps, the three modes and the default with
+    // rolling resistance interleaved three times with twice the steps (the machine is shared:
+    // the grid's single timings are noisy).
+    bar.stage("hook cost", 12);
     let mut hook_cost = Vec::new();
     for mode in modes() {
-        hook_cost.push((Setting { mode, ..default }, Vec::with_capacity(3)));
+        hook_cost.push((Setting { mode, ..default }, 0.0, Vec::with_capacity(3)));
     }
+    hook_cost.push((default, ROLLING_MU_R, Vec::with_capacity(3)));
     for rep in 0..3 {
-        for (i, (setting, times)) in hook_cost.iter_mut().enumerate() {
-            bar.update((3 * rep + i) as u64, setting.mode_label().to_string());
-            times.push(cost(&heap, setting, 2 * opts.cost_steps));
+        let n = hook_cost.len();
+        for (i, (setting, mu_r, times)) in hook_cost.iter_mut().enumerate() {
+            bar.update((n * rep + i) as u64, setting.mode_label().to_string());
+            times.push(cost_with_rolling(
+                &heap,
+                setting,
+                *mu_r,
+                2 * opts.cost_steps,
+            ));
         }
     }
     bar.done();
@@ -251,7 +275,9 @@ pub fn bench_contacts(
     let _ = writeln!(
         report,
         "\n## Hook cost at the default dt and substeps\n\n{} driven steps of the {}-grain heap \
-         per timing, the three modes interleaved, three times; median (min - max).\n\n\
+         per timing, the four rows interleaved, three times; median (min - max). The last row \
+         is the default hook with rolling resistance on (`contacts.rolling`, mu_r = \
+         {ROLLING_MU_R} grain/grain and grain/plate; off by default).\n\n\
          | hook mode | us / grain-step | vs none |\n|---|---|---|",
         2 * opts.cost_steps,
         heap.1.len()
@@ -261,19 +287,25 @@ pub fn bench_contacts(
         t.sort_by(f64::total_cmp);
         t[t.len() / 2]
     };
-    let none = median(&hook_cost[0].1);
-    for (setting, times) in &hook_cost {
+    let none = median(&hook_cost[0].2);
+    for (setting, mu_r, times) in &hook_cost {
         let m = median(times);
         let (lo, hi) = times
             .iter()
             .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
         let _ = writeln!(
             report,
-            "| {} | {m:.2} ({lo:.2} - {hi:.2}) | {:+.0} % |",
+            "| {}{} | {m:.2} ({lo:.2} - {hi:.2}) | {:+.0} % |",
             setting.mode_label(),
+            if *mu_r > 0.0 {
+                format!(" + rolling resistance (mu_r {mu_r})")
+            } else {
+                String::new()
+            },
             100.0 * (m / none - 1.0)
         );
     }
+    report.push_str(&misses_by_speed(&default_rows));
     let plot = plot(&summaries, plot_dir).unwrap_or_else(|e| {
         log(&format!("bench-contacts: plot not written: {e}"));
         Vec::new()
@@ -381,6 +413,46 @@ fn report(
             if r.ok() { "yes" } else { "**no**" },
             r.reference.spin_a,
             r.got.spin_a
+        );
+    }
+    out
+}
+
+/// The default setting's tangential misses per impact speed, split by cause: where the exact
+/// rigid-sphere answer (Walton, the best an instantaneous contact can do) itself misses the
+/// reference, and where the hook misses that rigid answer.
+fn misses_by_speed(rows: &[Row]) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "\n## Tangential misses at the default setting, by cause\n\n\
+         A miss is `rigid limit` when the exact rigid outcome (`v_t rigid`) is itself farther \
+         from the reference than the tolerance: the soft contact lasts t_n ~ 5e-3 sqrt(d/g), \
+         during which a curved partner's normal turns and a sliding contact can stick again, \
+         and no instantaneous contact reproduces that. The rest are `hook`: the step's result \
+         differs from the rigid outcome it targets.\n\n\
+         | \\|v\\| | cases | misses | rigid limit | hook | max \\|v_t got - v_t rigid\\| |\n\
+         |---|---|---|---|---|---|"
+    );
+    let mut speeds: Vec<f64> = rows.iter().map(|r| r.speed).collect();
+    speeds.dedup();
+    for v in speeds {
+        let at: Vec<&Row> = rows.iter().filter(|r| r.speed == v).collect();
+        let misses: Vec<&&Row> = at.iter().filter(|r| !r.ok()).collect();
+        let rigid = misses
+            .iter()
+            .filter(|r| (r.rigid_v_t - r.reference.v_t).abs() > r.tol())
+            .count();
+        let hook_err = at
+            .iter()
+            .map(|r| (r.got.v_t - r.rigid_v_t).abs())
+            .fold(0.0, f64::max);
+        let _ = writeln!(
+            out,
+            "| {v} | {} | {} | {rigid} | {} | {hook_err:.4} |",
+            at.len(),
+            misses.len(),
+            misses.len() - rigid
         );
     }
     out
