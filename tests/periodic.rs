@@ -423,3 +423,62 @@ fn settled_heap_has_no_seam() {
         "overlap across the seam {seam_max} > bulk max {bulk_max}"
     );
 }
+
+/// Grain/plate collisions of a grain whose centre is inside the seam band (split into a primary
+/// and a ghost) against the same collision mid-box: e_n, outgoing contact-point tangential
+/// velocity and spin within 1 % (of the impact speed for v_t and r w), at every arrival phase.
+#[test]
+fn plate_collisions_in_the_seam_band_match_mid_box() {
+    use grainspread::pipeline::contact_fidelity::{
+        rapier_at_place, Case, PairKind, Place, Setting, LEADS, MID_BOX,
+    };
+    let base = grainspread::scenario::parse_str(grainspread::scenario::QUICK_RON, "quick.ron")
+        .unwrap();
+    assert_eq!(base.domain.y_boundary, YBoundary::Periodic);
+    let setting = Setting {
+        dt: base.solver.dt,
+        substeps: base.solver.substeps,
+        mode: base.solver.hooks.then_some(base.solver.hook_mode),
+    };
+    let mut worst = (0.0f64, String::new());
+    for (partner, ys) in [
+        (PairKind::Flat, vec![0.05, 0.7, 1.3]),
+        (PairKind::Bump { lambda: 1.0 }, vec![0.3, 1.4]),
+        (PairKind::Bump { lambda: 0.5 }, vec![0.3]),
+    ] {
+        for y in ys {
+            for (speed, ratio) in [(0.2, 0.0), (0.2, 0.5), (1.0, 0.5), (1.0, 1.5), (1.0, 3.0)] {
+                let case = Case {
+                    d_a: 1.0,
+                    partner,
+                    v_n: speed / (1.0f64 + ratio * ratio).sqrt(),
+                    ratio,
+                };
+                for lead in LEADS {
+                    let mid = rapier_at_place(&base, &case, &setting, lead, MID_BOX, |_| {});
+                    let place = Place { ly: MID_BOX.ly, y };
+                    let seam = rapier_at_place(&base, &case, &setting, lead, place, |_| {});
+                    let r = case.d_a / 2.0;
+                    let err = [
+                        (seam.e_n - mid.e_n).abs(),
+                        (seam.v_t - mid.v_t).abs() / speed,
+                        (seam.spin_a - mid.spin_a).abs() * r / speed,
+                    ];
+                    let e = err.iter().cloned().fold(0.0, f64::max);
+                    let what = format!(
+                        "{} y {y} |v| {speed} ratio {ratio} lead {lead}: mid e_n {:.4} v_t {:.4} w {:.4}; seam e_n {:.4} v_t {:.4} w {:.4}",
+                        case.pair_label(), mid.e_n, mid.v_t, mid.spin_a, seam.e_n, seam.v_t, seam.spin_a
+                    );
+                    if e > 0.01 {
+                        eprintln!("MISS {what}");
+                    }
+                    if e > worst.0 {
+                        worst = (e, what);
+                    }
+                }
+            }
+        }
+    }
+    eprintln!("worst {:.2e}: {}", worst.0, worst.1);
+    assert!(worst.0 < 0.01, "worst {:.2e}: {}", worst.0, worst.1);
+}

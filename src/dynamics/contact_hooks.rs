@@ -188,7 +188,8 @@ impl PhysicsHooks for ContactHooks {
                 radius: r,
                 vel: body.map_or(Vector::ZERO, |b| b.velocity_at_point(centre)),
                 free: body.is_some_and(|b| b.is_dynamic()),
-                mass: body.map_or(0.0, |b| b.mass()),
+                // The whole grain's mass when the body carries part of it (periodic seam).
+                mass: body.map_or(0.0, |b| b.mass()) / super::periodic::fraction(co.user_data),
             })
         };
         let ctx_balls = if self.mode == HookMode::Full {

@@ -86,6 +86,9 @@ const MARGIN: f32 = 0.1;
 struct Ghost {
     body: RigidBodyHandle,
     collider: ColliderHandle,
+    /// Set on the step the ghost is created (its collider has no contact pairs yet): the
+    /// ghost's share of the mass for that step.
+    fresh: Option<f32>,
 }
 
 /// The periodic-y bookkeeping of a scene.
@@ -151,14 +154,22 @@ impl PeriodicY {
             } else {
                 0.0
             };
+            // Share of the new ghost: none of its pairs exist yet. Crossing L_y + h upwards,
+            // the ghost takes over the primary's pairs with real colliders (the image ones stay
+            // with the primary); a grain entering the band from above has none on the ghost
+            // side (the ghost is d_max + 3 h above L_y); on the first step nothing is known.
+            let mut fresh = FRESH_GHOST_SHARE;
             if shift != 0.0 {
+                if shift < 0.0 && ADAPTIVE_SPLIT {
+                    fresh = pre_wrap_ghost_share(world, g);
+                }
                 self.remove_ghost(world, i, g);
                 p.y += shift;
                 world.bodies[g.body].set_translation(p, true);
             }
             let has = self.ghosts[i].is_some();
             if !has && p.y < self.band_on {
-                self.add_ghost(world, i, g);
+                self.add_ghost(world, i, g, fresh);
             } else if has && p.y > self.band_off {
                 self.remove_ghost(world, i, g);
             }
@@ -167,6 +178,9 @@ impl PeriodicY {
             if let Some(gh) = self.ghosts[i] {
                 if ADAPTIVE_SPLIT {
                     self.share_mass(world, g, gh);
+                    if let Some(gh) = self.ghosts[i].as_mut() {
+                        gh.fresh = None;
+                    }
                 }
                 let rb = &world.bodies[g.body];
                 let (t, r, v, w) = (rb.translation(), *rb.rotation(), rb.linvel(), rb.angvel());
@@ -217,8 +231,13 @@ impl PeriodicY {
                 })
                 .sum::<f32>()
         };
-        let (np, ng) = (count(pc), count(gh.collider));
-        let f_ghost = ((ng + 0.002) / (np + ng + 0.004)).clamp(0.01, 0.99);
+        let f_ghost = match gh.fresh {
+            Some(f) => f,
+            None => {
+                let (np, ng) = (count(pc), count(gh.collider));
+                ((ng + 0.002) / (np + ng + 0.004)).clamp(MIN_SHARE, 1.0 - MIN_SHARE)
+            }
+        };
         for (c, f) in [(pc, 1.0 - f_ghost), (gh.collider, f_ghost)] {
             let co = &mut world.colliders[c];
             if (fraction(co.user_data) - f).abs() > 1e-3 {
@@ -228,7 +247,13 @@ impl PeriodicY {
         }
     }
 
-    fn add_ghost(&mut self, world: &mut PhysicsWorld, i: usize, g: &super::scene::GrainBody) {
+    fn add_ghost(
+        &mut self,
+        world: &mut PhysicsWorld,
+        i: usize,
+        g: &super::scene::GrainBody,
+        fresh: f32,
+    ) {
         let rb = &world.bodies[g.body];
         let t = rb.translation();
         let ghost_rb = RigidBodyBuilder::dynamic()
@@ -264,7 +289,11 @@ impl PeriodicY {
             .softness(SpringCoefficients::new(0.0, 1.0))
             .build();
         world.insert_impulse_joint(g.body, body, joint);
-        self.ghosts[i] = Some(Ghost { body, collider });
+        self.ghosts[i] = Some(Ghost {
+            body,
+            collider,
+            fresh: Some(fresh),
+        });
         self.created += 1;
     }
 
@@ -283,6 +312,44 @@ impl PeriodicY {
 
 /// Whether the halves share the mass by contacts (else equal halves).
 pub const ADAPTIVE_SPLIT: bool = true;
+
+/// The smallest share of a grain's mass either half carries.
+const MIN_SHARE: f32 = 0.001;
+
+/// A new ghost's share when nothing says otherwise (see [`PeriodicY::prepare`]). Equal halves
+/// here made a grain that hit the plate on its ghost's first step come out with half the spin
+/// and its tangential velocity reversed (rapier's joint does not pass the impact on within
+/// the step, see [`compensate`]).
+const FRESH_GHOST_SHARE: f32 = MIN_SHARE;
+
+/// Before an upward wrap (centre at y >= L_y + h, no ghost): the share of the grain's contact
+/// pairs with real colliders, which its new ghost at the same place will take over (pairs with
+/// images, i.e. other grains' ghosts and image bumps, go to the primary at y - L_y).
+fn pre_wrap_ghost_share(world: &PhysicsWorld, g: &super::scene::GrainBody) -> f32 {
+    let Some(&pc) = world.bodies[g.body].colliders().first() else {
+        return FRESH_GHOST_SHARE;
+    };
+    let (mut real, mut image) = (0.0f32, 0.0f32);
+    for p in world.narrow_phase.contact_pairs_with(pc) {
+        let other = if p.collider1 == pc {
+            p.collider2
+        } else {
+            p.collider1
+        };
+        let w = if p.has_any_active_contact() { 1.0 } else { 0.25 };
+        // Images, and the y-invariant slab (not a ball), stay with the primary.
+        let is_image = world
+            .colliders
+            .get(other)
+            .is_some_and(|c| c.user_data & IMAGE_FLAG != 0 || c.shape().as_ball().is_none());
+        if is_image {
+            image += w;
+        } else {
+            real += w;
+        }
+    }
+    ((real + 0.002) / (real + image + 0.004)).clamp(MIN_SHARE, 1.0 - MIN_SHARE)
+}
 
 /// The fraction of its grain's mass a collider's body carries, stored in `user_data` bits 16..32.
 pub fn fraction(user_data: u128) -> f32 {
@@ -323,18 +390,22 @@ pub fn split_mass_ratio(ctx: &ContactModificationContext) -> Real {
 }
 
 /// Corrects a manifold of a split body for the solver's use of the part mass (`ratio` = true over
-/// split effective mass, >= 1): an impact is resolved on one half alone within the step (the
-/// joint passes it on afterwards), so the total normal impulse (1 + e) r u is restored with
-/// e' = ratio (1 + e) - 1 on new contacts (mu' = ratio mu only if [`FRICTION_COMPENSATION`]:
-/// measured worse, off); the penetration depth the soft
-/// contact sees is scaled by `ratio` (rapier's stiffness is proportional to the projected mass).
+/// split effective mass, >= 1). Within rapier's substeps the joint couples the halves (the
+/// approach is stopped on the whole grain), but rapier's end-of-step restitution impulse acts on
+/// the contact's half alone and merge then averages it with the other half: the restitution
+/// velocity target is raised to e' = ratio e on new contacts, so that the merged grain leaves
+/// with e times the approach speed. (The earlier e' = ratio (1 + e) - 1 assumed no coupling in
+/// the substeps: a grain on the plate inside the seam band came out with e_n 0.81 for 0.80.)
+/// mu' = ratio mu only if [`FRICTION_COMPENSATION`] (measured worse, off); the penetration
+/// depth the soft contact sees is scaled by `ratio` (rapier's stiffness is proportional to the
+/// projected mass).
 pub fn compensate(m: &mut ModifiableManifold, ratio: Real) {
     let is_new = m
         .solver_contacts
         .iter()
         .any(|c| c.contact_id[0] & NEW_CONTACT_BIT != 0);
     if is_new && *m.restitution > 0.0 {
-        *m.restitution = ratio * (1.0 + *m.restitution) - 1.0;
+        *m.restitution *= ratio;
     }
     if FRICTION_COMPENSATION {
         *m.friction *= ratio;

@@ -126,15 +126,28 @@ pub fn cases(speeds: &[f64], ratios: &[f64]) -> Vec<Case> {
     out
 }
 
-/// The scenario the cases run in: `base` with a small box (20 d x 4 d) and the case's plate.
+/// Where a case runs: the box's y extent and the y of the collision (the bump nearest it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Place {
+    /// `box.ly`, in d.
+    pub ly: f64,
+    /// y of the collision, in d.
+    pub y: f64,
+}
+
+/// The default place: ly = 8 d, collision at y = 4 d, outside the periodic seam band
+/// (|y| < d_max + 0.3 d is split in two bodies, see dynamics::periodic): one collision mid-box.
+pub const MID_BOX: Place = Place { ly: 8.0, y: 4.0 };
+
+/// The scenario the cases run in: `base` with a small box (20 d x 8 d) and the case's plate.
 fn case_scenario(base: &Scenario, case: &Case, setting: &Setting) -> Scenario {
+    case_scenario_at(base, case, setting, MID_BOX)
+}
+
+fn case_scenario_at(base: &Scenario, case: &Case, setting: &Setting, place: Place) -> Scenario {
     let mut s = base.clone();
     s.domain.lx = 20.0;
-    // Wide enough that the grain is outside the periodic seam band (|y| < d_max + 0.3 d is
-    // split in two bodies, see dynamics::periodic): one collision mid-box. At ly = 4 a grain on
-    // the bump nearest y = 2 was split and came out with e_n 0.81 and, at one arrival phase, the
-    // tangential velocity reversed (issue 4's seam, not the contact law).
-    s.domain.ly = 8.0;
+    s.domain.ly = place.ly;
     s.plate = match case.partner {
         PairKind::Bump { lambda } => Plate::Bumpy { lambda },
         _ => Plate::Smooth,
@@ -152,9 +165,8 @@ fn law(s: &Scenario, case: &Case) -> ContactLaw {
 
 /// Where the partner touches a: (partner centre, partner radius) with a's centre at `a`, normal
 /// +z. For the flat plate the radius is 0 and the "centre" is the contact point.
-fn geometry(s: &Scenario, case: &Case) -> ([f64; 3], [f64; 3], f64) {
+fn geometry(s: &Scenario, case: &Case, y: f64) -> ([f64; 3], [f64; 3], f64) {
     let r_a = case.d_a / 2.0;
-    let y = s.domain.ly / 2.0;
     match case.partner {
         PairKind::Grain { d_b } => {
             let r_b = d_b / 2.0;
@@ -218,7 +230,7 @@ pub fn reference(base: &Scenario, case: &Case) -> Outcome {
         vel: Vector3::from(v),
         spin: Vector3::zeros(),
     };
-    let (ca, cb, r_b) = geometry(&s, case);
+    let (ca, cb, r_b) = geometry(&s, case, MID_BOX.y);
     let (va, vb) = velocities(case);
     let r_a = case.d_a / 2.0;
     let a = ball(r_a, ca, va);
@@ -292,12 +304,29 @@ pub fn rapier_at(
     lead_steps: f64,
     tweak: impl FnOnce(&mut Simulation),
 ) -> Outcome {
-    let s = case_scenario(base, case, setting);
-    let (ca, cb, r_b) = geometry(&s, case);
+    rapier_at_place(base, case, setting, lead_steps, MID_BOX, tweak)
+}
+
+/// [`rapier_at`] at another place in the box (e.g. inside the periodic seam band). Positions
+/// are wrapped into [0, ly) (a collision at y < 0 runs at y + ly).
+pub fn rapier_at_place(
+    base: &Scenario,
+    case: &Case,
+    setting: &Setting,
+    lead_steps: f64,
+    place: Place,
+    tweak: impl FnOnce(&mut Simulation),
+) -> Outcome {
+    let s = case_scenario_at(base, case, setting, place);
+    let (ca, cb, r_b) = geometry(&s, case, place.y);
     let (va, vb) = velocities(case);
     let r_a = case.d_a / 2.0;
     let lead = lead_steps * s.solver.dt;
-    let back = |c: [f64; 3], v: [f64; 3]| [0, 1, 2].map(|i| c[i] - v[i] * lead);
+    let back = |c: [f64; 3], v: [f64; 3]| {
+        let mut p = [0, 1, 2].map(|i| c[i] - v[i] * lead);
+        p[1] = p[1].rem_euclid(place.ly);
+        p
+    };
     let mut grains = vec![Sphere {
         centre: back(ca, va),
         radius: r_a,
