@@ -129,8 +129,9 @@ enum Command {
         #[arg(long, default_value = "validation/contact_fidelity.md")]
         table: PathBuf,
     },
-    /// Cost of the periodic y boundary against the walls (same heap and drive); prints a table
-    /// and writes it to validation/periodic_cost.md.
+    /// The periodic y boundary against the walls (same heap and drive): cost table
+    /// (validation/periodic_cost.md), W, H, phi of both (periodic_vs_walls.md beside it) and
+    /// their figure (periodic_vs_walls.svg/.png).
     BenchPeriodic {
         /// Scenario file (RON); the embedded quick scenario if left out.
         scenario: Option<PathBuf>,
@@ -318,12 +319,35 @@ fn main() -> ExitCode {
                 eprintln!("error: --periods {periods} --grains {grains}: both must be > 0");
                 return ExitCode::from(2);
             }
-            let report =
+            let b =
                 grainspread::pipeline::periodic_bench::bench_periodic(&s, grains, periods, |m| {
                     eprintln!("{m}")
                 });
-            print!("{report}");
-            write_table(&table, &report)
+            print!("{}\n{}", b.cost, b.comparison);
+            let code = write_table(&table, &b.cost);
+            if code != ExitCode::SUCCESS {
+                return code;
+            }
+            let dir = table
+                .parent()
+                .filter(|d| !d.as_os_str().is_empty())
+                .unwrap_or(Path::new("."));
+            let code = write_table(&dir.join("periodic_vs_walls.md"), &b.comparison);
+            if code != ExitCode::SUCCESS {
+                return code;
+            }
+            match grainspread::pipeline::periodic_bench::plot(&b.runs, dir, "periodic_vs_walls") {
+                Ok(files) => {
+                    for f in files {
+                        eprintln!("wrote {}", f.display());
+                    }
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: writing the figure in {}: {e}", dir.display());
+                    ExitCode::from(2)
+                }
+            }
         }
     }
 }

@@ -482,3 +482,32 @@ fn plate_collisions_in_the_seam_band_match_mid_box() {
     eprintln!("worst {:.2e}: {}", worst.0, worst.1);
     assert!(worst.0 < 0.01, "worst {:.2e}: {}", worst.0, worst.1);
 }
+
+/// The watchdog measures overlaps across the seam (through images at y + L_y): two grains 0.3 d
+/// apart across y = 0 are a deep overlap of 0.7 d, as the same pair mid-box.
+#[test]
+fn watchdog_sees_overlaps_across_the_seam() {
+    use grainspread::pipeline::simulation::SimError;
+    let s = periodic_scenario(10.0);
+    for (y0, y1) in [(0.1, 9.8), (5.1, 4.8)] {
+        let g = [y0, y1].map(|y| Sphere {
+            centre: [0.0, y, 3.0],
+            radius: 0.5,
+        });
+        let mut sim = Simulation::from_scene(&s, Scene::with_grains(&s, &g));
+        match sim.check(0, 0.0).expect_err("deep overlap") {
+            SimError::DeepOverlap {
+                grain,
+                other,
+                overlap,
+                ..
+            } => {
+                let mut pair = [grain, other.expect("grain/grain")];
+                pair.sort();
+                assert_eq!(pair, [0, 1]);
+                assert!((overlap - 0.7).abs() < 1e-5, "y {y0}, {y1}: {overlap}");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+}

@@ -6,6 +6,7 @@
 
 use super::overlap::{OverlapMeter, Overlaps, PlateShape};
 use crate::dynamics::scene::Scene;
+use crate::geometry::Sphere;
 use crate::scenario::{Derived, Plate, Scenario};
 use std::fmt;
 
@@ -242,8 +243,12 @@ pub struct Watchdog {
     d_max: f64,
     /// Deepest overlap allowed, in d.
     pub overlap_limit: f64,
+    /// Periodic y: pairs across the seam are measured through images at y + L_y.
+    periodic: bool,
     centres: Vec<[f64; 3]>,
     radii: Vec<f64>,
+    /// The grain each entry of `centres` is (images after the grains).
+    owner: Vec<usize>,
 }
 
 impl Watchdog {
@@ -253,10 +258,29 @@ impl Watchdog {
             Plate::Smooth => 0.0,
             Plate::Bumpy { lambda } => -0.4 * lambda,
         };
-        let plate = PlateShape {
-            bumps: scene.bumps.clone(),
-            slab_top,
-        };
+        let periodic = s.domain.y_boundary == crate::scenario::YBoundary::Periodic;
+        let mut bumps = scene.bumps.clone();
+        if periodic {
+            // Images of the bumps within reach of the seam on either side (grain centres are
+            // in [-h, L_y + h), their images up to L_y + d_max + 2 h).
+            let ly = s.domain.ly;
+            let reach = s.grains.diameter_max + 1.0;
+            let images: Vec<_> = scene
+                .bumps
+                .iter()
+                .flat_map(|b| {
+                    let [x, y, z] = b.centre;
+                    let up = (y < reach).then_some(y + ly);
+                    let down = (y > ly - reach).then_some(y - ly);
+                    [up, down].into_iter().flatten().map(move |yi| Sphere {
+                        centre: [x, yi, z],
+                        radius: b.radius,
+                    })
+                })
+                .collect();
+            bumps.extend(images);
+        }
+        let plate = PlateShape { bumps, slab_top };
         let r_min = s.grains.diameter_min / 2.0;
         let mut w = Watchdog {
             meter: OverlapMeter::new(plate, der.r_max),
@@ -272,8 +296,10 @@ impl Watchdog {
             lz: s.domain.lz,
             d_max: s.grains.diameter_max,
             overlap_limit: DEEP_OVERLAP * r_min,
+            periodic,
             centres: Vec::new(),
             radii: Vec::new(),
+            owner: Vec::new(),
         };
         w.reset(s, false);
         w
@@ -313,6 +339,7 @@ impl Watchdog {
         let mut ke_max = (0.0f64, 0usize);
         self.centres.clear();
         self.radii.clear();
+        self.owner.clear();
         for (i, g) in grains.iter().enumerate() {
             let p = g.centre;
             let grain = i;
@@ -380,6 +407,20 @@ impl Watchdog {
             }
             self.centres.push([p[0] as f64, p[1] as f64, p[2] as f64]);
             self.radii.push(r);
+            self.owner.push(i);
+        }
+        if self.periodic {
+            // Centres are in [-h, L_y + h) (see dynamics::periodic): an image at y + L_y of
+            // every grain within d_max (+ margin) of y = 0 meets its neighbours across the seam.
+            let reach = self.d_max + 0.5;
+            for i in 0..grains.len() {
+                let c = self.centres[i];
+                if c[1] < reach {
+                    self.centres.push([c[0], c[1] + self.ly, c[2]]);
+                    self.radii.push(self.radii[i]);
+                    self.owner.push(i);
+                }
+            }
         }
         let n = grains.len().max(1) as f64;
         let ke = ke_sum / n;
@@ -400,7 +441,11 @@ impl Watchdog {
             self.since = 0;
             self.ke_ref = ke;
         }
-        let o = self.meter.measure(&self.centres, &self.radii);
+        let mut o = self.meter.measure(&self.centres, &self.radii);
+        for p in [&mut o.grain_grain, &mut o.grain_plate] {
+            p.grain = self.owner.get(p.grain).copied().unwrap_or(p.grain);
+            p.other = p.other.map(|j| self.owner.get(j).copied().unwrap_or(j));
+        }
         self.peaks = self.peaks.max(o);
         for p in [o.grain_grain, o.grain_plate] {
             if p.overlap > self.overlap_limit {
