@@ -432,8 +432,8 @@ fn plate_collisions_in_the_seam_band_match_mid_box() {
     use grainspread::pipeline::contact_fidelity::{
         rapier_at_place, Case, PairKind, Place, Setting, LEADS, MID_BOX,
     };
-    let base = grainspread::scenario::parse_str(grainspread::scenario::QUICK_RON, "quick.ron")
-        .unwrap();
+    let base =
+        grainspread::scenario::parse_str(grainspread::scenario::QUICK_RON, "quick.ron").unwrap();
     assert_eq!(base.domain.y_boundary, YBoundary::Periodic);
     let setting = Setting {
         dt: base.solver.dt,
@@ -510,4 +510,52 @@ fn watchdog_sees_overlaps_across_the_seam() {
             other => panic!("{other:?}"),
         }
     }
+}
+
+/// The seam slab's packing fraction against the bulk over independent heaps (seeds 1 to 6),
+/// since one heap's 4 bulk slabs cannot resolve a small seam effect. Not in CI (~3 min):
+/// `cargo test --release --test periodic -- --ignored --nocapture seam_density`. Asserts that
+/// the mean difference seam - bulk is within 3 standard errors of zero.
+#[test]
+#[ignore]
+fn seam_density_over_seeds() {
+    let mut diffs = Vec::new();
+    for seed in 1..=6u64 {
+        let mut s = common::scenario(&[("heap: Count(3000)", "heap: Count(1500)")]);
+        s.domain.lx = 80.0;
+        s.domain.y_boundary = YBoundary::Periodic;
+        s.settle.max_time = 25.0;
+        s.seed = seed;
+        let ly = s.domain.ly;
+        let mut sim = Simulation::new(&s);
+        sim.settle(|_, _| {}).expect("settles");
+        let f = sim.frame();
+        let xw = sim.derived.heap_top_width / 2.0;
+        let zr = (
+            sim.derived.plate_top + 0.6,
+            sim.derived.plate_top + 0.6 + 0.6 * sim.derived.heap_height,
+        );
+        let phis: Vec<f64> = (0..5)
+            .map(|k| slab_fraction(&f, ly, 2.0 * k as f64, 1.0, xw, zr))
+            .collect();
+        let bulk = phis[1..].iter().sum::<f64>() / 4.0;
+        let rank = 1 + phis[1..].iter().filter(|&&p| p > phis[0]).count();
+        eprintln!(
+            "seed {seed}: slabs {:?}, seam - bulk {:+.4}, seam rank {rank} of 5",
+            phis.iter()
+                .map(|p| (p * 1e4).round() / 1e4)
+                .collect::<Vec<_>>(),
+            phis[0] - bulk
+        );
+        diffs.push(phis[0] - bulk);
+    }
+    let n = diffs.len() as f64;
+    let mean = diffs.iter().sum::<f64>() / n;
+    let sd = (diffs.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    let se = sd / n.sqrt();
+    eprintln!("seam - bulk over {n} heaps: {mean:+.4} +- {se:.4} (standard error; sd {sd:.4})");
+    assert!(
+        mean.abs() < 3.0 * se.max(1e-3),
+        "seam excess {mean} +- {se}"
+    );
 }

@@ -336,7 +336,11 @@ fn pre_wrap_ghost_share(world: &PhysicsWorld, g: &super::scene::GrainBody) -> f3
         } else {
             p.collider1
         };
-        let w = if p.has_any_active_contact() { 1.0 } else { 0.25 };
+        let w = if p.has_any_active_contact() {
+            1.0
+        } else {
+            0.25
+        };
         // Images, and the y-invariant slab (not a ball), stay with the primary.
         let is_image = world
             .colliders

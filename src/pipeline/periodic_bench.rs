@@ -1,58 +1,38 @@
 //! `grainspread bench-periodic`: the periodic y boundary against the frictionless walls, same
-//! heap and drive. One run per boundary gives both the cost (us per grain-step of the driven
-//! steps, settling excluded) and the droplet's W(t), H(t) and phi(t) (the study's definitions,
-//! src/analysis), written as two generated Markdown tables and one figure.
+//! generated heap and drive. Both simulations are settled, then driven side by side in blocks
+//! of [`BLOCK`] steps, alternating, so that both see the same machine load: the cost is the
+//! median over blocks of the wall-clock and process-CPU time per grain-step (settling
+//! excluded). The droplet's W(t), H(t) and phi(t) (the study's definitions, src/analysis) of
+//! both runs are written as a second table and one figure.
 
-use super::run::{run_with, RunOptions};
 use super::simulation::Simulation;
 use crate::analysis::analyzer::{Analyzer, Row};
-use crate::output::summary::RunSummary;
-use crate::output::{Output, RunInfo, Sample};
 use crate::plot::{Figure, Mark, Series};
 use crate::scenario::{Heap, Scenario, YBoundary};
 use std::fmt::Write;
 use std::io;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
+use std::time::Instant;
 
-/// An observer that keeps the analysis rows of a run in memory (no files).
-struct RowsOutput {
-    analyzer: Option<Analyzer>,
-    rows: Arc<Mutex<Vec<Row>>>,
-}
+/// Driven steps per timed block.
+pub const BLOCK: u64 = 20;
 
-impl Output for RowsOutput {
-    fn setup(&mut self, info: &RunInfo) -> io::Result<()> {
-        self.analyzer = Some(Analyzer::new(info.scenario, info.bumps));
-        Ok(())
-    }
-
-    fn write(&mut self, s: &Sample) -> io::Result<()> {
-        if s.is_frame {
-            if let Some(a) = self.analyzer.as_mut() {
-                a.add(s.frame, None);
-            }
-        }
-        Ok(())
-    }
-
-    fn finish(&mut self) -> io::Result<Vec<PathBuf>> {
-        if let (Some(a), Ok(mut rows)) = (self.analyzer.take(), self.rows.lock()) {
-            *rows = a.rows;
-        }
-        Ok(vec![])
-    }
-}
-
-/// One boundary's run: its summary, the ghosts at the end, and the analysis rows.
+/// One boundary's run.
 pub struct BoundaryRun {
     pub y_boundary: YBoundary,
-    pub summary: RunSummary,
+    pub n_grains: usize,
+    /// Settling time, in sqrt(d/g).
+    pub settle_time: f64,
+    /// Ghost grains at the end (periodic only).
     pub ghosts: usize,
+    /// Per block: wall-clock and process-CPU microseconds per grain-step.
+    pub wall_us: Vec<f64>,
+    pub cpu_us: Vec<f64>,
     pub rows: Vec<Row>,
+    pub error: Option<String>,
 }
 
-/// The two reports and the figure stem of [`bench_periodic`].
+/// The two reports of [`bench_periodic`] and the runs (for the figure).
 pub struct PeriodicBench {
     /// Cost table (validation/periodic_cost.md).
     pub cost: String,
@@ -61,56 +41,127 @@ pub struct PeriodicBench {
     pub runs: Vec<BoundaryRun>,
 }
 
-/// Runs `base` with `grains` grains for `periods` periods, walls then periodic.
+/// CPU time of this process (all threads), in seconds, from /proc/self/stat (Linux; None
+/// elsewhere). Clock ticks of 1/100 s.
+fn process_cpu_s() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let (u, s): (f64, f64) = (f.get(11)?.parse().ok()?, f.get(12)?.parse().ok()?);
+    Some((u + s) / 100.0)
+}
+
+fn median(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let mut v = v.to_vec();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+struct Lane {
+    run: BoundaryRun,
+    sim: Simulation,
+    analyzer: Analyzer,
+    next_sample: u64,
+}
+
+/// Runs `base` with `grains` grains for `periods` periods with walls and with periodic y.
 pub fn bench_periodic(
     base: &Scenario,
     grains: u64,
     periods: f64,
     mut log: impl FnMut(&str),
 ) -> PeriodicBench {
-    let mut runs = Vec::new();
+    let mut lanes = Vec::new();
     for yb in [YBoundary::Walls, YBoundary::Periodic] {
         let mut s = base.clone();
         s.grains.heap = Heap::Count(grains);
         s.duration_periods = periods;
         s.domain.y_boundary = yb;
-        log(&format!("bench-periodic: {yb:?} ..."));
-        let opts = RunOptions {
-            out_dir: std::env::temp_dir()
-                .join(format!("grainspread-pbench-{}", std::process::id())),
-            progress: false,
-            interrupt: Default::default(),
-        };
-        let _ = std::fs::create_dir_all(&opts.out_dir);
-        let rows = Arc::new(Mutex::new(Vec::new()));
-        let out: Vec<Box<dyn Output>> = vec![Box::new(RowsOutput {
-            analyzer: None,
-            rows: rows.clone(),
-        })];
+        log(&format!("bench-periodic: {yb:?}: settling ..."));
         let mut sim = Simulation::new(&s);
-        let summary = match run_with(&mut sim, "", out, &opts) {
-            Ok(summary) => summary,
-            Err(super::run::RunError::Sim { summary, .. }) => *summary,
-            Err(e) => {
-                log(&format!("bench-periodic: {yb:?} failed: {e}"));
-                continue;
-            }
-        };
-        let _ = std::fs::remove_dir_all(&opts.out_dir);
-        let ghosts = sim.scene.periodic.as_ref().map_or(0, |p| p.n_ghosts());
-        let rows = rows.lock().map(|r| r.clone()).unwrap_or_default();
-        log(&format!(
-            "bench-periodic: {yb:?}: {:.2} us per grain-step, {} frames",
-            summary.us_per_grain_step,
-            rows.len()
-        ));
-        runs.push(BoundaryRun {
+        let settled = sim.settle(|_, _| {});
+        let mut run = BoundaryRun {
             y_boundary: yb,
-            summary,
-            ghosts,
-            rows,
+            n_grains: sim.n_grains(),
+            settle_time: 0.0,
+            ghosts: 0,
+            wall_us: Vec::new(),
+            cpu_us: Vec::new(),
+            rows: Vec::new(),
+            error: None,
+        };
+        match settled {
+            Ok(r) => run.settle_time = r.time,
+            Err(e) => run.error = Some(format!("settling: {e}")),
+        }
+        sim.start_drive();
+        let analyzer = Analyzer::new(&s, &sim.scene.bumps);
+        lanes.push(Lane {
+            run,
+            sim,
+            analyzer,
+            next_sample: 0,
         });
     }
+    let n_steps = lanes[0].sim.derived.n_steps;
+    log(&format!(
+        "bench-periodic: driving both, {n_steps} steps in blocks of {BLOCK}, alternating ..."
+    ));
+    let mut done = 0u64;
+    while done < n_steps {
+        let block = BLOCK.min(n_steps - done);
+        for lane in lanes.iter_mut().filter(|l| l.run.error.is_none()) {
+            let (w0, c0) = (Instant::now(), process_cpu_s());
+            for _ in 0..block {
+                // A frame every T/8 (the study's profile interval), before the step.
+                let sample_dt = lane.sim.derived.period / 8.0;
+                let dt = lane.sim.scenario.solver.dt;
+                if lane.sim.t >= lane.next_sample as f64 * sample_dt - dt / 2.0 {
+                    let f = lane.sim.frame();
+                    lane.analyzer.add(&f, None);
+                    lane.next_sample += 1;
+                }
+                if let Err(e) = lane.sim.step() {
+                    lane.run.error = Some(e.to_string());
+                    break;
+                }
+            }
+            let per = 1e6 / (block as f64 * lane.run.n_grains.max(1) as f64);
+            lane.run.wall_us.push(w0.elapsed().as_secs_f64() * per);
+            if let (Some(a), Some(b)) = (c0, process_cpu_s()) {
+                lane.run.cpu_us.push((b - a) * per);
+            }
+        }
+        done += block;
+        if done % (10 * BLOCK) == 0 || done == n_steps {
+            log(&format!(
+                "bench-periodic: {done}/{n_steps} steps; median us/grain-step so far: {}",
+                lanes
+                    .iter()
+                    .map(|l| format!("{:?} {:.2}", l.run.y_boundary, median(&l.run.wall_us)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+        }
+    }
+    let runs: Vec<BoundaryRun> = lanes
+        .into_iter()
+        .map(|mut l| {
+            let f = l.sim.frame();
+            l.analyzer.add(&f, None);
+            l.run.ghosts = l.sim.scene.periodic.as_ref().map_or(0, |p| p.n_ghosts());
+            l.run.rows = std::mem::take(&mut l.analyzer.rows);
+            l.run
+        })
+        .collect();
     let header = format!(
         "Generated by `grainspread bench-periodic --grains {grains} --periods {periods}` (scenario `{}`, \
          ly = {}, Gamma = {:.2}, dt = {}, {} substeps, plate {:?}).",
@@ -130,38 +181,58 @@ pub fn bench_periodic(
 
 fn cost_table(header: &str, runs: &[BoundaryRun]) -> String {
     let mut out = String::new();
+    let threads = std::env::var("RAYON_NUM_THREADS").unwrap_or_else(|_| "default".into());
     let _ = writeln!(
         out,
         "# Periodic y boundary against frictionless walls: cost\n\n{header} Driven steps only \
-         (settling excluded), wall-clock time of one run each on this machine (shared: expect \
-         +-20 % between runs).\n"
+         (settling excluded), both heaps driven side by side in alternating blocks of {BLOCK} \
+         steps (same machine load); medians over blocks, and the quartiles of the per-block \
+         ratio periodic / walls. RAYON_NUM_THREADS = {threads}.\n"
     );
-    let _ = writeln!(out, "| y boundary | grains | ghosts (end) | us / grain-step | steps/s | overhead | settle (t) | W(0) | W(end) | H(end) | error |");
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|---|");
-    let walls = runs
-        .iter()
-        .find(|r| r.y_boundary == YBoundary::Walls)
-        .map(|r| r.summary.us_per_grain_step)
-        .unwrap_or(f64::NAN);
+    let _ = writeln!(out, "| y boundary | grains | ghosts (end) | settle (t) | blocks | us / grain-step (wall, median) | us / grain-step (CPU, median) | error |");
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
     for r in runs {
-        let s = &r.summary;
         let _ = writeln!(
             out,
-            "| {:?} | {} | {} | {:.2} | {:.1} | {:+.0} % | {} | {:.1} | {:.1} | {:.2} | {} |",
+            "| {:?} | {} | {} | {:.1} | {} | {:.2} | {:.2} | {} |",
             r.y_boundary,
-            s.n_grains,
+            r.n_grains,
             r.ghosts,
-            s.us_per_grain_step,
-            s.steps_per_s,
-            100.0 * (s.us_per_grain_step / walls - 1.0),
-            s.settle
-                .as_ref()
-                .map_or("-".to_string(), |x| format!("{:.1}", x.time)),
-            s.start.width,
-            s.end.width,
-            s.end.height,
-            s.error.as_deref().unwrap_or("-")
+            r.settle_time,
+            r.wall_us.len(),
+            median(&r.wall_us),
+            median(&r.cpu_us),
+            r.error.as_deref().unwrap_or("-")
         );
+    }
+    if let (Some(w), Some(p)) = (
+        runs.iter().find(|r| r.y_boundary == YBoundary::Walls),
+        runs.iter().find(|r| r.y_boundary == YBoundary::Periodic),
+    ) {
+        for (what, a, b) in [
+            ("wall", &w.wall_us, &p.wall_us),
+            ("CPU", &w.cpu_us, &p.cpu_us),
+        ] {
+            let mut ratio: Vec<f64> = a
+                .iter()
+                .zip(b)
+                .filter(|(x, _)| **x > 0.0)
+                .map(|(x, y)| y / x)
+                .collect();
+            ratio.sort_by(f64::total_cmp);
+            if ratio.is_empty() {
+                continue;
+            }
+            let q = |f: f64| ratio[((ratio.len() - 1) as f64 * f).round() as usize];
+            let _ = writeln!(
+                out,
+                "\nOverhead of periodic y ({what} time): {:+.1} % (median of {} block ratios; quartiles {:+.1} % to {:+.1} %).",
+                100.0 * (median(&ratio) - 1.0),
+                ratio.len(),
+                100.0 * (q(0.25) - 1.0),
+                100.0 * (q(0.75) - 1.0)
+            );
+        }
     }
     out
 }
@@ -201,11 +272,15 @@ fn comparison_table(header: &str, runs: &[BoundaryRun]) -> String {
         .last()
         .map_or(0.0, |r| r.t_over_period)
         .min(p.rows.last().map_or(0.0, |r| r.t_over_period));
-    let phi = |r: Option<&Row>| r.and_then(|r| r.phi).map_or("-".into(), |v| format!("{v:.4}"));
+    let phi = |r: Option<&Row>| {
+        r.and_then(|r| r.phi)
+            .map_or("-".into(), |v| format!("{v:.4}"))
+    };
     let mut t = 0.0;
     while t <= end + 1e-9 {
         let (a, b) = (at(&w.rows, t), at(&p.rows, t));
-        let f = |r: Option<&Row>, g: fn(&Row) -> f64| r.map_or("-".into(), |r| format!("{:.2}", g(r)));
+        let f =
+            |r: Option<&Row>, g: fn(&Row) -> f64| r.map_or("-".into(), |r| format!("{:.2}", g(r)));
         let _ = writeln!(
             out,
             "| {t:.2} | {} | {} | {} | {} | {} | {} |",
@@ -238,24 +313,24 @@ fn comparison_table(header: &str, runs: &[BoundaryRun]) -> String {
     out
 }
 
-/// Draws W(t) and H(t) (one panel) and phi(t) (another) of both runs as `<stem>.svg/.png`.
+/// Draws W(t), H(t) and phi(t) of both runs (three panels) as `<stem>.svg/.png`.
 pub fn plot(runs: &[BoundaryRun], dir: &Path, stem: &str) -> io::Result<Vec<PathBuf>> {
-    let mut shape = Figure {
-        title: "Periodic y (solid) against walls (dashed): W and H".into(),
+    let fig = |title: &str, y: &str| Figure {
+        title: title.into(),
         x_label: "t / T".into(),
-        y_label: "W, H (d)".into(),
+        y_label: y.into(),
         ..Default::default()
     };
-    let mut phi = Figure {
-        title: "Packing fraction phi".into(),
-        x_label: "t / T".into(),
-        y_label: "phi".into(),
-        ..Default::default()
-    };
+    let mut w = fig(
+        "Contact width W: periodic y (solid) against walls (dashed)",
+        "W (d)",
+    );
+    let mut h = fig("Height H", "H (d)");
+    let mut phi = fig("Packing fraction phi", "phi");
     for r in runs {
-        let (mark, tag) = match r.y_boundary {
-            YBoundary::Walls => (Mark::Dashed, "walls"),
-            YBoundary::Periodic => (Mark::Line, "periodic"),
+        let (mark, tag, c) = match r.y_boundary {
+            YBoundary::Walls => (Mark::Dashed, "walls", 0),
+            YBoundary::Periodic => (Mark::Line, "periodic", 3),
         };
         let pts = |g: &dyn Fn(&Row) -> Option<f64>| {
             r.rows
@@ -263,33 +338,27 @@ pub fn plot(runs: &[BoundaryRun], dir: &Path, stem: &str) -> io::Result<Vec<Path
                 .filter_map(|x| Some((x.t_over_period, g(x)?)))
                 .collect::<Vec<_>>()
         };
-        shape.series.push(Series::new(
-            format!("W {tag}"),
-            pts(&|x| Some(x.width)),
-            mark,
-            0,
-        ));
-        shape.series.push(Series::new(
-            format!("H {tag}"),
-            pts(&|x| Some(x.height)),
-            mark,
-            1,
-        ));
-        phi.series
-            .push(Series::new(format!("phi {tag}"), pts(&|x| x.phi), mark, 2));
+        w.series
+            .push(Series::new(tag, pts(&|x| Some(x.width)), mark, c));
+        h.series
+            .push(Series::new(tag, pts(&|x| Some(x.height)), mark, c));
+        phi.series.push(Series::new(tag, pts(&|x| x.phi), mark, c));
     }
+    let figs = [w, h, phi];
     crate::plot::save_both(
         dir,
         stem,
         |root| {
-            let panels = root.split_evenly((2, 1));
-            shape.draw(&panels[0])?;
-            phi.draw(&panels[1])
+            for (f, a) in figs.iter().zip(root.split_evenly((3, 1))) {
+                f.draw(&a)?;
+            }
+            Ok(())
         },
         |root| {
-            let panels = root.split_evenly((2, 1));
-            shape.draw(&panels[0])?;
-            phi.draw(&panels[1])
+            for (f, a) in figs.iter().zip(root.split_evenly((3, 1))) {
+                f.draw(&a)?;
+            }
+            Ok(())
         },
     )
 }
