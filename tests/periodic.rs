@@ -423,3 +423,139 @@ fn settled_heap_has_no_seam() {
         "overlap across the seam {seam_max} > bulk max {bulk_max}"
     );
 }
+
+/// Grain/plate collisions of a grain whose centre is inside the seam band (split into a primary
+/// and a ghost) against the same collision mid-box: e_n, outgoing contact-point tangential
+/// velocity and spin within 1 % (of the impact speed for v_t and r w), at every arrival phase.
+#[test]
+fn plate_collisions_in_the_seam_band_match_mid_box() {
+    use grainspread::pipeline::contact_fidelity::{
+        rapier_at_place, Case, PairKind, Place, Setting, LEADS, MID_BOX,
+    };
+    let base =
+        grainspread::scenario::parse_str(grainspread::scenario::QUICK_RON, "quick.ron").unwrap();
+    assert_eq!(base.domain.y_boundary, YBoundary::Periodic);
+    let setting = Setting {
+        dt: base.solver.dt,
+        substeps: base.solver.substeps,
+        mode: base.solver.hooks.then_some(base.solver.hook_mode),
+    };
+    let mut worst = (0.0f64, String::new());
+    for (partner, ys) in [
+        (PairKind::Flat, vec![0.05, 0.7, 1.3]),
+        (PairKind::Bump { lambda: 1.0 }, vec![0.3, 1.4]),
+        (PairKind::Bump { lambda: 0.5 }, vec![0.3]),
+    ] {
+        for y in ys {
+            for (speed, ratio) in [(0.2, 0.0), (0.2, 0.5), (1.0, 0.5), (1.0, 1.5), (1.0, 3.0)] {
+                let case = Case {
+                    d_a: 1.0,
+                    partner,
+                    v_n: speed / (1.0f64 + ratio * ratio).sqrt(),
+                    ratio,
+                };
+                for lead in LEADS {
+                    let mid = rapier_at_place(&base, &case, &setting, lead, MID_BOX, |_| {});
+                    let place = Place { ly: MID_BOX.ly, y };
+                    let seam = rapier_at_place(&base, &case, &setting, lead, place, |_| {});
+                    let r = case.d_a / 2.0;
+                    let err = [
+                        (seam.e_n - mid.e_n).abs(),
+                        (seam.v_t - mid.v_t).abs() / speed,
+                        (seam.spin_a - mid.spin_a).abs() * r / speed,
+                    ];
+                    let e = err.iter().cloned().fold(0.0, f64::max);
+                    let what = format!(
+                        "{} y {y} |v| {speed} ratio {ratio} lead {lead}: mid e_n {:.4} v_t {:.4} w {:.4}; seam e_n {:.4} v_t {:.4} w {:.4}",
+                        case.pair_label(), mid.e_n, mid.v_t, mid.spin_a, seam.e_n, seam.v_t, seam.spin_a
+                    );
+                    if e > 0.01 {
+                        eprintln!("MISS {what}");
+                    }
+                    if e > worst.0 {
+                        worst = (e, what);
+                    }
+                }
+            }
+        }
+    }
+    eprintln!("worst {:.2e}: {}", worst.0, worst.1);
+    assert!(worst.0 < 0.01, "worst {:.2e}: {}", worst.0, worst.1);
+}
+
+/// The watchdog measures overlaps across the seam (through images at y + L_y): two grains 0.3 d
+/// apart across y = 0 are a deep overlap of 0.7 d, as the same pair mid-box.
+#[test]
+fn watchdog_sees_overlaps_across_the_seam() {
+    use grainspread::pipeline::simulation::SimError;
+    let s = periodic_scenario(10.0);
+    for (y0, y1) in [(0.1, 9.8), (5.1, 4.8)] {
+        let g = [y0, y1].map(|y| Sphere {
+            centre: [0.0, y, 3.0],
+            radius: 0.5,
+        });
+        let mut sim = Simulation::from_scene(&s, Scene::with_grains(&s, &g));
+        match sim.check(0, 0.0).expect_err("deep overlap") {
+            SimError::DeepOverlap {
+                grain,
+                other,
+                overlap,
+                ..
+            } => {
+                let mut pair = [grain, other.expect("grain/grain")];
+                pair.sort();
+                assert_eq!(pair, [0, 1]);
+                assert!((overlap - 0.7).abs() < 1e-5, "y {y0}, {y1}: {overlap}");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+}
+
+/// The seam slab's packing fraction against the bulk over independent heaps (seeds 1 to 6),
+/// since one heap's 4 bulk slabs cannot resolve a small seam effect. Not in CI (~3 min):
+/// `cargo test --release --test periodic -- --ignored --nocapture seam_density`. Asserts that
+/// the mean difference seam - bulk is within 3 standard errors of zero.
+#[test]
+#[ignore]
+fn seam_density_over_seeds() {
+    let mut diffs = Vec::new();
+    for seed in 1..=6u64 {
+        let mut s = common::scenario(&[("heap: Count(3000)", "heap: Count(1500)")]);
+        s.domain.lx = 80.0;
+        s.domain.y_boundary = YBoundary::Periodic;
+        s.settle.max_time = 25.0;
+        s.seed = seed;
+        let ly = s.domain.ly;
+        let mut sim = Simulation::new(&s);
+        sim.settle(|_, _| {}).expect("settles");
+        let f = sim.frame();
+        let xw = sim.derived.heap_top_width / 2.0;
+        let zr = (
+            sim.derived.plate_top + 0.6,
+            sim.derived.plate_top + 0.6 + 0.6 * sim.derived.heap_height,
+        );
+        let phis: Vec<f64> = (0..5)
+            .map(|k| slab_fraction(&f, ly, 2.0 * k as f64, 1.0, xw, zr))
+            .collect();
+        let bulk = phis[1..].iter().sum::<f64>() / 4.0;
+        let rank = 1 + phis[1..].iter().filter(|&&p| p > phis[0]).count();
+        eprintln!(
+            "seed {seed}: slabs {:?}, seam - bulk {:+.4}, seam rank {rank} of 5",
+            phis.iter()
+                .map(|p| (p * 1e4).round() / 1e4)
+                .collect::<Vec<_>>(),
+            phis[0] - bulk
+        );
+        diffs.push(phis[0] - bulk);
+    }
+    let n = diffs.len() as f64;
+    let mean = diffs.iter().sum::<f64>() / n;
+    let sd = (diffs.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    let se = sd / n.sqrt();
+    eprintln!("seam - bulk over {n} heaps: {mean:+.4} +- {se:.4} (standard error; sd {sd:.4})");
+    assert!(
+        mean.abs() < 3.0 * se.max(1e-3),
+        "seam excess {mean} +- {se}"
+    );
+}
