@@ -77,6 +77,10 @@ enum Command {
         /// The validation folder.
         #[arg(long, default_value = "validation")]
         root: PathBuf,
+        /// Analyse the logs already in the output folder (`<name>.mcap`) instead of running
+        /// those scenarios again (the report names them).
+        #[arg(long)]
+        reuse: bool,
     },
     /// Analyse run logs: every measurement of the study, as JSON, CSV and plots, in
     /// <out>/<log name>.analysis/; with several logs also mu(I) and phi(I) in <out>/across_runs/.
@@ -144,6 +148,20 @@ enum Command {
         #[arg(long, default_value = "validation/periodic_cost.md")]
         table: PathBuf,
     },
+    /// Speed against error of the droplet run: the settings (dt, substeps, hook mode, plate
+    /// representation, y boundary) varied one at a time from the most accurate one, on one
+    /// reduced heap; writes <table> (.md), .json and an error-against-cost plot (.svg, .png).
+    BenchSettings {
+        /// The reference scenario (the most accurate setting).
+        #[arg(default_value = "validation/settings/base.ron")]
+        scenario: PathBuf,
+        /// Driven periods per run (default: the scenario's duration_periods).
+        #[arg(long)]
+        periods: Option<f64>,
+        /// Where the table goes (the plot and JSON beside it, same stem).
+        #[arg(long, default_value = "validation/settings_sweep.md")]
+        table: PathBuf,
+    },
 }
 
 fn load(path: &Path) -> Result<(Scenario, String), ExitCode> {
@@ -178,6 +196,38 @@ fn main() -> ExitCode {
             print!("{report}");
             write_table(&table, &report)
         }
+        Some(Command::BenchSettings {
+            scenario,
+            periods,
+            table,
+        }) => {
+            let mut s = match load(&scenario) {
+                Ok((s, _)) => s,
+                Err(code) => return code,
+            };
+            if let Some(p) = periods {
+                if !(p > 0.0 && p.is_finite()) {
+                    eprintln!("error: --periods {p}: must be > 0");
+                    return ExitCode::from(2);
+                }
+                s.duration_periods = p;
+            }
+            match grainspread::pipeline::settings_bench::bench_settings(&s, &table, |m| {
+                eprintln!("{m}")
+            }) {
+                Ok(sweep) => {
+                    print!("{}", sweep.markdown);
+                    for f in &sweep.files {
+                        println!("wrote {}", f.display());
+                    }
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(1)
+                }
+            }
+        }
         Some(Command::Check { scenario }) => match load(&scenario) {
             Ok((s, _)) => {
                 warn_dt(&s);
@@ -209,11 +259,16 @@ fn main() -> ExitCode {
             print!("{report}");
             write_table(&table, &report)
         }
-        Some(Command::Validate { tier, root }) => {
+        Some(Command::Validate { tier, root, reuse }) => {
             let dir = cli.out.join(format!("validation-{tier}"));
-            match grainspread::pipeline::validate::validate(&root, &tier, &dir, !cli.quiet, |m| {
-                eprintln!("{m}")
-            }) {
+            match grainspread::pipeline::validate::validate(
+                &root,
+                &tier,
+                &dir,
+                !cli.quiet,
+                reuse,
+                |m| eprintln!("{m}"),
+            ) {
                 Ok(v) => {
                     print!("{}", v.table);
                     let passed = v.checks.iter().filter(|c| c.pass).count();

@@ -8,7 +8,7 @@ use super::basal_friction::{mu_of, BasalForce};
 use super::packing::packing_fraction;
 use super::profile::{Profile, ProfileGrid};
 use super::shape::{self, Shape};
-use super::spreading::{spreading, Regimes, Spreading};
+use super::spreading::{spreading_of_run, Regimes, Spreading};
 use super::velocity_field::VelocityField;
 use crate::geometry::Sphere;
 use crate::pipeline::frame::Frame;
@@ -79,6 +79,13 @@ pub struct Report {
     pub mu_max: Option<f64>,
     /// The first mu (the first full window, t = window_periods T).
     pub first_mu: Option<f64>,
+    /// Largest mu over the two regimes: windows wholly after t0 (t >= t0 + window), so the
+    /// start-up transient (the plate set moving under a heap at rest) is left out.
+    #[serde(default)]
+    pub mu_max_regimes: Option<f64>,
+    /// The first mu of the regimes (the window [t0, t0 + window]).
+    #[serde(default)]
+    pub first_mu_regimes: Option<f64>,
     pub phi_plateau: Option<Plateau>,
     /// Velocity fields: centre t/T, frames averaged, nodes with data, largest mean |v|.
     pub velocity_fields: Vec<(f64, usize, usize, f64)>,
@@ -273,6 +280,15 @@ impl Analyzer {
         })
     }
 
+    /// mu of the windows wholly inside the regimes (t >= t0 + window), in time order.
+    fn mu_in_regimes(&self) -> impl Iterator<Item = f64> + '_ {
+        let from = self.options.t0_periods + self.options.window_periods - 1e-9;
+        self.rows
+            .iter()
+            .filter(move |r| r.t_over_period >= from)
+            .filter_map(|r| r.mu)
+    }
+
     /// The run's scalar results and fits.
     pub fn report(&self) -> Report {
         let t: Vec<f64> = self.rows.iter().map(|r| r.t_over_period).collect();
@@ -291,12 +307,14 @@ impl Analyzer {
             frames: self.rows.len(),
             first: self.rows.first().copied(),
             last: self.rows.last().copied(),
-            spreading: spreading(&t, &w, self.regimes()),
+            spreading: spreading_of_run(&t, &w, self.regimes()),
             shape_at_3t: shape_at(self.nearest(3.0)),
             shape_last: shape_at(self.rows.len().checked_sub(1)),
             mu_plateau: self.plateau(|r| r.mu),
             mu_max: self.rows.iter().filter_map(|r| r.mu).reduce(f64::max),
             first_mu: self.rows.iter().find_map(|r| r.mu),
+            mu_max_regimes: self.mu_in_regimes().reduce(f64::max),
+            first_mu_regimes: self.mu_in_regimes().next(),
             phi_plateau: self.plateau(|r| r.phi),
             velocity_fields: self
                 .fields

@@ -56,6 +56,42 @@ pub fn interpolate(x: &[f64], y: &[f64], at: f64) -> Option<f64> {
     Some(y[k - 1] + f * (y[k] - y[k - 1]))
 }
 
+/// Period means of a series sampled at times t/T (ascending): the samples with t/T in
+/// (k - 1, k], k = 1, 2, ..., as (k - 1/2, mean). The profile of a small droplet sloshes with the
+/// drive and W moves by whole profile cells (2 r_max) from one T/8 sample to the next, so single
+/// samples (W(t0) above all, which every W - W(t0) depends on) carry noise of several d.
+pub fn period_means(t_over_period: &[f64], v: &[f64]) -> Vec<(f64, f64)> {
+    let last = t_over_period.last().copied().unwrap_or(0.0);
+    let eps = 1e-9;
+    let mut out = Vec::new();
+    let mut k = 1.0;
+    while k <= last + eps {
+        let s: Vec<f64> = t_over_period
+            .iter()
+            .zip(v)
+            .filter(|(&t, _)| t > k - 1.0 + eps && t <= k + eps)
+            .map(|(_, &x)| x)
+            .collect();
+        if !s.is_empty() {
+            out.push((k - 0.5, s.iter().sum::<f64>() / s.len() as f64));
+        }
+        k += 1.0;
+    }
+    out
+}
+
+/// The spreading fits of a run's W(t), on its period means (see [`period_means`]) when the run
+/// spans at least three periods, else on the samples themselves.
+pub fn spreading_of_run(t_over_period: &[f64], width: &[f64], r: Regimes) -> Spreading {
+    let means = period_means(t_over_period, width);
+    if means.len() >= 3 {
+        let (t, w): (Vec<f64>, Vec<f64>) = means.into_iter().unzip();
+        spreading(&t, &w, r)
+    } else {
+        spreading(t_over_period, width, r)
+    }
+}
+
 /// Fits of W at times t/T (ascending).
 pub fn spreading(t_over_period: &[f64], width: &[f64], r: Regimes) -> Spreading {
     let w0 = interpolate(t_over_period, width, r.t0_periods).unwrap_or(f64::NAN);

@@ -218,8 +218,17 @@ pub fn plots(a: &Analyzer, rep: &Report, dir: &Path) -> io::Result<Vec<PathBuf>>
         y_label: "W - W(t0) (d)".into(),
         log_x: true,
         log_y: true,
-        series: vec![Series::new("W - W(t0)", dw, Mark::Points, 0)],
+        series: vec![Series::new("W - W(t0), T/8 samples", dw, Mark::Points, 0)],
     };
+    // The fits are made on the period means (`spreading::period_means`).
+    let (tt, ww): (Vec<f64>, Vec<f64>) = a.rows.iter().map(|r| (r.t_over_period, r.width)).unzip();
+    let means: Vec<(f64, f64)> = crate::analysis::spreading::period_means(&tt, &ww)
+        .into_iter()
+        .map(|(t, w)| (t - t0, w - sp.w0))
+        .filter(|p| p.0 > 0.0 && p.1 > 0.0)
+        .collect();
+    ll.series
+        .push(Series::new("period means (fitted)", means, Mark::Points, 4));
     for (c, (name, fit)) in [("m", sp.first), ("n", sp.second)].into_iter().enumerate() {
         if let Some(f) = fit {
             let line: Vec<(f64, f64)> = (0..=20)

@@ -10,6 +10,7 @@ pub mod overlap;
 pub mod periodic_bench;
 pub mod prepare;
 pub mod run;
+pub mod settings_bench;
 pub mod simulation;
 pub mod stability;
 pub mod start;

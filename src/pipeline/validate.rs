@@ -5,7 +5,7 @@
 
 use super::run::{run, RunOptions};
 use crate::analysis::analyzer::Report;
-use crate::analysis::spreading::interpolate;
+use crate::analysis::spreading::{interpolate, period_means};
 use crate::output::atomic_file::AtomicFile;
 use crate::scenario::{self, Scenario};
 use serde::{Deserialize, Serialize};
@@ -131,16 +131,18 @@ pub fn run_checks(r: &Report, reference: &Reference, tol: &Tolerances) -> Vec<Ch
         |v| v > 0.1,
     ));
     out.push(check(
-        format!("{name}: basal friction below mu_p, max mu"),
+        format!("{name}: basal friction below mu_p, max mu for t >= t0 + 2 T"),
         &format!("< {}", reference.mu_p),
-        r.mu_max,
+        r.mu_max_regimes,
         format!("< {}", reference.mu_p),
         |v| v < reference.mu_p,
     ));
     out.push(check(
-        format!("{name}: mu rises then plateaus, plateau - first mu"),
+        format!("{name}: mu rises then plateaus, plateau - mu(t0 + 2 T)"),
         "rises, then plateau",
-        r.mu_plateau.zip(r.first_mu).map(|(p, f)| p.mean - f),
+        r.mu_plateau
+            .zip(r.first_mu_regimes)
+            .map(|(p, f)| p.mean - f),
         ">= 0".into(),
         |v| v >= 0.0,
     ));
@@ -170,63 +172,221 @@ pub fn run_checks(r: &Report, reference: &Reference, tol: &Tolerances) -> Vec<Ch
     out
 }
 
-/// Checks across the runs of one plate: collapse for t <= 5 T, faster at larger Gamma.
-pub fn across_checks(runs: &[(Report, Vec<(f64, f64)>)]) -> Vec<Check> {
+/// The T/8 series of one run that the checks across runs use (from its `series.csv`).
+#[derive(Debug, Clone, Default)]
+pub struct RunSeries {
+    pub t_over_period: Vec<f64>,
+    pub height: Vec<f64>,
+    pub width: Vec<f64>,
+    pub phi: Vec<f64>,
+}
+
+impl RunSeries {
+    /// Reads columns `t_over_T`, `H`, `W`, `phi` (rows without phi keep NaN there).
+    pub fn read(path: &Path) -> Result<RunSeries, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut lines = text.lines();
+        let head: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+        let col = |name: &str| {
+            head.iter()
+                .position(|h| *h == name)
+                .ok_or(format!("{}: no column `{name}`", path.display()))
+        };
+        let (ct, ch, cw, cp) = (col("t_over_T")?, col("H")?, col("W")?, col("phi")?);
+        let mut s = RunSeries::default();
+        for l in lines {
+            let c: Vec<&str> = l.split(',').collect();
+            let get = |k: usize| c.get(k).and_then(|v| v.parse::<f64>().ok());
+            if let (Some(t), Some(h), Some(w)) = (get(ct), get(ch), get(cw)) {
+                s.t_over_period.push(t);
+                s.height.push(h);
+                s.width.push(w);
+                s.phi.push(get(cp).unwrap_or(f64::NAN));
+            }
+        }
+        Ok(s)
+    }
+
+    fn means(&self, v: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        period_means(&self.t_over_period, v).into_iter().unzip()
+    }
+}
+
+type Run = (Report, RunSeries);
+
+/// Largest relative spread (max - min) / min across runs of the period means of `v` for the
+/// periods ending at t/T = 1 ..= 5.
+fn collapse(runs: &[&Run], v: impl Fn(&RunSeries) -> &Vec<f64>) -> Option<f64> {
+    let mut spread: Option<f64> = None;
+    for k in 1..=5 {
+        let at = k as f64 - 0.5;
+        let vals: Vec<f64> = runs
+            .iter()
+            .filter_map(|r| {
+                let (t, m) = r.1.means(v(&r.1));
+                (t.last().copied().unwrap_or(0.0) >= at - 1e-9)
+                    .then(|| interpolate(&t, &m, at))
+                    .flatten()
+            })
+            .collect();
+        if vals.len() < runs.len() {
+            return None;
+        }
+        let lo = vals.iter().cloned().fold(f64::INFINITY, f64::min);
+        let hi = vals.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        spread = Some(spread.unwrap_or(0.0).max((hi - lo) / lo));
+    }
+    spread
+}
+
+/// W gain W(t0 + 16 T) - W(t0) on the period means (None if the run is shorter).
+fn gain(r: &Run) -> Option<f64> {
+    let (t, w) = r.1.means(&r.1.width);
+    let reg = r.0.spreading.regimes;
+    let end = reg.t0_periods + reg.break_periods;
+    (t.last().copied().unwrap_or(0.0) >= end - 0.5)
+        .then(|| interpolate(&t, &w, end).map(|v| v - r.0.spreading.w0))
+        .flatten()
+}
+
+/// Least successive difference of `f` over `runs` (in their order); None if any is missing.
+fn least_step(runs: &[&Run], f: impl Fn(&Run) -> Option<f64>) -> Option<f64> {
+    let v: Option<Vec<f64>> = runs.iter().map(|r| f(r)).collect();
+    let v = v?;
+    (v.len() >= 2).then(|| {
+        v.windows(2)
+            .map(|p| p[1] - p[0])
+            .fold(f64::INFINITY, f64::min)
+    })
+}
+
+/// Decompaction during the transient: phi(0) - phi over the period ending at 5 T.
+fn decompaction(r: &Run) -> Option<f64> {
+    let (t, p) = r.1.means(&r.1.phi);
+    let phi0 = r.1.phi.first().copied().filter(|v| v.is_finite())?;
+    let k = t.iter().position(|&x| (x - 4.5).abs() < 1e-6)?;
+    p[k].is_finite().then(|| phi0 - p[k])
+}
+
+/// Checks across runs: on the lambda = 1 plate the collapse of W and H for t <= 5 T, faster
+/// spreading at larger Gamma (below 4), decompaction growing with Gamma; across plates at one
+/// Gamma, less bumpy plates spreading faster; per plate with 3 Gamma or more, mu(I) and phi(I)
+/// fitted (phi decreasing). A check whose runs are missing fails as "could not be measured".
+pub fn across_checks(runs: &[Run]) -> Vec<Check> {
     let mut out = Vec::new();
-    let mut by_gamma: Vec<&(Report, Vec<(f64, f64)>)> = runs
+    let mut by_gamma: Vec<&Run> = runs
         .iter()
         .filter(|r| (r.0.lambda - 1.0).abs() < 1e-9)
         .collect();
     by_gamma.sort_by(|a, b| a.0.gamma.total_cmp(&b.0.gamma));
-    if by_gamma.len() < 2 {
-        return out;
-    }
-    // Collapse: largest relative spread of W(t/T) across Gamma for t <= 5 T.
-    let mut spread: f64 = 0.0;
-    for k in 1..=40 {
-        let t = k as f64 / 8.0;
-        let w: Vec<f64> = by_gamma
+    if by_gamma.len() >= 2 {
+        for (what, v) in [
+            ("W(t)", collapse(&by_gamma, |s| &s.width)),
+            ("H(t)", collapse(&by_gamma, |s| &s.height)),
+        ] {
+            out.push(check(
+                format!("lambda 1: {what} collapses across Gamma for t <= 5 T, max relative spread of period means"),
+                "one curve",
+                v,
+                "< 0.15".into(),
+                |v| v < 0.15,
+            ));
+        }
+        let below: Vec<&Run> = by_gamma
             .iter()
-            .filter_map(|r| {
-                let (x, y): (Vec<f64>, Vec<f64>) = r.1.iter().cloned().unzip();
-                interpolate(&x, &y, t)
-            })
+            .copied()
+            .filter(|r| r.0.gamma < 4.0)
             .collect();
-        let (a, b) = (
-            w.iter().cloned().fold(f64::INFINITY, f64::min),
-            w.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
-        );
-        spread = spread.max((b - a) / a);
+        out.push(check(
+            "lambda 1: faster spreading at larger Gamma (< 4), least gain difference at t0 + 16 T (d)"
+                .into(),
+            "W gain grows with Gamma",
+            least_step(&below, gain),
+            "> 0".into(),
+            |v| v > 0.0,
+        ));
+        out.push(check(
+            "lambda 1: decompaction in the transient grows with Gamma, least difference of phi(0) - phi(5 T)"
+                .into(),
+            "decompaction growing with Gamma",
+            least_step(&by_gamma, decompaction),
+            "> 0".into(),
+            |v| v > 0.0,
+        ));
     }
-    out.push(check(
-        "lambda 1: W(t) collapses across Gamma for t <= 5 T, max relative spread".into(),
-        "one curve",
-        Some(spread),
-        "< 0.15".into(),
-        |v| v < 0.15,
-    ));
-    // Faster at larger Gamma (below the saturation at 4.39 and 6.32): W gain at t0 + 16 T.
-    let gain = |r: &(Report, Vec<(f64, f64)>)| {
-        let (x, y): (Vec<f64>, Vec<f64>) = r.1.iter().cloned().unzip();
-        let t0 = r.0.spreading.regimes.t0_periods;
-        let end = t0 + r.0.spreading.regimes.break_periods;
-        let last = x.last().copied().unwrap_or(0.0);
-        (last >= end).then(|| interpolate(&x, &y, end).unwrap_or(0.0) - r.0.spreading.w0)
-    };
-    let below: Vec<_> = by_gamma.iter().filter(|r| r.0.gamma < 4.0).collect();
-    let ordered = below
-        .windows(2)
-        .map(|p| gain(p[0]).zip(gain(p[1])).map(|(a, b)| b - a))
-        .collect::<Option<Vec<f64>>>()
-        .map(|d| d.into_iter().fold(f64::INFINITY, f64::min));
-    out.push(check(
-        "lambda 1: faster spreading at larger Gamma (< 4), least gain difference at t0 + 16 T (d)"
-            .into(),
-        "W gain grows with Gamma",
-        ordered,
-        "> 0".into(),
-        |v| v > 0.0,
-    ));
+    // Less bumpy plates spread faster: runs at one Gamma on several plates, by lambda.
+    let mut gammas: Vec<f64> = runs.iter().map(|r| r.0.gamma).collect();
+    gammas.sort_by(f64::total_cmp);
+    gammas.dedup_by(|a, b| (*a - *b).abs() < 0.015);
+    for g in gammas {
+        let mut plates: Vec<&Run> = runs
+            .iter()
+            .filter(|r| (r.0.gamma - g).abs() < 0.015)
+            .collect();
+        if plates.len() < 2 {
+            continue;
+        }
+        plates.sort_by(|a, b| b.0.lambda.total_cmp(&a.0.lambda));
+        out.push(check(
+            format!("Gamma {g:.2}: less bumpy plates spread faster, least gain difference at t0 + 16 T (d), lambda descending"),
+            "faster on less bumpy plates",
+            least_step(&plates, gain),
+            "> 0".into(),
+            |v| v > 0.0,
+        ));
+    }
+    // mu(I) and phi(I) per plate (second-regime plateaus).
+    let mut lambdas: Vec<f64> = runs.iter().map(|r| r.0.lambda).collect();
+    lambdas.sort_by(f64::total_cmp);
+    lambdas.dedup();
+    for l in lambdas {
+        let on: Vec<&Run> = runs.iter().filter(|r| r.0.lambda == l).collect();
+        if on.len() < 3 {
+            continue;
+        }
+        let fit = |v: fn(&Report) -> Option<f64>| {
+            let (x, y): (Vec<f64>, Vec<f64>) = on
+                .iter()
+                .filter_map(|r| v(&r.0).map(|y| (r.0.inertial_number, y)))
+                .unzip();
+            (x.len() == on.len())
+                .then(|| crate::analysis::fit::line(&x, &y))
+                .flatten()
+        };
+        let mu = fit(|r| r.mu_plateau.map(|p| p.mean));
+        let phi = fit(|r| r.phi_plateau.map(|p| p.mean));
+        out.push(Check {
+            finding: format!("lambda {l}: mu(I) = mu_0 + a I in the second regime (reported)"),
+            study: "linear, coefficients depend on the plate".into(),
+            grainspread: mu.map_or("could not be measured".into(), |f| {
+                format!(
+                    "mu_0 = {:.3} +/- {:.3}, a = {:.3} +/- {:.3}, R^2 = {:.2}",
+                    f.intercept, f.intercept_err, f.slope, f.slope_err, f.r2
+                )
+            }),
+            tolerance: "fitted".into(),
+            pass: mu.is_some(),
+        });
+        out.push(check(
+            format!("lambda {l}: phi(I) = phi_0 - b I decreasing, b"),
+            "b > 0",
+            phi.map(|f| -f.slope),
+            "> 0".into(),
+            |v| v > 0.0,
+        ));
+        if let Some(f) = phi {
+            out.push(Check {
+                finding: format!("lambda {l}: phi(I) fit (reported)"),
+                study: "linear, coefficients depend on the plate".into(),
+                grainspread: format!(
+                    "phi_0 = {:.3} +/- {:.3}, b = {:.3} +/- {:.3}, R^2 = {:.2}",
+                    f.intercept, f.intercept_err, -f.slope, f.slope_err, f.r2
+                ),
+                tolerance: "fitted".into(),
+                pass: true,
+            });
+        }
+    }
     out
 }
 
@@ -236,6 +396,53 @@ pub struct Validation {
     pub table: String,
     pub files: Vec<PathBuf>,
     pub wall_s: f64,
+}
+
+/// The runs of a tier that settle the same generated heap (same grains, box, plate, contacts,
+/// solver and settling: the runs at other Gamma) settle it once: the first writes it to
+/// `<out>/heaps/settled-<key>.heap.json` and every run starts from that file (`start:
+/// HeapFile`, so each log names the heap it started from). Other starts are left as they are.
+fn shared_start(
+    s: &Scenario,
+    out: &Path,
+    heaps: &mut BTreeMap<String, PathBuf>,
+    log: &mut impl FnMut(&str),
+) -> Result<(Scenario, Vec<PathBuf>), String> {
+    if s.start != scenario::Start::Generated {
+        return Ok((s.clone(), vec![]));
+    }
+    let key = format!(
+        "{}-{:016x}",
+        crate::io::heap_file::preparation_hash(s),
+        crate::io::heap_file::fnv1a64(
+            serde_json::to_string(&s.settle)
+                .unwrap_or_default()
+                .as_bytes()
+        )
+    );
+    let mut files = Vec::new();
+    let path = match heaps.get(&key) {
+        Some(p) => p.clone(),
+        None => {
+            let p = out.join("heaps").join(format!("settled-{key}.heap.json"));
+            log(&format!(
+                "validate: settling the heap once for the runs that share it -> {}",
+                p.display()
+            ));
+            let heap = super::settings_bench::settled_heap(s)?;
+            std::fs::create_dir_all(out.join("heaps"))
+                .map_err(|e| format!("{}: {e}", p.display()))?;
+            files.push(
+                AtomicFile::write_all(&p, heap.to_json().as_bytes())
+                    .map_err(|e| format!("{}: {e}", p.display()))?,
+            );
+            heaps.insert(key, p.clone());
+            p
+        }
+    };
+    let mut s = s.clone();
+    s.start = scenario::Start::HeapFile(path.display().to_string());
+    Ok((s, files))
 }
 
 /// Loads the reference data.
@@ -250,6 +457,7 @@ pub fn validate(
     tier: &str,
     out: &Path,
     progress: bool,
+    reuse: bool,
     mut log: impl FnMut(&str),
 ) -> Result<Validation, String> {
     let t0 = std::time::Instant::now();
@@ -279,6 +487,8 @@ pub fn validate(
     let mut checks = Vec::new();
     let mut runs = Vec::new();
     let mut written = Vec::new();
+    let mut reused: Vec<String> = Vec::new();
+    let mut heaps: BTreeMap<String, PathBuf> = BTreeMap::new();
     for (k, (s, text)) in scenarios.iter().enumerate() {
         log(&format!(
             "validate {tier}: run {}/{}: {}",
@@ -291,25 +501,39 @@ pub fn validate(
             progress,
             interrupt: Default::default(),
         };
-        match run(s, text, &opts) {
-            Ok(summary) => {
-                written.extend(summary.files.iter().map(PathBuf::from));
+        let mcap = out.join(format!("{}.mcap", s.name));
+        let result = if reuse && mcap.exists() {
+            log(&format!(
+                "validate {tier}: analysing the existing {}",
+                mcap.display()
+            ));
+            reused.push(s.name.clone());
+            super::analyze::analyze_log(&mcap, &out.join(format!("{}.analysis", s.name)), |_| {})
+                .map(|(_, files)| files)
+                .map_err(|e| e.to_string())
+        } else {
+            shared_start(s, out, &mut heaps, &mut log).and_then(|(s, files)| {
+                run(&s, text, &opts)
+                    .map(|summary| {
+                        files
+                            .into_iter()
+                            .chain(summary.files.iter().map(PathBuf::from))
+                            .collect()
+                    })
+                    .map_err(|e| e.to_string())
+            })
+        };
+        match result {
+            Ok(files) => {
+                written.extend(files);
                 let json = out.join(format!("{}.analysis/analysis.json", s.name));
                 let series = out.join(format!("{}.analysis/series.csv", s.name));
                 let report: Result<Report, String> = std::fs::read_to_string(&json)
                     .map_err(|e| e.to_string())
                     .and_then(|t| serde_json::from_str(&t).map_err(|e| e.to_string()));
-                let w: Vec<(f64, f64)> = std::fs::read_to_string(&series)
-                    .unwrap_or_default()
-                    .lines()
-                    .skip(1)
-                    .filter_map(|l| {
-                        let c: Vec<&str> = l.split(',').collect();
-                        Some((c.get(1)?.parse().ok()?, c.get(3)?.parse().ok()?))
-                    })
-                    .collect();
-                match report {
-                    Ok(r) => {
+                let w = RunSeries::read(&series);
+                match report.and_then(|r| w.map(|w| (r, w))) {
+                    Ok((r, w)) => {
                         checks.extend(run_checks(&r, &reference, &tol));
                         runs.push((r, w));
                     }
@@ -353,6 +577,13 @@ pub fn validate(
          on this machine. Scenarios: `validation/{tier}/`; reference: `validation/reference/study.ron`.\n\n{table}\n",
         checks.len()
     );
+    if !reused.is_empty() {
+        let _ = writeln!(
+            md,
+            "Analysed from existing logs in the output folder (`--reuse`, not run now): {}.\n",
+            reused.join(", ")
+        );
+    }
     for (r, _) in &runs {
         let _ = writeln!(
             md,
@@ -377,7 +608,7 @@ pub fn validate(
     };
     written.push(put("validation.md", &md)?);
     let json = serde_json::to_string_pretty(&serde_json::json!({
-        "tier": tier, "wall_s": wall_s, "checks": checks, "passed": passed,
+        "tier": tier, "wall_s": wall_s, "checks": checks, "passed": passed, "reused": reused,
     }))
     .map_err(|e| e.to_string())?;
     written.push(put("validation.json", &json)?);

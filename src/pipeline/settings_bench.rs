@@ -1,0 +1,501 @@
+//! `grainspread bench-settings`: speed against error of the droplet run itself.
+//!
+//! One reduced heap (`validation/settings/base.ron`: the most accurate setting, the reference) is
+//! settled once; every setting then starts from that same heap and changes ONE factor of the
+//! reference (one-at-a-time design): dt, substeps, hook mode, plate representation, y boundary;
+//! plus the project's default (all factors at their defaults together) and a noise floor (the
+//! reference again from the heap with every grain velocity perturbed by 1e-4 sqrt(g d): a granular
+//! run is chaotic, so no setting can agree with the reference better than this).
+//!
+//! Per setting: wall time per simulated period, us per grain-step, and against the reference:
+//! the largest relative deviation of W(t) and of H(t) over the run (period means of the T/8
+//! samples, so the sloshing at the drive frequency does not count), |m - m_ref|, |n - n_ref|
+//! (the exponents of the base scenario's `analysis` regimes) and the relative deviation of the
+//! mu plateau. Writes a Markdown table, JSON, and a plot of error against cost (SVG + PNG).
+
+use super::run::{run_with, RunOptions};
+use super::simulation::Simulation;
+use crate::analysis::analyzer::Report;
+use crate::analysis::spreading::period_means;
+use crate::io::heap_file::{self, HeapFile};
+use crate::output::analysis_output::AnalysisOutput;
+use crate::output::atomic_file::AtomicFile;
+use crate::output::summary::RunSummary;
+use crate::output::Output;
+use crate::plot::{Figure, Mark, Series};
+use crate::scenario::{DriveMethod, HookMode, Scenario, Start, YBoundary};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// One setting of the sweep: a name, what it changes, and the change.
+pub struct Setting {
+    pub name: &'static str,
+    pub what: &'static str,
+    pub apply: fn(&mut Scenario),
+    /// Start from the perturbed heap (the noise floor).
+    pub perturbed: bool,
+    /// Settle its own heap under its own settings (a heap settled in a periodic box does not
+    /// fit between walls: grains at the seam would overlap them).
+    pub own_heap: bool,
+}
+
+/// The one-at-a-time settings around the reference (the base scenario as written).
+pub fn settings() -> Vec<Setting> {
+    fn none(_: &mut Scenario) {}
+    vec![
+        Setting {
+            name: "reference",
+            what: "the base scenario: the most accurate setting",
+            apply: none,
+            perturbed: false,
+            own_heap: false,
+        },
+        Setting {
+            name: "noise floor",
+            what: "the reference from the heap with velocities perturbed by 1e-4 sqrt(g d)",
+            apply: none,
+            perturbed: true,
+            own_heap: false,
+        },
+        Setting {
+            name: "dt 1e-2",
+            what: "solver.dt = 0.01",
+            apply: |s| s.solver.dt = 0.01,
+            perturbed: false,
+            own_heap: false,
+        },
+        Setting {
+            name: "dt 2e-2",
+            what: "solver.dt = 0.02",
+            apply: |s| s.solver.dt = 0.02,
+            perturbed: false,
+            own_heap: false,
+        },
+        Setting {
+            name: "substeps 4",
+            what: "solver.substeps = 4",
+            apply: |s| s.solver.substeps = 4,
+            perturbed: false,
+            own_heap: false,
+        },
+        Setting {
+            name: "substeps 2",
+            what: "solver.substeps = 2",
+            apply: |s| s.solver.substeps = 2,
+            perturbed: false,
+            own_heap: false,
+        },
+        Setting {
+            name: "hook Restitution",
+            what: "solver.hook_mode = Restitution (e_n and mu_p only)",
+            apply: |s| s.solver.hook_mode = HookMode::Restitution,
+            perturbed: false,
+            own_heap: false,
+        },
+        Setting {
+            name: "no hook",
+            what: "solver.hooks = false (rapier's e_n = 0, mu = 0.5: wrong physics, cost only)",
+            apply: |s| s.solver.hooks = false,
+            perturbed: false,
+            own_heap: false,
+        },
+        Setting {
+            name: "body force",
+            what: "drive.method = BodyForce (fixed plate, inertial force)",
+            apply: |s| s.drive.method = DriveMethod::BodyForce,
+            perturbed: false,
+            own_heap: false,
+        },
+        Setting {
+            name: "walls",
+            what: "box.y_boundary = Walls (frictionless walls instead of periodic y); its heap is settled between the walls (same grains and lattice), so its error includes that of another heap",
+            apply: |s| s.domain.y_boundary = YBoundary::Walls,
+            perturbed: false,
+            own_heap: true,
+        },
+        Setting {
+            name: "default",
+            what: "the project's defaults together: dt 1e-2, 4 substeps, Full, BodyForce, Periodic",
+            apply: |s| {
+                s.solver.dt = 0.01;
+                s.solver.substeps = 4;
+                s.solver.hooks = true;
+                s.solver.hook_mode = HookMode::Full;
+                s.drive.method = DriveMethod::BodyForce;
+                s.domain.y_boundary = YBoundary::Periodic;
+            },
+            perturbed: false,
+            own_heap: false,
+        },
+    ]
+}
+
+/// One measured setting.
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    pub name: String,
+    pub what: String,
+    pub dt: f64,
+    pub substeps: u32,
+    pub wall_s_per_period: f64,
+    pub us_per_grain_step: f64,
+    pub w_end: f64,
+    pub h_end: f64,
+    pub m: Option<f64>,
+    pub n: Option<f64>,
+    pub mu_plateau: Option<f64>,
+    /// Max |W - W_ref| / W_ref over the period means.
+    pub err_w: Option<f64>,
+    pub err_h: Option<f64>,
+    pub err_m: Option<f64>,
+    pub err_n: Option<f64>,
+    /// |mu - mu_ref| / mu_ref of the plateau.
+    pub err_mu: Option<f64>,
+    pub error: Option<String>,
+}
+
+/// The measured sweep.
+pub struct Sweep {
+    pub rows: Vec<Row>,
+    pub markdown: String,
+    pub files: Vec<PathBuf>,
+}
+
+/// Largest |a - b| / b over the common periods.
+fn max_rel(a: &[(f64, f64)], b: &[(f64, f64)]) -> Option<f64> {
+    let n = a.len().min(b.len());
+    (n > 0).then(|| {
+        (0..n)
+            .map(|k| ((a[k].1 - b[k].1) / b[k].1).abs())
+            .fold(0.0, f64::max)
+    })
+}
+
+/// Columns `t_over_T`, `H`, `W` of an analysis `series.csv`.
+pub fn read_series(path: &Path) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = |name: &str| {
+        head.iter()
+            .position(|h| *h == name)
+            .ok_or(format!("{}: no column `{name}`", path.display()))
+    };
+    let (ct, ch, cw) = (col("t_over_T")?, col("H")?, col("W")?);
+    let (mut t, mut h, mut w) = (Vec::new(), Vec::new(), Vec::new());
+    for l in lines {
+        let c: Vec<&str> = l.split(',').collect();
+        let get = |k: usize| c.get(k).and_then(|v| v.parse::<f64>().ok());
+        if let (Some(a), Some(b), Some(d)) = (get(ct), get(ch), get(cw)) {
+            t.push(a);
+            h.push(b);
+            w.push(d);
+        }
+    }
+    Ok((t, h, w))
+}
+
+/// The scenario's quickly settled heap (`settle` section), as a heap file (in memory).
+pub fn settled_heap(base: &Scenario) -> Result<HeapFile, String> {
+    let mut sim = Simulation::new(base);
+    sim.settle(|_, _| {}).map_err(|e| e.to_string())?;
+    let f = sim.frame();
+    let grains = (0..f.len())
+        .map(|i| {
+            let (p, v, w) = (f.positions[i], f.velocities[i], f.spins[i]);
+            [
+                p[0], p[1], p[2], f.radii[i], v[0], v[1], v[2], w[0], w[1], w[2],
+            ]
+        })
+        .collect();
+    Ok(HeapFile {
+        format: heap_file::FORMAT.to_string(),
+        version: heap_file::VERSION,
+        name: base.name.clone(),
+        preparation_hash: heap_file::preparation_hash(base),
+        protocol: "quick settling (settle section), in memory".into(),
+        scenario_ron: base.to_ron(),
+        domain: base.domain.clone(),
+        plate: base.plate.clone(),
+        bumps: sim
+            .scene
+            .bumps
+            .iter()
+            .map(|b| [b.centre[0], b.centre[1], b.centre[2], b.radius])
+            .collect(),
+        grains,
+        report: serde_json::Value::Null,
+    })
+}
+
+/// Runs every setting for the base scenario's `duration_periods`; outputs in `work` (removed
+/// after reading), table/plot/JSON under `table` (`<stem>.md`, `.json`, `.svg`, `.png`).
+pub fn bench_settings(
+    base: &Scenario,
+    table: &Path,
+    mut log: impl FnMut(&str),
+) -> Result<Sweep, String> {
+    let wall0 = std::time::Instant::now();
+    log("bench-settings: settling the reference heap ...");
+    let heap = settled_heap(base)?;
+    let mut perturbed = heap.clone();
+    {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(base.seed ^ 0x5eed);
+        for g in perturbed.grains.iter_mut() {
+            for v in &mut g[4..7] {
+                *v += rng.random_range(-1e-4f32..1e-4f32);
+            }
+        }
+    }
+    let work = std::env::temp_dir().join(format!("grainspread-settings-{}", std::process::id()));
+    let mut measured: Vec<(
+        &Setting,
+        Scenario,
+        Result<(RunSummary, Report, Vec<f64>), String>,
+    )> = Vec::new();
+    let all = settings();
+    for (k, st) in all.iter().enumerate() {
+        let mut s = base.clone();
+        (st.apply)(&mut s);
+        s.name = format!("setting_{k}");
+        s.start = Start::HeapFile("(the reference's settled heap, in memory)".into());
+        s.analysis.plots = false;
+        log(&format!(
+            "bench-settings: {}/{}: {} ...",
+            k + 1,
+            all.len(),
+            st.name
+        ));
+        let dir = work.join(&s.name);
+        let _ = std::fs::create_dir_all(&dir);
+        let own;
+        let start = if st.own_heap {
+            let mut b = base.clone();
+            (st.apply)(&mut b);
+            own = settled_heap(&b)?;
+            &own
+        } else if st.perturbed {
+            &perturbed
+        } else {
+            &heap
+        };
+        let mut sim = super::start::from_heap(&s, start);
+        let outputs: Vec<Box<dyn Output>> = vec![Box::new(AnalysisOutput::new(
+            dir.join(format!("{}.analysis", s.name)),
+        ))];
+        let opts = RunOptions {
+            out_dir: dir.clone(),
+            progress: false,
+            interrupt: Default::default(),
+        };
+        let res = match run_with(&mut sim, "", outputs, &opts) {
+            Ok(summary) => {
+                let adir = dir.join(format!("{}.analysis", s.name));
+                std::fs::read_to_string(adir.join("analysis.json"))
+                    .map_err(|e| e.to_string())
+                    .and_then(|t| serde_json::from_str::<Report>(&t).map_err(|e| e.to_string()))
+                    .and_then(|r| {
+                        let (t, h, w) = read_series(&adir.join("series.csv"))?;
+                        let mut packed = t;
+                        packed.extend(h);
+                        packed.extend(w);
+                        Ok((summary, r, packed))
+                    })
+            }
+            Err(e) => Err(e.to_string()),
+        };
+        let _ = std::fs::remove_dir_all(&dir);
+        if let Err(e) = &res {
+            log(&format!("bench-settings: {} failed: {e}", st.name));
+        }
+        measured.push((st, s, res));
+    }
+    let _ = std::fs::remove_dir_all(&work);
+    let unpack = |p: &Vec<f64>| {
+        let n = p.len() / 3;
+        (p[..n].to_vec(), p[n..2 * n].to_vec(), p[2 * n..].to_vec())
+    };
+    let reference = measured
+        .first()
+        .and_then(|m| m.2.as_ref().ok())
+        .ok_or("the reference run failed")?;
+    let (rt, rh, rw) = unpack(&reference.2);
+    let (ref_w, ref_h) = (period_means(&rt, &rw), period_means(&rt, &rh));
+    let ref_m = reference.1.spreading.first.map(|f| f.exponent);
+    let ref_n = reference.1.spreading.second.map(|f| f.exponent);
+    let ref_mu = reference.1.mu_plateau.map(|p| p.mean);
+    let mut rows = Vec::new();
+    for (st, s, res) in &measured {
+        let mut row = Row {
+            name: st.name.into(),
+            what: st.what.into(),
+            dt: s.solver.dt,
+            substeps: s.solver.substeps,
+            wall_s_per_period: f64::NAN,
+            us_per_grain_step: f64::NAN,
+            w_end: f64::NAN,
+            h_end: f64::NAN,
+            m: None,
+            n: None,
+            mu_plateau: None,
+            err_w: None,
+            err_h: None,
+            err_m: None,
+            err_n: None,
+            err_mu: None,
+            error: None,
+        };
+        match res {
+            Ok((sum, rep, packed)) => {
+                let (t, h, w) = unpack(packed);
+                row.wall_s_per_period = sum.run_wall_s / sum.periods_done.max(1e-9);
+                row.us_per_grain_step = sum.us_per_grain_step;
+                row.w_end = sum.end.width;
+                row.h_end = sum.end.height;
+                row.m = rep.spreading.first.map(|f| f.exponent);
+                row.n = rep.spreading.second.map(|f| f.exponent);
+                row.mu_plateau = rep.mu_plateau.map(|p| p.mean);
+                row.err_w = max_rel(&period_means(&t, &w), &ref_w);
+                row.err_h = max_rel(&period_means(&t, &h), &ref_h);
+                row.err_m = row.m.zip(ref_m).map(|(a, b)| (a - b).abs());
+                row.err_n = row.n.zip(ref_n).map(|(a, b)| (a - b).abs());
+                row.err_mu = row.mu_plateau.zip(ref_mu).map(|(a, b)| ((a - b) / b).abs());
+                row.error = sum.error.clone();
+            }
+            Err(e) => row.error = Some(e.clone()),
+        }
+        rows.push(row);
+    }
+    let wall = wall0.elapsed().as_secs_f64();
+    let markdown = render(base, &rows, wall, reference.0.n_grains);
+    let stem = table
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or("settings_sweep".into());
+    let dir = table
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."))
+        .to_path_buf();
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let mut files = Vec::new();
+    let put = |p: PathBuf, text: &str| {
+        AtomicFile::write_all(&p, text.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))
+    };
+    files.push(put(dir.join(format!("{stem}.md")), &markdown)?);
+    let json = serde_json::to_string_pretty(&serde_json::json!({
+        "base": base.name, "periods": base.duration_periods, "wall_s": wall, "rows": rows,
+    }))
+    .map_err(|e| e.to_string())?;
+    files.push(put(dir.join(format!("{stem}.json")), &json)?);
+    let fig = Figure {
+        title: "Droplet run: error in W(t) against cost (one factor varied from the reference)"
+            .into(),
+        x_label: "wall time per simulated period (s, this machine)".into(),
+        y_label: "max relative deviation of W(t) from the reference".into(),
+        log_x: true,
+        log_y: true,
+        series: rows
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| r.name != "reference")
+            .filter_map(|(k, r)| {
+                let e = r.err_w?.max(1e-4);
+                r.wall_s_per_period.is_finite().then(|| {
+                    Series::new(
+                        r.name.clone(),
+                        vec![(r.wall_s_per_period, e)],
+                        Mark::Points,
+                        k,
+                    )
+                })
+            })
+            .collect(),
+    };
+    files.extend(
+        fig.save(&dir, &stem)
+            .map_err(|e| format!("{}: {e}", dir.display()))?,
+    );
+    Ok(Sweep {
+        rows,
+        markdown,
+        files,
+    })
+}
+
+fn f3(v: Option<f64>) -> String {
+    v.map_or("-".into(), |v| format!("{v:.3}"))
+}
+
+fn pct(v: Option<f64>) -> String {
+    v.map_or("-".into(), |v| format!("{:.1} %", 100.0 * v))
+}
+
+fn render(base: &Scenario, rows: &[Row], wall: f64, n: usize) -> String {
+    let der = crate::scenario::Derived::of(base);
+    let a = &base.analysis;
+    let mut md = format!(
+        "# Speed against error of the droplet run\n\nGenerated by `grainspread bench-settings` \
+         (`src/pipeline/settings_bench.rs`) from `{}`: {n} grains, lambda {}, Gamma = {:.2}, \
+         {} periods (T = {:.2}), box {} x {} d. Every setting starts from the reference's settled \
+         heap and changes one factor of the reference (dt {}, {} substeps, hook {:?}, {:?}, y {:?}). \
+         Errors against the reference: W and H as the largest relative deviation of their period \
+         means over the run; m and n are the exponents of W - W(t0) over this short run's regimes \
+         (t0 = {} T, break at (t - t0)/T = {}), absolute; mu is the plateau (last {} T), relative. \
+         The noise floor is the reference itself from a heap with velocities perturbed by 1e-4: \
+         errors at or below it are not resolved. Wall times on this 2-core machine, shared with \
+         other work (single timings vary by +-30 %); whole sweep {wall:.0} s.\n\n",
+        base.name,
+        match base.plate {
+            crate::scenario::Plate::Smooth => 0.0,
+            crate::scenario::Plate::Bumpy { lambda } => lambda,
+        },
+        der.gamma,
+        base.duration_periods,
+        der.period,
+        base.domain.lx,
+        base.domain.ly,
+        base.solver.dt,
+        base.solver.substeps,
+        base.solver.hook_mode,
+        base.drive.method,
+        base.domain.y_boundary,
+        a.t0_periods,
+        a.break_periods,
+        a.window_periods,
+    );
+    md.push_str(
+        "| setting | dt | substeps | wall s / period | us / grain-step | W(end) | H(end) | m | n | mu plateau | err W | err H | err m | err n | err mu | error |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {:.2} | {:.2} | {:.1} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.name,
+            r.dt,
+            r.substeps,
+            r.wall_s_per_period,
+            r.us_per_grain_step,
+            r.w_end,
+            r.h_end,
+            f3(r.m),
+            f3(r.n),
+            f3(r.mu_plateau),
+            pct(r.err_w),
+            pct(r.err_h),
+            f3(r.err_m),
+            f3(r.err_n),
+            pct(r.err_mu),
+            r.error.as_deref().unwrap_or("-")
+        );
+    }
+    md.push('\n');
+    for r in rows {
+        let _ = writeln!(md, "- **{}**: {}", r.name, r.what);
+    }
+    md.push_str("\n![error against cost](settings_sweep.svg)\n");
+    md
+}

@@ -1,0 +1,74 @@
+//! The spreading fits `validate` relies on (issue 7): period means of W against single T/8
+//! samples, on a synthetic droplet whose W sloshes with the drive and moves in whole profile
+//! cells, as the reduced heaps of the validation tiers do.
+
+use grainspread::analysis::spreading::{period_means, spreading, spreading_of_run, Regimes};
+
+fn regimes() -> Regimes {
+    Regimes {
+        t0_periods: 5.0,
+        break_periods: 16.0,
+        min_periods: 0.5,
+    }
+}
+
+/// W(t) = 55 + 3 tau^0.8 up to tau = 16, then continuous with exponent 0.45 (tau = t/T - t0),
+/// before t0 a linear rise from 42; plus a sloshing +-2.4 d at the drive frequency, rounded to
+/// profile cells of 1.2 d; sampled every T/8 for 30 periods.
+fn synthetic() -> (Vec<f64>, Vec<f64>) {
+    let (m, n) = (0.8f64, 0.45f64);
+    let a = 3.0;
+    let b = a * 16f64.powf(m) / 16f64.powf(n);
+    let mut t = Vec::new();
+    let mut w = Vec::new();
+    for k in 0..=240 {
+        let tt = k as f64 / 8.0;
+        let tau = tt - 5.0;
+        let smooth = if tau <= 0.0 {
+            42.0 + 13.0 * tt / 5.0
+        } else if tau <= 16.0 {
+            55.0 + a * tau.powf(m)
+        } else {
+            55.0 + b * tau.powf(n)
+        };
+        let slosh = 2.4 * (2.0 * std::f64::consts::PI * tt + 1.0).sin();
+        t.push(tt);
+        w.push(((smooth + slosh) / 1.2).round() * 1.2);
+    }
+    (t, w)
+}
+
+#[test]
+fn period_means_average_each_period() {
+    let t: Vec<f64> = (0..=16).map(|k| k as f64 / 8.0).collect();
+    let v: Vec<f64> = t
+        .iter()
+        .map(|&x| if x <= 1.0 { 1.0 } else { 3.0 })
+        .collect();
+    let m = period_means(&t, &v);
+    assert_eq!(m.len(), 2);
+    assert_eq!(m[0], (0.5, 1.0));
+    assert_eq!(m[1], (1.5, 3.0));
+}
+
+#[test]
+fn period_means_recover_both_exponents_where_single_samples_do_not() {
+    let (t, w) = synthetic();
+    let fitted = spreading_of_run(&t, &w, regimes());
+    let (m, n) = (
+        fitted.first.unwrap().exponent,
+        fitted.second.unwrap().exponent,
+    );
+    println!(
+        "period means: m = {m:.3}, n = {n:.3}, W(t0) = {:.2}",
+        fitted.w0
+    );
+    assert!((m - 0.8).abs() < 0.05, "m = {m}");
+    assert!((n - 0.45).abs() < 0.05, "n = {n}");
+    assert!((fitted.w0 - 55.0).abs() < 1.0, "W(t0) = {}", fitted.w0);
+    // The same data fitted sample by sample: W(t0) is one sloshing sample and m is far off.
+    let raw = spreading(&t, &w, regimes());
+    let m_raw = raw.first.unwrap().exponent;
+    println!("single samples: m = {m_raw:.3}, W(t0) = {:.2}", raw.w0);
+    assert!((m_raw - 0.8).abs() > 0.1, "m from single samples = {m_raw}");
+}
