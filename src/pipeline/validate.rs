@@ -114,14 +114,15 @@ pub fn run_checks(r: &Report, reference: &Reference, tol: &Tolerances) -> Vec<Ch
         }
     }
     out.push(check(
-        format!("{name}: two regimes, m - n"),
+        format!("{name}: two regimes, (m - n) / sigma(m - n)"),
         "m > n (superdiffusive, then subdiffusive)",
-        r.spreading
-            .first
-            .zip(r.spreading.second)
-            .map(|(a, b)| a.exponent - b.exponent),
-        "> 0".into(),
-        |v| v > 0.0,
+        // A single regime gives m - n = 0 within the fits' errors: the difference must be
+        // resolved, not just positive.
+        r.spreading.first.zip(r.spreading.second).map(|(a, b)| {
+            (a.exponent - b.exponent) / (a.exponent_err.powi(2) + b.exponent_err.powi(2)).sqrt()
+        }),
+        "> 2".into(),
+        |v| v > 2.0,
     ));
     out.push(check(
         format!("{name}: W^3 - W(t0)^3 not linear, |p - 1|"),
