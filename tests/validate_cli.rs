@@ -1,0 +1,116 @@
+//! `grainspread validate` end to end on a tiny tier (two 200-grain runs of one period): the
+//! machinery, not the physics (the real tiers take minutes to hours; README, "Validation").
+//! A check that cannot be measured fails and so does the exit code; the runs at two Gamma share
+//! one settled heap; `--reuse` analyses the logs instead of running again.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn tiny_tier(root: &Path) {
+    std::fs::create_dir_all(root.join("reference")).unwrap();
+    std::fs::create_dir_all(root.join("quick")).unwrap();
+    std::fs::copy(
+        "validation/reference/study.ron",
+        root.join("reference/study.ron"),
+    )
+    .unwrap();
+    for g in ["0.80", "1.58"] {
+        let text = std::fs::read_to_string(format!("validation/quick/gamma_{g}.ron")).unwrap();
+        let small = text
+            .replace("Count(1500)", "Count(200)")
+            .replace("duration_periods: 32.0", "duration_periods: 1.0")
+            .replace("lx: 300.0", "lx: 100.0");
+        assert_ne!(small, text, "the quick scenario's fields moved");
+        std::fs::write(root.join(format!("quick/gamma_{g}.ron")), small).unwrap();
+    }
+}
+
+fn validate(root: &Path, out: &Path, extra: &[&str]) -> (i32, String) {
+    let o = Command::new(env!("CARGO_BIN_EXE_grainspread"))
+        .args(["--quiet", "--out"])
+        .arg(out)
+        .args(["validate", "--tier", "quick", "--root"])
+        .arg(root)
+        .args(extra)
+        .env("RAYON_NUM_THREADS", "1")
+        .output()
+        .unwrap();
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stdout).to_string() + &String::from_utf8_lossy(&o.stderr),
+    )
+}
+
+#[test]
+fn a_tier_too_short_to_measure_fails_and_writes_its_report() {
+    let base =
+        std::env::temp_dir().join(format!("grainspread-test-validate-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&base);
+    let (root, out) = (base.join("root"), base.join("out"));
+    tiny_tier(&root);
+    let (code, text) = validate(&root, &out, &[]);
+    assert_eq!(code, 1, "{text}");
+    let dir = out.join("validation-quick");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("validation.json")).unwrap())
+            .unwrap();
+    let checks = json["checks"].as_array().unwrap();
+    // One period cannot show the regimes: those checks are failures, not skips.
+    let unmeasured: Vec<&serde_json::Value> = checks
+        .iter()
+        .filter(|c| c["grainspread"] == "could not be measured")
+        .collect();
+    assert!(!unmeasured.is_empty(), "{text}");
+    assert!(unmeasured.iter().all(|c| c["pass"] == false));
+    assert!(checks.iter().any(|c| c["finding"]
+        .as_str()
+        .unwrap()
+        .contains("collapses across Gamma")));
+    let md = std::fs::read_to_string(dir.join("validation.md")).unwrap();
+    assert!(md.contains("| finding | study | grainspread | tolerance | result |"));
+    assert!(md.contains("quick_gamma_0.80.analysis/spreading_loglog.svg"));
+    // The two runs settled one heap and started from it.
+    let heaps: Vec<PathBuf> = std::fs::read_dir(dir.join("heaps"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(heaps.len(), 1, "{heaps:?}");
+    for g in ["0.80", "1.58"] {
+        let s = std::fs::read_to_string(dir.join(format!("quick_gamma_{g}.summary.json"))).unwrap();
+        assert!(s.contains("\"periods_done\""), "{s}");
+    }
+    // --reuse: the same checks from the logs, nothing run again.
+    let before = std::fs::metadata(dir.join("quick_gamma_0.80.mcap"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    let (code2, text2) = validate(&root, &out, &["--reuse"]);
+    assert_eq!(code2, 1, "{text2}");
+    assert!(text2.contains("analysing the existing"), "{text2}");
+    let after = std::fs::metadata(dir.join("quick_gamma_0.80.mcap"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    assert_eq!(before, after);
+    let json2: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("validation.json")).unwrap())
+            .unwrap();
+    assert_eq!(json2["checks"].as_array().unwrap().len(), checks.len());
+    assert_eq!(json2["reused"].as_array().unwrap().len(), 2);
+    let _ = std::fs::remove_dir_all(&base);
+}
+
+#[test]
+fn an_unknown_tier_is_bad_input() {
+    let o = Command::new(env!("CARGO_BIN_EXE_grainspread"))
+        .args(["--quiet", "--out"])
+        .arg(std::env::temp_dir().join(format!(
+            "grainspread-test-validate-bad-{}",
+            std::process::id()
+        )))
+        .args(["validate", "--tier", "nosuch"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no tier `nosuch`"));
+}
