@@ -294,20 +294,8 @@ fn a_run_starts_from_a_lammps_file_and_its_mcap_exports_to_dumps_an_independent_
     std::fs::write(&bad, SMALL.replacen("Atoms # sphere", "Atoms # bond", 1)).unwrap();
     let mut sb = s.clone();
     sb.start = Start::LammpsData(bad.display().to_string());
-    let ron = dir.join("bad.ron");
-    std::fs::write(&ron, sb.to_ron()).unwrap();
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_grainspread"))
-        .args([
-            "run",
-            ron.to_str().unwrap(),
-            "--out",
-            dir.to_str().unwrap(),
-            "--quiet",
-            // the earlier run's outputs are there (issue 8: kept unless --force)
-            "--force",
-        ])
-        .output()
-        .unwrap();
+    // the earlier run's outputs are there (issue 8: kept unless --force)
+    let o = common::run_cli_forced(&sb, &dir, "bad.ron");
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(

@@ -173,20 +173,8 @@ fn the_protocol_makes_a_heap_with_two_slip_faces_and_a_flat_top_that_runs_reuse(
     let mut wrong = other.clone();
     wrong.plate = Plate::Bumpy { lambda: 0.5 };
     wrong.start = Start::HeapFile(cache.display().to_string());
-    let ron = dir.join("wrong.ron");
-    std::fs::write(&ron, wrong.to_ron()).unwrap();
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_grainspread"))
-        .args([
-            "run",
-            ron.to_str().unwrap(),
-            "--out",
-            dir.to_str().unwrap(),
-            "--quiet",
-            // the earlier run's outputs are there (issue 8: kept unless --force)
-            "--force",
-        ])
-        .output()
-        .unwrap();
+    // the earlier run's outputs are there (issue 8: kept unless --force)
+    let o = common::run_cli_forced(&wrong, &dir, "wrong.ron");
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(

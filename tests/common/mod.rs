@@ -82,3 +82,21 @@ pub fn fuzz_numbers() -> impl proptest::strategy::Strategy<Value = String> {
         Just(String::new()),
     ]
 }
+
+/// Writes `s` to `<dir>/<file>` and runs `grainspread run` on it with `--out dir --quiet
+/// --force` (earlier outputs in `dir` are replaced): the CLI's output, exit code included.
+pub fn run_cli_forced(s: &Scenario, dir: &std::path::Path, file: &str) -> std::process::Output {
+    let ron = dir.join(file);
+    std::fs::write(&ron, s.to_ron()).unwrap();
+    std::process::Command::new(env!("CARGO_BIN_EXE_grainspread"))
+        .args([
+            "run",
+            ron.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+            "--quiet",
+            "--force",
+        ])
+        .output()
+        .unwrap()
+}
