@@ -178,10 +178,12 @@ fn uniform_velocity_field_is_recovered_exactly() {
     );
 }
 
-#[test]
-fn sliding_block_gives_mu_p_within_0_02() {
-    // A rigid block of 200 grains on a plate x_p = a sin(w t), Gamma = 4, Coulomb mu_p = 0.5,
-    // integrated exactly per step; its momentum feeds the same meter and analyzer as a run.
+/// A rigid block of 200 grains on a plate x_p = a sin(w t), Gamma = 4, Coulomb mu_p = 0.5,
+/// integrated exactly per step, on a bottom layer of `locked` x its mass that moves with the
+/// plate (the grains in the bumps' pockets). The plate's force on both feeds one meter, the
+/// force on the block (the grains above the cut plane) another, as in a run.
+fn sliding_block(locked: f64) -> Analyzer {
+    use grainspread::analysis::basal_friction::AboveCut;
     let s = common::scenario(&[
         ("plate: Bumpy(lambda: 1.0)", "plate: Smooth"),
         ("gamma: 1.10", "gamma: 4.0"),
@@ -192,9 +194,11 @@ fn sliding_block_gives_mu_p_within_0_02() {
     let dt = period / 8000.0;
     let block = lattice_heap(&columns(20.0, 2.0, |_| 1.0), 4);
     let mass: f64 = block.masses.iter().map(|&m| m as f64).sum();
+    let layer = locked * mass;
     let (mut x, mut v) = (0.0f64, a * w);
-    let mut meter = BasalForceMeter::new();
-    meter.reset([mass * v, 0.0, 0.0]);
+    let (mut plate, mut above) = (BasalForceMeter::new(), BasalForceMeter::new());
+    plate.reset([(mass + layer) * v, 0.0, 0.0]);
+    above.reset([mass * v, 0.0, 0.0]);
     for step in 1..=8000 * 12 {
         let t = step as f64 * dt;
         let vp = a * w * (w * (t - dt / 2.0)).cos();
@@ -216,7 +220,8 @@ fn sliding_block_gives_mu_p_within_0_02() {
             v_new
         };
         x += v * dt;
-        meter.step([mass * v, 0.0, 0.0], mass, dt);
+        plate.step([mass * v + layer * vp_new, 0.0, 0.0], mass + layer, dt);
+        above.step([mass * v, 0.0, 0.0], mass, dt);
         if step % 1000 == 0 {
             let mut f = block.clone();
             for p in f.positions.iter_mut() {
@@ -227,16 +232,48 @@ fn sliding_block_gives_mu_p_within_0_02() {
             }
             f.t = t;
             f.plate_x = a * (w * t).sin();
-            an.add(&f, meter.take());
+            let b = plate.take().map(|mut b| {
+                b.above = above.take().map(|q| AboveCut {
+                    fx: q.fx,
+                    abs_fx: q.abs_fx,
+                    fz: q.fz,
+                });
+                b
+            });
+            an.add(&f, b);
         }
     }
+    an
+}
+
+#[test]
+fn sliding_block_gives_mu_p_within_0_02() {
+    let an = sliding_block(0.0);
     let mus: Vec<f64> = an.rows.iter().filter_map(|r| r.mu).collect();
     assert!(mus.len() > 70, "{} windows", mus.len());
     for m in &mus {
-        assert!((m - mu_p).abs() < 0.02, "mu {m}");
+        assert!((m - 0.5).abs() < 0.02, "mu {m}");
     }
     let p = an.report().mu_plateau.unwrap();
-    assert!((p.mean - mu_p).abs() < 0.02, "{p:?}");
+    assert!((p.mean - 0.5).abs() < 0.02, "{p:?}");
+}
+
+#[test]
+fn a_bottom_layer_locked_to_the_plate_lifts_mu_plate_but_not_mu() {
+    // 30 % of the block's mass locked to the plate (a 5 d heap on lambda = 1 has ~30 % of its
+    // grains in the pockets): the plate's force carries that layer's inertia, 0.3 x Gamma x 2/pi
+    // of the block's weight on average, on top of the block's friction.
+    let an = sliding_block(0.3);
+    let r = an.report();
+    let mu = r.mu_plateau.unwrap().mean;
+    let mu_plate = r.mu_plate_plateau.unwrap().mean;
+    assert!((mu - 0.5).abs() < 0.02, "mu above the cut {mu}");
+    // Per unit load (1.3 block weights), <|F_block + F_layer|> is at most the sum of the means.
+    let bound = (0.5 + 0.3 * 4.0 * 2.0 / PI) / 1.3;
+    assert!(
+        mu_plate > mu + 0.1 && mu_plate <= bound + 0.01,
+        "mu_plate {mu_plate}, mu {mu}, bound {bound:.3}"
+    );
 }
 
 #[test]

@@ -4,7 +4,7 @@
 //! order. The live run feeds it from the simulation (`output::analysis_output`), `grainspread
 //! analyze` from an MCAP log (`output::mcap_reader`): one code path for both.
 
-use super::basal_friction::{mu_of, BasalForce};
+use super::basal_friction::{mu_of, mu_plate_of, BasalForce};
 use super::packing::packing_fraction;
 use super::profile::{Profile, ProfileGrid};
 use super::shape::{self, Shape};
@@ -41,6 +41,8 @@ pub struct Row {
     pub basal: Option<BasalForce>,
     /// mu = <|F_x|>/<F_z> over the `window_periods` ending at t (None before a full window).
     pub mu: Option<f64>,
+    /// The same ratio from the plate's force on all grains (bottom layer's inertia included).
+    pub mu_plate: Option<f64>,
 }
 
 /// A mean over the second regime (or the run's last window when the run is shorter).
@@ -86,6 +88,12 @@ pub struct Report {
     /// The first mu of the regimes (the window [t0, t0 + window]).
     #[serde(default)]
     pub first_mu_regimes: Option<f64>,
+    /// Largest `mu_plate` (plate force on all grains) over the same windows as `mu_max_regimes`.
+    #[serde(default)]
+    pub mu_plate_max_regimes: Option<f64>,
+    /// Plateau of `mu_plate`, over the same windows as `mu_plateau`.
+    #[serde(default)]
+    pub mu_plate_plateau: Option<Plateau>,
     pub phi_plateau: Option<Plateau>,
     /// Velocity fields: centre t/T, frames averaged, nodes with data, largest mean |v|.
     pub velocity_fields: Vec<(f64, usize, usize, f64)>,
@@ -159,6 +167,7 @@ impl Analyzer {
             ke_period_mean: None,
             basal,
             mu: None,
+            mu_plate: None,
         };
         // Trailing means over the rows within one period / one window (this row included).
         let eps = 1e-9;
@@ -186,6 +195,7 @@ impl Analyzer {
             let covered: f64 = intervals.iter().map(|b| b.duration).sum();
             if covered >= (w - 0.25) * period {
                 row.mu = mu_of(&intervals);
+                row.mu_plate = mu_plate_of(&intervals);
             }
         }
         // Velocity fields whose window holds this frame.
@@ -282,11 +292,16 @@ impl Analyzer {
 
     /// mu of the windows wholly inside the regimes (t >= t0 + window), in time order.
     fn mu_in_regimes(&self) -> impl Iterator<Item = f64> + '_ {
+        self.in_regimes(|r| r.mu)
+    }
+
+    /// `f` of the rows wholly inside the regimes (t >= t0 + window), in time order.
+    fn in_regimes(&self, f: fn(&Row) -> Option<f64>) -> impl Iterator<Item = f64> + '_ {
         let from = self.options.t0_periods + self.options.window_periods - 1e-9;
         self.rows
             .iter()
             .filter(move |r| r.t_over_period >= from)
-            .filter_map(|r| r.mu)
+            .filter_map(f)
     }
 
     /// The run's scalar results and fits.
@@ -315,6 +330,8 @@ impl Analyzer {
             first_mu: self.rows.iter().find_map(|r| r.mu),
             mu_max_regimes: self.mu_in_regimes().reduce(f64::max),
             first_mu_regimes: self.mu_in_regimes().next(),
+            mu_plate_max_regimes: self.in_regimes(|r| r.mu_plate).reduce(f64::max),
+            mu_plate_plateau: self.plateau(|r| r.mu_plate),
             phi_plateau: self.plateau(|r| r.phi),
             velocity_fields: self
                 .fields

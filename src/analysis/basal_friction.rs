@@ -5,6 +5,16 @@
 //! walls are frictionless, so they add nothing in x and z). It is accumulated per analysis interval
 //! (T/8): the mean of F_x, of |F_x| and of F_z, per-step values.
 //!
+//! **Where the base is.** On a bumpy plate the lowest grains sit in the pockets between the bumps
+//! and move with the plate; their inertia, (their mass) x (the plate's acceleration a w^2), is
+//! part of the plate's force but not of any sliding. In the study's 29 d heap they are ~4 % of the
+//! mass; in a 5 d reduced heap ~20 %, enough to lift <|F_x|>/<F_z> above mu_p at Gamma >= 1.5.
+//! So the meter also measures the force on the grains whose centres lie above a cut plane
+//! z_cut = (mean bump radius) + `friction_cut` d (scenario `analysis.friction_cut`, default
+//! 0.8: above the pocket layer, below the next), taken afresh each interval: the shear the droplet
+//! above the bottom layer receives from the bottom layer and the plate. `mu` uses it; `mu_plate`
+//! is the same ratio from the plate's force on all grains.
+//!
 //! **Definition of mu.** The shear oscillates with the plate and its mean over whole periods is
 //! about zero (the droplet's momentum stays bounded), so a signed ratio says nothing. The study
 //! sees the droplet as a solid mass sliding on the plate; we take the magnitude of the shear it
@@ -25,6 +35,20 @@ pub struct BasalForce {
     pub fz: f64,
     /// Length of the interval, in sqrt(d/g).
     pub duration: f64,
+    /// The same force on the grains above the cut plane (see the module doc), when measured.
+    #[serde(default)]
+    pub above: Option<AboveCut>,
+}
+
+/// Mean force on the grains above the cut plane over one interval, in m g.
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq)]
+pub struct AboveCut {
+    /// Mean F_x.
+    pub fx: f64,
+    /// Mean |F_x| (per step).
+    pub abs_fx: f64,
+    /// Mean F_z: the weight of the grains above the cut, on average.
+    pub fz: f64,
 }
 
 /// Accumulates the per-step plate force from the grains' total momentum.
@@ -71,6 +95,7 @@ impl BasalForceMeter {
             abs_fx: self.sum_abs_fx / d,
             fz: self.sum_fz / d,
             duration: d,
+            above: None,
         };
         self.sum_fx = 0.0;
         self.sum_abs_fx = 0.0;
@@ -80,8 +105,20 @@ impl BasalForceMeter {
     }
 }
 
-/// mu = sum |F_x| dt / sum F_z dt over the given intervals; None without load.
+/// mu = sum |F_x| dt / sum F_z dt over the given intervals, from the force above the cut plane
+/// where every interval has it, else from the plate's force; None without load.
 pub fn mu_of(intervals: &[BasalForce]) -> Option<f64> {
+    if intervals.iter().all(|b| b.above.is_some()) {
+        let a = |b: &BasalForce| b.above.unwrap_or_default();
+        let shear: f64 = intervals.iter().map(|b| a(b).abs_fx * b.duration).sum();
+        let load: f64 = intervals.iter().map(|b| a(b).fz * b.duration).sum();
+        return (load > 0.0).then(|| shear / load);
+    }
+    mu_plate_of(intervals)
+}
+
+/// mu from the plate's force on all grains (bottom layer's inertia included).
+pub fn mu_plate_of(intervals: &[BasalForce]) -> Option<f64> {
     let shear: f64 = intervals.iter().map(|b| b.abs_fx * b.duration).sum();
     let load: f64 = intervals.iter().map(|b| b.fz * b.duration).sum();
     (load > 0.0).then(|| shear / load)
@@ -94,11 +131,20 @@ impl BasalForce {
             (Some(a), Some(b)) => {
                 let d = a.duration + b.duration;
                 let w = |x: f64, y: f64| (x * a.duration + y * b.duration) / d;
+                let above = match (a.above, b.above) {
+                    (Some(p), Some(q)) => Some(AboveCut {
+                        fx: w(p.fx, q.fx),
+                        abs_fx: w(p.abs_fx, q.abs_fx),
+                        fz: w(p.fz, q.fz),
+                    }),
+                    _ => None,
+                };
                 Some(BasalForce {
                     fx: w(a.fx, b.fx),
                     abs_fx: w(a.abs_fx, b.abs_fx),
                     fz: w(a.fz, b.fz),
                     duration: d,
+                    above,
                 })
             }
             (x, None) | (None, x) => x,

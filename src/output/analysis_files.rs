@@ -18,13 +18,13 @@ fn opt(v: Option<f64>) -> String {
 pub fn series_csv(a: &Analyzer) -> String {
     let mut s = String::from(
         "t,t_over_T,H,W,centre,phi,shape_index,parabola_rms,ke_trans,ke_rot,ke_period_mean,\
-         basal_fx,basal_abs_fx,basal_fz,mu\n",
+         basal_fx,basal_abs_fx,basal_fz,mu,above_abs_fx,above_fz,mu_plate\n",
     );
     for r in &a.rows {
         let b = r.basal;
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.t,
             r.t_over_period,
             r.height,
@@ -40,6 +40,9 @@ pub fn series_csv(a: &Analyzer) -> String {
             opt(b.map(|b| b.abs_fx)),
             opt(b.map(|b| b.fz)),
             opt(r.mu),
+            opt(b.and_then(|b| b.above).map(|a| a.abs_fx)),
+            opt(b.and_then(|b| b.above).map(|a| a.fz)),
+            opt(r.mu_plate),
         );
     }
     s
@@ -300,7 +303,10 @@ pub fn plots(a: &Analyzer, rep: &Report, dir: &Path) -> io::Result<Vec<PathBuf>>
         ),
         x_label: "t / T".into(),
         y_label: "mu".into(),
-        series: vec![Series::new("mu", series_of(a, |r| r.mu), Mark::Line, 0)],
+        series: vec![
+            Series::new("mu (above the cut plane)", series_of(a, |r| r.mu), Mark::Line, 0),
+            Series::new("mu_plate (all grains)", series_of(a, |r| r.mu_plate), Mark::Line, 1),
+        ],
         ..Default::default()
     };
     files.extend(mu.save(dir, "basal_friction")?);

@@ -3,7 +3,7 @@
 //! analyzer.
 
 use super::mcap_recorder::{GRAINS_TOPIC, METRICS_TOPIC};
-use crate::analysis::basal_friction::BasalForce;
+use crate::analysis::basal_friction::{AboveCut, BasalForce};
 use crate::pipeline::frame::Frame;
 use crate::scenario::{self, Scenario};
 use foxglove::messages::PointCloud;
@@ -76,6 +76,13 @@ fn basal_of(m: &serde_json::Value) -> Option<BasalForce> {
         abs_fx: g("basal_abs_fx")?,
         fz: g("basal_fz")?,
         duration: g("basal_duration")?,
+        above: (|| {
+            Some(AboveCut {
+                fx: g("above_fx")?,
+                abs_fx: g("above_abs_fx")?,
+                fz: g("above_fz")?,
+            })
+        })(),
     })
 }
 

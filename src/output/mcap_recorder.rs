@@ -49,7 +49,10 @@ const METRICS_SCHEMA: &str = r#"{"type":"object","title":"grainspread.Metrics","
 "basal_fx":{"type":["number","null"],"description":"mean plate force on the grains in x since the last sample, m g"},
 "basal_abs_fx":{"type":["number","null"],"description":"mean of its magnitude (per step), m g"},
 "basal_fz":{"type":["number","null"],"description":"mean plate force in z (normal load), m g"},
-"basal_duration":{"type":["number","null"],"description":"length of that interval, sqrt(d/g)"}}}"#;
+"basal_duration":{"type":["number","null"],"description":"length of that interval, sqrt(d/g)"},
+"above_fx":{"type":["number","null"],"description":"mean force in x on the grains above the friction cut plane (analysis.friction_cut), m g"},
+"above_abs_fx":{"type":["number","null"],"description":"mean of its magnitude (per step), m g"},
+"above_fz":{"type":["number","null"],"description":"mean force in z on them (their weight, on average), m g"}}}"#;
 
 struct Open {
     /// Channels and writer hold only weak references to their context: keep it alive.
@@ -297,11 +300,14 @@ impl Output for McapRecorder {
             },
             ns,
         );
+        let above = s.basal.and_then(|b| b.above);
         let metrics = serde_json::json!({
             "t": f.t, "t_over_T": f.t / self.period, "H": s.profile.height, "W": s.profile.width,
             "ke_per_grain": s.ke_per_grain, "plate_x": f.plate_x,
             "basal_fx": s.basal.map(|b| b.fx), "basal_abs_fx": s.basal.map(|b| b.abs_fx),
             "basal_fz": s.basal.map(|b| b.fz), "basal_duration": s.basal.map(|b| b.duration),
+            "above_fx": above.map(|a| a.fx), "above_abs_fx": above.map(|a| a.abs_fx),
+            "above_fz": above.map(|a| a.fz),
         });
         o.metrics.log_with_meta(
             metrics.to_string().as_bytes(),

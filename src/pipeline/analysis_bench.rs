@@ -70,6 +70,7 @@ pub fn bench_analysis(grains: u64, log_frames: usize, mut log: impl FnMut(&str))
         abs_fx: 2.0,
         fz: n as f64,
         duration: der.period / 8.0,
+        above: None,
     });
     let (mut out_w, mut in_w) = (Vec::new(), Vec::new());
     for k in 0..16 {

@@ -1,7 +1,7 @@
 //! A whole run: settle the heap, drive it, feed every observer, write the summary.
 
 use super::simulation::{SimError, Simulation};
-use crate::analysis::basal_friction::BasalForceMeter;
+use crate::analysis::basal_friction::{AboveCut, BasalForceMeter};
 use crate::analysis::profile::ProfileGrid;
 use crate::output::analysis_output::AnalysisOutput;
 use crate::output::atomic_file::AtomicFile;
@@ -179,6 +179,16 @@ pub fn run_with(
     let mut basal = BasalForceMeter::new();
     let (p0, mass) = sim.lab_momentum();
     basal.reset(p0);
+    // The grains above the friction cut plane, renewed every sample (analysis::basal_friction).
+    let bump_top = match s.plate {
+        crate::scenario::Plate::Bumpy { lambda } => 0.5 * lambda,
+        crate::scenario::Plate::Smooth => 0.0,
+    };
+    let z_cut = bump_top + s.analysis.friction_cut;
+    let mut above = BasalForceMeter::new();
+    let mut above_set = sim.grains_above(z_cut);
+    let (q0, mut above_mass) = sim.lab_momentum_of(Some(&above_set));
+    above.reset(q0);
     let run0 = Instant::now();
     progress.stage("drive", der.n_steps);
     loop {
@@ -203,11 +213,22 @@ pub fn run_with(
                 ke_per_grain: frame.kinetic_energy_per_grain(),
                 is_frame,
                 frame_index: summary.frames,
-                basal: basal.take(),
+                basal: basal.take().map(|mut b| {
+                    b.above = above.take().map(|a| AboveCut {
+                        fx: a.fx,
+                        abs_fx: a.abs_fx,
+                        fz: a.fz,
+                    });
+                    b
+                }),
             };
             for o in outputs.iter_mut() {
                 o.write(&sample).map_err(io_err(&opts.out_dir))?;
             }
+            above_set = sim.grains_above(z_cut);
+            let (q, m) = sim.lab_momentum_of(Some(&above_set));
+            above.reset(q);
+            above_mass = m;
             summary.samples += 1;
             summary.frames += is_frame as u64;
             sample_index += 1;
@@ -224,6 +245,7 @@ pub fn run_with(
             break;
         }
         basal.step(sim.lab_momentum().0, mass, dt);
+        above.step(sim.lab_momentum_of(Some(&above_set)).0, above_mass, dt);
         if sim.steps % 20 == 0 || sim.steps == der.n_steps {
             let el = run0.elapsed().as_secs_f64().max(1e-9);
             progress.update(

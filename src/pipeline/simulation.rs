@@ -247,9 +247,27 @@ impl Simulation {
 
     /// Total momentum of the grains in the lab frame (m sqrt(g d)) and their total mass (m).
     pub fn lab_momentum(&self) -> ([f64; 3], f64) {
+        self.lab_momentum_of(None)
+    }
+
+    /// Which grains have their centre above the height `z_cut` (in d, plate frame) now.
+    pub fn grains_above(&self, z_cut: f64) -> Vec<bool> {
+        let bodies = &self.scene.world.bodies;
+        self.scene
+            .grains
+            .iter()
+            .map(|g| bodies[g.body].translation().z as f64 > z_cut)
+            .collect()
+    }
+
+    /// Total lab-frame momentum and mass of the grains with `mask[i]` (all grains for None).
+    pub fn lab_momentum_of(&self, mask: Option<&[bool]>) -> ([f64; 3], f64) {
         let (_, dv) = self.lab_offset();
         let (mut p, mut m) = ([0.0f64; 3], 0.0f64);
-        for g in &self.scene.grains {
+        for (i, g) in self.scene.grains.iter().enumerate() {
+            if mask.is_some_and(|k| !k[i]) {
+                continue;
+            }
             let v = self.scene.world.bodies[g.body].linvel();
             let gm = g.mass as f64;
             p[0] += gm * (v.x as f64 + dv);

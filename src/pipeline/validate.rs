@@ -132,11 +132,21 @@ pub fn run_checks(r: &Report, reference: &Reference, tol: &Tolerances) -> Vec<Ch
         |v| v > 0.1,
     ));
     out.push(check(
-        format!("{name}: basal friction below mu_p, max mu for t >= t0 + 2 T"),
+        format!("{name}: basal friction below mu_p, max mu above the cut plane for t >= t0 + 2 T"),
         &format!("< {}", reference.mu_p),
         r.mu_max_regimes,
         format!("< {}", reference.mu_p),
         |v| v < reference.mu_p,
+    ));
+    out.push(check(
+        format!(
+            "{name}: mu_plate, the plate's force on all grains (bottom layer's inertia included), \
+             max for t >= t0 + 2 T (reported)"
+        ),
+        "not measured",
+        r.mu_plate_max_regimes,
+        "reported".into(),
+        |_| true,
     ));
     out.push(check(
         format!("{name}: mu rises then plateaus, plateau - mu(t0 + 2 T)"),

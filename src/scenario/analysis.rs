@@ -22,6 +22,10 @@ pub struct Analysis {
     pub velocity_profiles_at: Vec<f64>,
     /// t/T of the profiles drawn in the profile plots (the nearest frame; the last frame too).
     pub profiles_at_periods: Vec<f64>,
+    /// Height of the basal-friction cut plane above the mean bump top (the plate for a smooth
+    /// one), in d: mu is measured on the grains above it, so that the bottom layer locked in the
+    /// bumps' pockets counts as part of the base (see `analysis::basal_friction`).
+    pub friction_cut: f64,
     /// Draw the plots (SVG and PNG).
     pub plots: bool,
 }
@@ -36,6 +40,7 @@ impl Default for Analysis {
             velocity_at_periods: vec![3.0, 10.0, 30.0],
             velocity_profiles_at: vec![0.25, 0.5, 0.75],
             profiles_at_periods: vec![0.0, 1.0, 3.0, 5.0, 10.0, 20.0, 30.0, 60.0, 120.0],
+            friction_cut: 0.8,
             plots: true,
         }
     }
