@@ -344,6 +344,13 @@ fn live_analysis_and_analyze_of_the_log_agree_and_write_every_file() {
     assert!((0.45..0.7).contains(&phi), "phi {phi}");
     let mu = report.mu_max.unwrap();
     assert!(mu > 0.02 && mu < 0.5, "mu {mu}");
+    // The force above the friction cut plane reached the log: the grains above it carry less
+    // than the whole weight, and lambda = 1 pockets hold some grains below it.
+    let b = last.basal.unwrap();
+    let above = b.above.expect("force above the cut plane");
+    assert!(above.fz > 0.3 * b.fz && above.fz < 0.98 * b.fz, "{b:?}");
+    let mu_plate = last.mu_plate.expect("mu_plate");
+    assert!(mu_plate != last.mu.unwrap(), "mu_plate {mu_plate}");
 }
 
 #[test]
