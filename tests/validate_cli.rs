@@ -14,7 +14,7 @@ fn tiny_tier(root: &Path) {
         root.join("reference/study.ron"),
     )
     .unwrap();
-    for g in ["0.80", "1.58"] {
+    for g in ["0.80", "1.10"] {
         let text = std::fs::read_to_string(format!("validation/quick/gamma_{g}.ron")).unwrap();
         let small = text
             .replace("Count(1500)", "Count(200)")
@@ -75,7 +75,7 @@ fn a_tier_too_short_to_measure_fails_and_writes_its_report() {
         .map(|e| e.unwrap().path())
         .collect();
     assert_eq!(heaps.len(), 1, "{heaps:?}");
-    for g in ["0.80", "1.58"] {
+    for g in ["0.80", "1.10"] {
         let s = std::fs::read_to_string(dir.join(format!("quick_gamma_{g}.summary.json"))).unwrap();
         assert!(s.contains("\"periods_done\""), "{s}");
     }

@@ -148,14 +148,17 @@ pub fn run_checks(r: &Report, reference: &Reference, tol: &Tolerances) -> Vec<Ch
         "reported".into(),
         |_| true,
     ));
+    // "Does not fall": where mu starts the regimes already at its plateau (large Gamma), the
+    // difference is noise, so it may be below 0 by up to twice the plateau's own scatter.
+    let scatter = r.mu_plateau.map_or(0.0, |p| 2.0 * p.std);
     out.push(check(
         format!("{name}: mu rises then plateaus, plateau - mu(t0 + 2 T)"),
         "rises, then plateau",
         r.mu_plateau
             .zip(r.first_mu_regimes)
             .map(|(p, f)| p.mean - f),
-        ">= 0".into(),
-        |v| v >= 0.0,
+        format!(">= -2 sd of the plateau (-{scatter:.3})"),
+        move |v| v >= -scatter,
     ));
     out.push(check(
         format!("{name}: profile near a parabola at 3 T, shape index"),
