@@ -109,7 +109,7 @@ fn a_heap_at_the_time_step_limit_stays_below_the_overlap_bound() {
 #[test]
 #[ignore]
 fn a_heap_twice_the_study_height_is_stable_at_rest() {
-    use grainspread::pipeline::stability::{pile, twice_study_heap, OVERLAP_BOUND};
+    use grainspread::pipeline::stability::{pile, twice_study_heap, OVERLAP_BOUND, STUDY_HEIGHT};
     let mut s = twice_study_heap(3.0, 25.0, 20.0);
     s.solver.dt = grainspread::scenario::dt_limit::DtLimit::of(&s).dt;
     let r = pile(&s, None, 20.0);
@@ -121,6 +121,16 @@ fn a_heap_twice_the_study_height_is_stable_at_rest() {
         r.rest_overlap.grain_grain.overlap, r.rest_overlap.grain_plate.overlap, r.wall_s
     );
     assert!(r.error.is_none(), "{:?}", r.error);
+    // Twice the study's height after settling, not only as generated. Measured 2026-12-13: the
+    // 58 d heap generated with 25 deg faces slumps to 48.96 d (half width 134 -> 178 d: mean faces
+    // of about atan(49 / 168) = 16 deg, no rolling resistance), then stays put at rest
+    // (top 48.955 -> 48.941, KE 1.6e-5, overlap 0.0052 d); so this fails until the generated heap
+    // is made taller and wider (~40,000 grains).
+    assert!(
+        r.top_before >= 2.0 * STUDY_HEIGHT,
+        "settled top {:.2} d < twice the study's {STUDY_HEIGHT} d",
+        r.top_before
+    );
     assert!((r.top_before - r.top_after).abs() < 0.5);
     assert!((r.half_width_before - r.half_width_after).abs() < 0.5);
     assert!(r.ke_rest < s.settle.ke_threshold);

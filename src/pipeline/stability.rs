@@ -609,7 +609,7 @@ pub fn report(mut log: impl FnMut(&str)) -> String {
         "## Deep heap: twice the study's height ({:.0} d), slip faces at 25 deg, flat top 20 d, ly = 3 d between frictionless y walls; settled, then {rest:.0} time units at rest; dt = its dt_limit {:.4}\n\n\
          | grains | error | settling time | KE/grain end of settling | deepest overlap settling gg / gp | top before / after rest | half width before / after rest | KE/grain at rest | deepest overlap at rest gg / gp | wall s |\n|---|---|---|---|---|---|---|---|---|---|\n\
          | {} | {} | {:.1} | {:.2e} | {:.4} / {:.4} | {:.3} / {:.3} | {:.2} / {:.2} | {:.2e} | {:.4} / {:.4} | {:.0} |\n\n\
-         Stable at rest (no error; top and half width move by less than 0.5 d; KE/grain at rest below the settling threshold {:.0e}; overlaps below the bound): **{}**\n",
+         Twice the study's height and stable at rest (no error; settled top >= {:.0} d; top and half width move by less than 0.5 d; KE/grain at rest below the settling threshold {:.0e}; overlaps below the bound): **{}**\n",
         2.0 * STUDY_HEIGHT,
         s.solver.dt,
         r.n_grains,
@@ -626,8 +626,10 @@ pub fn report(mut log: impl FnMut(&str)) -> String {
         r.rest_overlap.grain_grain.overlap,
         r.rest_overlap.grain_plate.overlap,
         r.wall_s,
+        2.0 * STUDY_HEIGHT,
         s.settle.ke_threshold,
         if r.error.is_none()
+            && r.top_before >= 2.0 * STUDY_HEIGHT
             && (r.top_before - r.top_after).abs() < 0.5
             && (r.half_width_before - r.half_width_after).abs() < 0.5
             && r.ke_rest < s.settle.ke_threshold
