@@ -304,8 +304,18 @@ pub fn plots(a: &Analyzer, rep: &Report, dir: &Path) -> io::Result<Vec<PathBuf>>
         x_label: "t / T".into(),
         y_label: "mu".into(),
         series: vec![
-            Series::new("mu (above the cut plane)", series_of(a, |r| r.mu), Mark::Line, 0),
-            Series::new("mu_plate (all grains)", series_of(a, |r| r.mu_plate), Mark::Line, 1),
+            Series::new(
+                "mu (above the cut plane)",
+                series_of(a, |r| r.mu),
+                Mark::Line,
+                0,
+            ),
+            Series::new(
+                "mu_plate (all grains)",
+                series_of(a, |r| r.mu_plate),
+                Mark::Line,
+                1,
+            ),
         ],
         ..Default::default()
     };
