@@ -233,11 +233,7 @@ fn sliding_block(locked: f64) -> Analyzer {
             f.t = t;
             f.plate_x = a * (w * t).sin();
             let b = plate.take().map(|mut b| {
-                b.above = above.take().map(|q| AboveCut {
-                    fx: q.fx,
-                    abs_fx: q.abs_fx,
-                    fz: q.fz,
-                });
+                b.above = above.take().map(AboveCut::from);
                 b
             });
             an.add(&f, b);

@@ -8,7 +8,7 @@
 //! **Where the base is.** On a bumpy plate the lowest grains sit in the pockets between the bumps
 //! and move with the plate; their inertia, (their mass) x (the plate's acceleration a w^2), is
 //! part of the plate's force but not of any sliding. In the study's 29 d heap they are ~4 % of the
-//! mass; in a 5 d reduced heap ~20 %, enough to lift <|F_x|>/<F_z> above mu_p at Gamma >= 1.5.
+//! mass; in a 5 d reduced heap ~30 %, enough to lift <|F_x|>/<F_z> above mu_p at Gamma >= 1.5.
 //! So the meter also measures the force on the grains whose centres lie above a cut plane
 //! z_cut = (mean bump radius) + `friction_cut` d (scenario `analysis.friction_cut`, default
 //! 0.8: above the pocket layer, below the next), taken afresh each interval: the shear the droplet
@@ -49,6 +49,17 @@ pub struct AboveCut {
     pub abs_fx: f64,
     /// Mean F_z: the weight of the grains above the cut, on average.
     pub fz: f64,
+}
+
+impl From<BasalForce> for AboveCut {
+    /// The forces of a meter run on the grains above the cut (its duration is the plate's).
+    fn from(b: BasalForce) -> AboveCut {
+        AboveCut {
+            fx: b.fx,
+            abs_fx: b.abs_fx,
+            fz: b.fz,
+        }
+    }
 }
 
 /// Accumulates the per-step plate force from the grains' total momentum.

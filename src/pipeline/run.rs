@@ -176,18 +176,17 @@ pub fn run_with(
     let frame_every = s.output.frame_every_eighths as u64;
     let mut sample_index = 0u64;
     let mut failure = None;
-    let mut basal = BasalForceMeter::new();
-    let (p0, mass) = sim.lab_momentum();
-    basal.reset(p0);
-    // The grains above the friction cut plane, renewed every sample (analysis::basal_friction).
+    // The plate's force on all grains, and on the grains above the friction cut plane (that set
+    // renewed every sample; analysis::basal_friction).
     let bump_top = match s.plate {
         crate::scenario::Plate::Bumpy { lambda } => 0.5 * lambda,
         crate::scenario::Plate::Smooth => 0.0,
     };
     let z_cut = bump_top + s.analysis.friction_cut;
-    let mut above = BasalForceMeter::new();
     let mut above_set = sim.grains_above(z_cut);
-    let (q0, mut above_mass) = sim.lab_momentum_of(Some(&above_set));
+    let ((p0, mass), (q0, mut above_mass)) = sim.lab_momenta(&above_set);
+    let (mut basal, mut above) = (BasalForceMeter::new(), BasalForceMeter::new());
+    basal.reset(p0);
     above.reset(q0);
     let run0 = Instant::now();
     progress.stage("drive", der.n_steps);
@@ -214,11 +213,7 @@ pub fn run_with(
                 is_frame,
                 frame_index: summary.frames,
                 basal: basal.take().map(|mut b| {
-                    b.above = above.take().map(|a| AboveCut {
-                        fx: a.fx,
-                        abs_fx: a.abs_fx,
-                        fz: a.fz,
-                    });
+                    b.above = above.take().map(AboveCut::from);
                     b
                 }),
             };
@@ -226,7 +221,7 @@ pub fn run_with(
                 o.write(&sample).map_err(io_err(&opts.out_dir))?;
             }
             above_set = sim.grains_above(z_cut);
-            let (q, m) = sim.lab_momentum_of(Some(&above_set));
+            let (_, (q, m)) = sim.lab_momenta(&above_set);
             above.reset(q);
             above_mass = m;
             summary.samples += 1;
@@ -244,8 +239,9 @@ pub fn run_with(
             failure = Some(e);
             break;
         }
-        basal.step(sim.lab_momentum().0, mass, dt);
-        above.step(sim.lab_momentum_of(Some(&above_set)).0, above_mass, dt);
+        let ((p, _), (q, _)) = sim.lab_momenta(&above_set);
+        basal.step(p, mass, dt);
+        above.step(q, above_mass, dt);
         if sim.steps % 20 == 0 || sim.steps == der.n_steps {
             let el = run0.elapsed().as_secs_f64().max(1e-9);
             progress.update(

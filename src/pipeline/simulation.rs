@@ -247,7 +247,7 @@ impl Simulation {
 
     /// Total momentum of the grains in the lab frame (m sqrt(g d)) and their total mass (m).
     pub fn lab_momentum(&self) -> ([f64; 3], f64) {
-        self.lab_momentum_of(None)
+        self.lab_momenta(&[]).0
     }
 
     /// Which grains have their centre above the height `z_cut` (in d, plate frame) now.
@@ -260,22 +260,28 @@ impl Simulation {
             .collect()
     }
 
-    /// Total lab-frame momentum and mass of the grains with `mask[i]` (all grains for None).
-    pub fn lab_momentum_of(&self, mask: Option<&[bool]>) -> ([f64; 3], f64) {
+    /// In one pass: lab-frame momentum and mass of all grains, and of the grains with `mask[i]`
+    /// (grains past the mask's end are left out of the second).
+    pub fn lab_momenta(&self, mask: &[bool]) -> (([f64; 3], f64), ([f64; 3], f64)) {
         let (_, dv) = self.lab_offset();
         let (mut p, mut m) = ([0.0f64; 3], 0.0f64);
+        let (mut q, mut n) = ([0.0f64; 3], 0.0f64);
         for (i, g) in self.scene.grains.iter().enumerate() {
-            if mask.is_some_and(|k| !k[i]) {
-                continue;
-            }
             let v = self.scene.world.bodies[g.body].linvel();
             let gm = g.mass as f64;
-            p[0] += gm * (v.x as f64 + dv);
-            p[1] += gm * v.y as f64;
-            p[2] += gm * v.z as f64;
+            let gp = [gm * (v.x as f64 + dv), gm * v.y as f64, gm * v.z as f64];
+            for k in 0..3 {
+                p[k] += gp[k];
+            }
             m += gm;
+            if mask.get(i).copied().unwrap_or(false) {
+                for k in 0..3 {
+                    q[k] += gp[k];
+                }
+                n += gm;
+            }
         }
-        (p, m)
+        ((p, m), (q, n))
     }
 
     /// All grains now, lab frame.
