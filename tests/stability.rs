@@ -104,15 +104,24 @@ fn a_heap_at_the_time_step_limit_stays_below_the_overlap_bound() {
     }
 }
 
-/// Slow (about 28,000 grains, ~10 min on 2 cores): `cargo test --release --test stability --
-/// --ignored`. Also a row of `grainspread stability` (validation/stability.md).
+/// Slow (about 46,000 grains, ~40 min on 2 cores): `cargo test --release --test stability --
+/// --ignored --nocapture` (prints the kinetic energy as it settles). Also a row of
+/// `grainspread stability` (validation/stability.md).
 #[test]
 #[ignore]
 fn a_heap_twice_the_study_height_is_stable_at_rest() {
-    use grainspread::pipeline::stability::{pile, twice_study_heap, OVERLAP_BOUND, STUDY_HEIGHT};
-    let mut s = twice_study_heap(3.0, 25.0, 20.0);
+    use grainspread::pipeline::stability::{
+        pile_logged, twice_study_heap, OVERLAP_BOUND, STUDY_HEIGHT,
+    };
+    let mut s = twice_study_heap(3.0);
     s.solver.dt = grainspread::scenario::dt_limit::DtLimit::of(&s).dt;
-    let r = pile(&s, None, 20.0);
+    let t0 = std::time::Instant::now();
+    let r = pile_logged(&s, None, 20.0, |phase, t, ke| {
+        eprintln!(
+            "{phase} t {t:.1} KE/grain {ke:.3e} wall {:.0} s",
+            t0.elapsed().as_secs_f64()
+        )
+    });
     eprintln!(
         "grains {} error {:?} settle {:.1} top {:.3} -> {:.3} half width {:.2} -> {:.2} KE rest {:.2e} overlap settle {:.4}/{:.4} rest {:.4}/{:.4} wall {:.0} s",
         r.n_grains, r.error.as_ref().map(|e| e.to_string()), r.settle_time, r.top_before, r.top_after,
@@ -121,11 +130,8 @@ fn a_heap_twice_the_study_height_is_stable_at_rest() {
         r.rest_overlap.grain_grain.overlap, r.rest_overlap.grain_plate.overlap, r.wall_s
     );
     assert!(r.error.is_none(), "{:?}", r.error);
-    // Twice the study's height after settling, not only as generated. Measured 2026-12-13: the
-    // 58 d heap generated with 25 deg faces slumps to 48.96 d (half width 134 -> 178 d: mean faces
-    // of about atan(49 / 168) = 16 deg, no rolling resistance), then stays put at rest
-    // (top 48.955 -> 48.941, KE 1.6e-5, overlap 0.0052 d); so this fails until the generated heap
-    // is made taller and wider (~40,000 grains).
+    // Twice the study's height after settling, not only as generated: a 58 d heap generated with
+    // 25 deg faces slumped to 48.96 d (measured 2026-12-13), hence the 16 deg faces.
     assert!(
         r.top_before >= 2.0 * STUDY_HEIGHT,
         "settled top {:.2} d < twice the study's {STUDY_HEIGHT} d",

@@ -229,6 +229,17 @@ fn top(sim: &Simulation) -> f64 {
 /// Settles `s` (optionally between frictionless walls at x = +/- `walls`), then `rest` time units
 /// more at rest.
 pub fn pile(s: &Scenario, walls: Option<f64>, rest: f64) -> Pile {
+    pile_logged(s, walls, rest, |_, _, _| {})
+}
+
+/// `pile`, calling `tick(phase, time, KE per grain)` every 0.5 time units while settling
+/// (phase "settle") and every time unit at rest (phase "rest").
+pub fn pile_logged(
+    s: &Scenario,
+    walls: Option<f64>,
+    rest: f64,
+    mut tick: impl FnMut(&str, f64, f64),
+) -> Pile {
     let t0 = Instant::now();
     let mut scene = Scene::build(s);
     if let Some(x) = walls {
@@ -245,7 +256,10 @@ pub fn pile(s: &Scenario, walls: Option<f64>, rest: f64) -> Pile {
     }
     let mut sim = Simulation::from_scene(s, scene);
     let mut ke = Vec::new();
-    let settled = sim.settle(|t, e| ke.push((t, e)));
+    let settled = sim.settle(|t, e| {
+        tick("settle", t, e);
+        ke.push((t, e))
+    });
     let mut out = Pile {
         error: None,
         n_grains: sim.n_grains(),
@@ -269,11 +283,19 @@ pub fn pile(s: &Scenario, walls: Option<f64>, rest: f64) -> Pile {
     }
     sim.watchdog.peaks = Overlaps::default();
     let dt = s.solver.dt;
+    let every = ((1.0 / dt).round() as u64).max(1);
     for k in 1..=(rest / dt).round() as u64 {
         sim.raw_step(Vector::new(0.0, 0.0, -1.0), None);
         if let Err(e) = sim.check(k, k as f64 * dt) {
             out.error = Some(e);
             break;
+        }
+        if k % every == 0 {
+            tick(
+                "rest",
+                k as f64 * dt,
+                sim.frame().kinetic_energy_per_grain(),
+            );
         }
     }
     out.top_after = top(&sim);
@@ -472,18 +494,32 @@ pub fn column(width: f64, ly: f64, height: f64) -> (Scenario, f64) {
 /// The study's heap height, H(0) = 29 d.
 pub const STUDY_HEIGHT: f64 = 29.0;
 
-/// A heap twice the study's height (58 d) with slip faces at `slope_deg` and a `top_width` flat
-/// top, in a slice `ly` deep between frictionless y walls: the deepest load a droplet run meets,
-/// doubled.
-pub fn twice_study_heap(ly: f64, slope_deg: f64, top_width: f64) -> Scenario {
+/// Slip-face angle of the generated twice-height heap, in degrees: this contact model's angle at
+/// rest without rolling resistance. Measured: a 58 d heap generated with 25 deg faces slumped to
+/// 48.96 d with its half width going 134 -> 178 d (mean faces atan(49 / 168) = 16 deg).
+pub const TWICE_HEAP_SLOPE_DEG: f64 = 16.0;
+/// Flat top of the generated twice-height heap, in d.
+pub const TWICE_HEAP_TOP_WIDTH: f64 = 20.0;
+/// Generated height of the twice-height heap, in d: 2 d over 2 H(0) = 58 d for what settling
+/// takes off the top.
+pub const TWICE_HEAP_HEIGHT: f64 = 2.0 * STUDY_HEIGHT + 2.0;
+
+/// A heap that is to settle at twice the study's height (>= 58 d): generated
+/// `TWICE_HEAP_HEIGHT` tall with slip faces at `TWICE_HEAP_SLOPE_DEG` and a
+/// `TWICE_HEAP_TOP_WIDTH` flat top, in a slice `ly` deep between frictionless y walls: the deepest
+/// load a droplet run meets, doubled.
+pub fn twice_study_heap(ly: f64) -> Scenario {
     let mut s = base("twice-heap", 1);
-    let h = 2.0 * STUDY_HEIGHT;
-    let base_width = top_width + 2.0 * h / slope_deg.to_radians().tan();
+    let h = TWICE_HEAP_HEIGHT;
+    let top_width = TWICE_HEAP_TOP_WIDTH;
+    let base_width = top_width + 2.0 * h / TWICE_HEAP_SLOPE_DEG.to_radians().tan();
     s.domain.ly = ly;
-    // Room for the slump: generated loose, the heap settles lower and wider (measured with
-    // base + 40 d: an avalanche reached the box end at t = 24.4, top down from 58 to 49.6 d).
+    // Room for grains that roll out (measured with base + 40 d: an avalanche reached the box end
+    // at t = 24.4 for a heap generated with 25 deg faces).
     s.domain.lx = 1.6 * base_width + 40.0;
     s.domain.lz = 2.0 * h + 20.0;
+    // A 28,000-grain heap with 25 deg faces took 56 of the default 60 time units to settle.
+    s.settle.max_time = 120.0;
     s.grains.heap = Heap::Trapezoid {
         base_width,
         top_width,
@@ -600,13 +636,13 @@ pub fn report(mut log: impl FnMut(&str)) -> String {
 
     // 3b. A heap twice the study's height, at rest.
     log("stability: heap twice the study's height ...");
-    let mut s = twice_study_heap(3.0, 25.0, 20.0);
+    let mut s = twice_study_heap(3.0);
     s.solver.dt = crate::scenario::dt_limit::DtLimit::of(&s).dt;
     let rest = 20.0;
     let r = pile(&s, None, rest);
     let _ = writeln!(
         o,
-        "## Deep heap: twice the study's height ({:.0} d), slip faces at 25 deg, flat top 20 d, ly = 3 d between frictionless y walls; settled, then {rest:.0} time units at rest; dt = its dt_limit {:.4}\n\n\
+        "## Deep heap: twice the study's height ({:.0} d): generated {TWICE_HEAP_HEIGHT:.0} d tall, slip faces at {TWICE_HEAP_SLOPE_DEG:.0} deg, flat top {TWICE_HEAP_TOP_WIDTH:.0} d, ly = 3 d between frictionless y walls; settled, then {rest:.0} time units at rest; dt = its dt_limit {:.4}\n\n\
          | grains | error | settling time | KE/grain end of settling | deepest overlap settling gg / gp | top before / after rest | half width before / after rest | KE/grain at rest | deepest overlap at rest gg / gp | wall s |\n|---|---|---|---|---|---|---|---|---|---|\n\
          | {} | {} | {:.1} | {:.2e} | {:.4} / {:.4} | {:.3} / {:.3} | {:.2} / {:.2} | {:.2e} | {:.4} / {:.4} | {:.0} |\n\n\
          Twice the study's height and stable at rest (no error; settled top >= {:.0} d; top and half width move by less than 0.5 d; KE/grain at rest below the settling threshold {:.0e}; overlaps below the bound): **{}**\n",
