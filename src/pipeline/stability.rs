@@ -639,7 +639,15 @@ pub fn report(mut log: impl FnMut(&str)) -> String {
     let mut s = twice_study_heap(3.0);
     s.solver.dt = crate::scenario::dt_limit::DtLimit::of(&s).dt;
     let rest = 20.0;
-    let r = pile(&s, None, rest);
+    let mut ticks = 0u32;
+    let r = pile_logged(&s, None, rest, |phase, t, ke| {
+        ticks += 1;
+        if ticks % 10 == 0 {
+            log(&format!(
+                "  twice-height heap: {phase} t = {t:.1}, KE/grain {ke:.2e}"
+            ));
+        }
+    });
     let _ = writeln!(
         o,
         "## Deep heap: twice the study's height ({:.0} d): generated {TWICE_HEAP_HEIGHT:.0} d tall, slip faces at {TWICE_HEAP_SLOPE_DEG:.0} deg, flat top {TWICE_HEAP_TOP_WIDTH:.0} d, ly = 3 d between frictionless y walls; settled, then {rest:.0} time units at rest; dt = its dt_limit {:.4}\n\n\
