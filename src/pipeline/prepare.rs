@@ -479,41 +479,11 @@ pub fn prepare(s: &Scenario, opts: &PrepOptions) -> Result<(HeapFile, Vec<KeSamp
         wall_s: wall0.elapsed().as_secs_f64(),
         peak_memory_mib: peak_memory_mib(),
     };
-    let grains = (0..frame.len())
-        .map(|i| {
-            let (p, v, w) = (frame.positions[i], frame.velocities[i], frame.spins[i]);
-            [
-                p[0],
-                p[1],
-                p[2],
-                frame.radii[i],
-                v[0],
-                v[1],
-                v[2],
-                w[0],
-                w[1],
-                w[2],
-            ]
-        })
-        .collect();
-    let heap = HeapFile {
-        format: heap_file::FORMAT.to_string(),
-        version: heap_file::VERSION,
-        name: s.name.clone(),
-        preparation_hash: heap_file::preparation_hash(s),
-        protocol: report.protocol.clone(),
-        scenario_ron: s.to_ron(),
-        domain: s.domain.clone(),
-        plate: s.plate.clone(),
-        bumps: sim
-            .scene
-            .bumps
-            .iter()
-            .map(|b| [b.centre[0], b.centre[1], b.centre[2], b.radius])
-            .collect(),
-        grains,
-        report: serde_json::to_value(&report).unwrap_or_default(),
-    };
+    let heap = sim.heap_file(
+        s,
+        report.protocol.clone(),
+        serde_json::to_value(&report).unwrap_or_default(),
+    );
     Ok((heap, prep.log))
 }
 

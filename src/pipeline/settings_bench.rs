@@ -17,7 +17,7 @@ use super::run::{run_with, RunOptions};
 use super::simulation::Simulation;
 use crate::analysis::analyzer::Report;
 use crate::analysis::spreading::period_means;
-use crate::io::heap_file::{self, HeapFile};
+use crate::io::heap_file::HeapFile;
 use crate::output::analysis_output::AnalysisOutput;
 use crate::output::atomic_file::AtomicFile;
 use crate::output::summary::RunSummary;
@@ -174,59 +174,19 @@ fn max_rel(a: &[(f64, f64)], b: &[(f64, f64)]) -> Option<f64> {
 
 /// Columns `t_over_T`, `H`, `W` of an analysis `series.csv`.
 pub fn read_series(path: &Path) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut lines = text.lines();
-    let head: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let col = |name: &str| {
-        head.iter()
-            .position(|h| *h == name)
-            .ok_or(format!("{}: no column `{name}`", path.display()))
-    };
-    let (ct, ch, cw) = (col("t_over_T")?, col("H")?, col("W")?);
-    let (mut t, mut h, mut w) = (Vec::new(), Vec::new(), Vec::new());
-    for l in lines {
-        let c: Vec<&str> = l.split(',').collect();
-        let get = |k: usize| c.get(k).and_then(|v| v.parse::<f64>().ok());
-        if let (Some(a), Some(b), Some(d)) = (get(ct), get(ch), get(cw)) {
-            t.push(a);
-            h.push(b);
-            w.push(d);
-        }
-    }
-    Ok((t, h, w))
+    let s = super::validate::RunSeries::read(path)?;
+    Ok((s.t_over_period, s.height, s.width))
 }
 
 /// The scenario's quickly settled heap (`settle` section), as a heap file (in memory).
 pub fn settled_heap(base: &Scenario) -> Result<HeapFile, String> {
     let mut sim = Simulation::new(base);
     sim.settle(|_, _| {}).map_err(|e| e.to_string())?;
-    let f = sim.frame();
-    let grains = (0..f.len())
-        .map(|i| {
-            let (p, v, w) = (f.positions[i], f.velocities[i], f.spins[i]);
-            [
-                p[0], p[1], p[2], f.radii[i], v[0], v[1], v[2], w[0], w[1], w[2],
-            ]
-        })
-        .collect();
-    Ok(HeapFile {
-        format: heap_file::FORMAT.to_string(),
-        version: heap_file::VERSION,
-        name: base.name.clone(),
-        preparation_hash: heap_file::preparation_hash(base),
-        protocol: "quick settling (settle section), in memory".into(),
-        scenario_ron: base.to_ron(),
-        domain: base.domain.clone(),
-        plate: base.plate.clone(),
-        bumps: sim
-            .scene
-            .bumps
-            .iter()
-            .map(|b| [b.centre[0], b.centre[1], b.centre[2], b.radius])
-            .collect(),
-        grains,
-        report: serde_json::Value::Null,
-    })
+    Ok(sim.heap_file(
+        base,
+        "quick settling (settle section), in memory".into(),
+        serde_json::Value::Null,
+    ))
 }
 
 /// Runs every setting for the base scenario's `duration_periods`; outputs in `work` (removed
