@@ -81,6 +81,10 @@ enum Command {
         /// those scenarios again (the report names them).
         #[arg(long)]
         reuse: bool,
+        /// Runs side by side, each on one thread (results bit-identical to a one-thread run);
+        /// 1: one after another on all threads (RAYON_NUM_THREADS sets how many).
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
     },
     /// Analyse run logs: every measurement of the study, as JSON, CSV and plots, in
     /// <out>/<log name>.analysis/; with several logs also mu(I) and phi(I) in <out>/across_runs/.
@@ -260,7 +264,12 @@ fn main() -> ExitCode {
             print!("{report}");
             write_table(&table, &report)
         }
-        Some(Command::Validate { tier, root, reuse }) => {
+        Some(Command::Validate {
+            tier,
+            root,
+            reuse,
+            jobs,
+        }) => {
             let dir = cli.out.join(format!("validation-{tier}"));
             match grainspread::pipeline::validate::validate(
                 &root,
@@ -268,6 +277,7 @@ fn main() -> ExitCode {
                 &dir,
                 !cli.quiet,
                 reuse,
+                jobs,
                 |m| eprintln!("{m}"),
             ) {
                 Ok(v) => {

@@ -104,7 +104,7 @@ fn a_heap_at_the_time_step_limit_stays_below_the_overlap_bound() {
     }
 }
 
-/// Slow (about 46,000 grains, ~40 min on 2 cores): `cargo test --release --test stability --
+/// Slow (45,847 grains, 1,425 s measured on 2 cores): `cargo test --release --test stability --
 /// --ignored --nocapture` (prints the kinetic energy as it settles). Also a row of
 /// `grainspread stability` (validation/stability.md).
 #[test]

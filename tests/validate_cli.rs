@@ -26,15 +26,27 @@ fn tiny_tier(root: &Path) {
 }
 
 fn validate(root: &Path, out: &Path, extra: &[&str]) -> (i32, String) {
-    let o = Command::new(env!("CARGO_BIN_EXE_grainspread"))
-        .args(["--quiet", "--out"])
+    validate_threads(root, out, extra, Some("1"))
+}
+
+/// `validate` with RAYON_NUM_THREADS set to `threads`, or unset (None).
+fn validate_threads(
+    root: &Path,
+    out: &Path,
+    extra: &[&str],
+    threads: Option<&str>,
+) -> (i32, String) {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_grainspread"));
+    cmd.args(["--quiet", "--out"])
         .arg(out)
         .args(["validate", "--tier", "quick", "--root"])
         .arg(root)
-        .args(extra)
-        .env("RAYON_NUM_THREADS", "1")
-        .output()
-        .unwrap();
+        .args(extra);
+    match threads {
+        Some(n) => cmd.env("RAYON_NUM_THREADS", n),
+        None => cmd.env_remove("RAYON_NUM_THREADS"),
+    };
+    let o = cmd.output().unwrap();
     (
         o.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&o.stdout).to_string() + &String::from_utf8_lossy(&o.stderr),
@@ -97,6 +109,39 @@ fn a_tier_too_short_to_measure_fails_and_writes_its_report() {
             .unwrap();
     assert_eq!(json2["checks"].as_array().unwrap().len(), checks.len());
     assert_eq!(json2["reused"].as_array().unwrap().len(), 2);
+    let _ = std::fs::remove_dir_all(&base);
+}
+
+#[test]
+fn jobs_run_side_by_side_and_replay_the_one_thread_runs_bit_for_bit() {
+    let base = std::env::temp_dir().join(format!(
+        "grainspread-test-validate-jobs-{}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&base);
+    let root = base.join("root");
+    tiny_tier(&root);
+    let (one, two) = (base.join("one"), base.join("two"));
+    let (c1, t1) = validate(&root, &one, &[]);
+    // Two runs at a time, each on one thread, whatever RAYON_NUM_THREADS says (unset here, and
+    // the settle too: the heap must be the one-thread heap).
+    let (c2, t2) = validate_threads(&root, &two, &["--jobs", "2"], None);
+    assert_eq!((c1, c2), (1, 1), "{t1}\n{t2}");
+    assert!(t2.contains("quick_gamma_0.80 ended after"), "{t2}");
+    let read = |dir: &Path, name: &str| {
+        std::fs::read(dir.join("validation-quick").join(name))
+            .unwrap_or_else(|e| panic!("{name}: {e}"))
+    };
+    for g in ["0.80", "1.10"] {
+        let name = format!("quick_gamma_{g}.timeseries.csv");
+        assert!(read(&one, &name) == read(&two, &name), "{name} differs");
+    }
+    let checks = |dir: &Path| -> serde_json::Value {
+        serde_json::from_slice::<serde_json::Value>(&read(dir, "validation.json")).unwrap()
+            ["checks"]
+            .clone()
+    };
+    assert_eq!(checks(&one), checks(&two));
     let _ = std::fs::remove_dir_all(&base);
 }
 

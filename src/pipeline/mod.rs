@@ -6,6 +6,7 @@ pub mod bench;
 pub mod contact_bench;
 pub mod contact_fidelity;
 pub mod frame;
+pub mod jobs;
 pub mod overlap;
 pub mod periodic_bench;
 pub mod prepare;

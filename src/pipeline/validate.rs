@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 /// One row of the study's exponent table.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
@@ -465,14 +466,24 @@ pub fn load_reference(path: &Path) -> Result<Reference, String> {
     ron::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// Runs the tier `tier` from `root` (the `validation/` folder) into `out`.
+/// How one scenario of a tier is had: its existing log analysed again (`--reuse`), a run from
+/// this start (with the files its start wrote), or a failure before it could run.
+enum Task {
+    Reuse(PathBuf),
+    Run(Box<Scenario>, Vec<PathBuf>),
+    Failed(String),
+}
+
+/// Runs the tier `tier` from `root` (the `validation/` folder) into `out`, `jobs` runs at a
+/// time (each then on one thread; see `jobs.rs`).
 pub fn validate(
     root: &Path,
     tier: &str,
     out: &Path,
     progress: bool,
     reuse: bool,
-    mut log: impl FnMut(&str),
+    jobs: usize,
+    mut log: impl FnMut(&str) + Send,
 ) -> Result<Validation, String> {
     let t0 = std::time::Instant::now();
     let reference = load_reference(&root.join("reference/study.ron"))?;
@@ -503,40 +514,83 @@ pub fn validate(
     let mut written = Vec::new();
     let mut reused: Vec<String> = Vec::new();
     let mut heaps: BTreeMap<String, PathBuf> = BTreeMap::new();
-    for (k, (s, text)) in scenarios.iter().enumerate() {
-        log(&format!(
-            "validate {tier}: run {}/{}: {}",
-            k + 1,
-            scenarios.len(),
-            s.name
-        ));
-        let opts = RunOptions {
-            out_dir: out.to_path_buf(),
-            progress,
-            interrupt: Default::default(),
-        };
-        let mcap = out.join(format!("{}.mcap", s.name));
-        let result = if reuse && mcap.exists() {
-            log(&format!(
-                "validate {tier}: analysing the existing {}",
-                mcap.display()
-            ));
-            reused.push(s.name.clone());
-            super::analyze::analyze_log(&mcap, &out.join(format!("{}.analysis", s.name)), |_| {})
-                .map(|(_, files)| files)
-                .map_err(|e| e.to_string())
-        } else {
-            shared_start(s, out, &mut heaps, &mut log).and_then(|(s, files)| {
-                run(&s, text, &opts)
+    // What each scenario needs, decided in order (the shared heap is settled here, once; with
+    // jobs > 1 on one thread too, so that the runs start from the one-thread heap).
+    let mut decide = || {
+        let mut tasks = Vec::new();
+        for (s, _) in &scenarios {
+            let mcap = out.join(format!("{}.mcap", s.name));
+            tasks.push(if reuse && mcap.exists() {
+                reused.push(s.name.clone());
+                Task::Reuse(mcap)
+            } else {
+                match shared_start(s, out, &mut heaps, &mut log) {
+                    Ok((s, files)) => Task::Run(Box::new(s), files),
+                    Err(e) => Task::Failed(e),
+                }
+            });
+        }
+        tasks
+    };
+    let tasks: Vec<Task> = if jobs > 1 {
+        super::jobs::on_one_thread(decide)
+    } else {
+        decide()
+    };
+    let n = scenarios.len();
+    let log = Mutex::new(log);
+    let say = |m: &str| {
+        if let Ok(mut log) = log.lock() {
+            (*log)(m)
+        }
+    };
+    // Side by side, each run's progress bar would overwrite the others': one line per run instead.
+    let progress = progress && jobs <= 1;
+    let results = super::jobs::run_each(n, jobs, |k| {
+        let (s, text) = (&scenarios[k].0, &scenarios[k].1);
+        let t_run = std::time::Instant::now();
+        let result = match &tasks[k] {
+            Task::Reuse(mcap) => {
+                say(&format!(
+                    "validate {tier}: run {}/{n}: {}: analysing the existing {}",
+                    k + 1,
+                    s.name,
+                    mcap.display()
+                ));
+                super::analyze::analyze_log(mcap, &out.join(format!("{}.analysis", s.name)), |_| {})
+                    .map(|(_, files)| files)
+                    .map_err(|e| e.to_string())
+            }
+            Task::Failed(e) => Err(e.clone()),
+            Task::Run(started, files) => {
+                say(&format!("validate {tier}: run {}/{n}: {}", k + 1, s.name));
+                let opts = RunOptions {
+                    out_dir: out.to_path_buf(),
+                    progress,
+                    interrupt: Default::default(),
+                };
+                run(started, text, &opts)
                     .map(|summary| {
                         files
-                            .into_iter()
+                            .iter()
+                            .cloned()
                             .chain(summary.files.iter().map(PathBuf::from))
                             .collect()
                     })
                     .map_err(|e| e.to_string())
-            })
+            }
         };
+        if jobs > 1 {
+            say(&format!(
+                "validate {tier}: run {}/{n}: {} ended after {:.0} s",
+                k + 1,
+                s.name,
+                t_run.elapsed().as_secs_f64()
+            ));
+        }
+        result
+    });
+    for ((s, _), result) in scenarios.iter().zip(results) {
         match result {
             Ok(files) => {
                 written.extend(files);
