@@ -25,21 +25,16 @@ pub fn run_each<T: Send>(n: usize, jobs: usize, f: impl Fn(usize) -> T + Sync) -
     std::thread::scope(|scope| {
         for _ in 0..jobs.min(n) {
             scope.spawn(|| {
-                let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build();
-                loop {
+                on_one_thread(|| loop {
                     let k = next.fetch_add(1, Ordering::SeqCst);
                     if k >= n {
                         break;
                     }
-                    let value = match &pool {
-                        Ok(pool) => pool.install(|| f(k)),
-                        // No pool to be had: the run still happens, on the global pool.
-                        Err(_) => f(k),
-                    };
+                    let value = f(k);
                     if let Ok(mut slots) = slots.lock() {
                         slots[k] = Some(value);
                     }
-                }
+                })
             });
         }
     });
