@@ -153,6 +153,37 @@ enum Command {
         #[arg(long, default_value = "validation/periodic_cost.md")]
         table: PathBuf,
     },
+    /// Cost of the driven run at the study's scale: heaps of the study's shape at 5,000, 20,000
+    /// and 47,000 grains (settled once, cached), driven a few periods, timed stage by stage;
+    /// writes validation/scale.md, .json and a plot of cost against grains (.svg, .png).
+    BenchScale {
+        /// The base scenario (its `heap: Count(N)` is replaced by each size).
+        #[arg(default_value = "validation/scale/base.ron")]
+        scenario: PathBuf,
+        /// One size only (grains; repeat for several).
+        #[arg(long)]
+        grains: Vec<u64>,
+        /// Driven periods per size (default: the scenario's duration_periods).
+        #[arg(long)]
+        periods: Option<f64>,
+        /// Where the settled heaps are cached (default: $HOME/grainspread-runs/scale-heaps).
+        #[arg(long)]
+        cache: Option<PathBuf>,
+        /// Also run the peer (LAMMPS `lmp`, 2 MPI ranks) on the same heaps: wall time per
+        /// simulated time unit of both, and the ratio.
+        #[arg(long)]
+        lammps: bool,
+        /// The peer's inputs (in.vibrate, in.common, params.in, quarter/).
+        #[arg(long, default_value = "../shared/peer/lammps")]
+        peer: PathBuf,
+        /// Instead of the sizes: speed against error of the levers (time step, hook pairs) on
+        /// the largest heap, each from the same settled heap; writes validation/scale_levers.md.
+        #[arg(long)]
+        levers: bool,
+        /// Where the table goes (JSON and plot beside it, same stem).
+        #[arg(long, default_value = "validation/scale.md")]
+        table: PathBuf,
+    },
     /// Speed against error of the droplet run: the settings (dt, substeps, hook mode, plate
     /// representation, y boundary) varied one at a time from the most accurate one, on one
     /// reduced heap; writes <table> (.md), .json and an error-against-cost plot (.svg, .png).
@@ -200,6 +231,27 @@ fn main() -> ExitCode {
             let report = grainspread::pipeline::stability::report(|m| eprintln!("{m}"));
             print!("{report}");
             write_table(&table, &report)
+        }
+        Some(Command::BenchScale {
+            scenario,
+            grains,
+            periods,
+            cache,
+            lammps,
+            peer,
+            levers,
+            table,
+        }) => {
+            if levers {
+                let table = if table == Path::new("validation/scale.md") {
+                    PathBuf::from("validation/scale_levers.md")
+                } else {
+                    table
+                };
+                bench_levers_cmd(&scenario, grains, periods, cache, &table)
+            } else {
+                bench_scale_cmd(&scenario, grains, periods, cache, lammps, &peer, &table)
+            }
         }
         Some(Command::BenchSettings {
             scenario,
@@ -701,6 +753,196 @@ fn prepare_cmd(s: &Scenario, out: &Path, progress: bool, force: bool) -> ExitCod
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(e.exit_code())
+        }
+    }
+}
+
+/// `grainspread bench-scale`: see the command's help.
+fn bench_scale_cmd(
+    scenario: &Path,
+    grains: Vec<u64>,
+    periods: Option<f64>,
+    cache: Option<PathBuf>,
+    lammps: bool,
+    peer: &Path,
+    table: &Path,
+) -> ExitCode {
+    use grainspread::pipeline::scale_bench;
+    let mut base = match load(scenario) {
+        Ok((s, _)) => s,
+        Err(code) => return code,
+    };
+    if let Some(p) = periods {
+        if !(p > 0.0 && p.is_finite()) {
+            eprintln!("error: --periods {p}: must be a number > 0");
+            return ExitCode::from(2);
+        }
+        base.duration_periods = p;
+    }
+    let sizes = if grains.is_empty() {
+        scale_bench::DEFAULT_SIZES.to_vec()
+    } else {
+        grains
+    };
+    for &n in &sizes {
+        if n == 0 {
+            eprintln!("error: --grains 0: a heap needs at least one grain");
+            return ExitCode::from(2);
+        }
+        let s = scale_bench::sized(&base, n);
+        if let Err((field, message)) = scenario::check_ranges(&s) {
+            eprintln!(
+                "error: --grains {n} with {}: {field}: {message}",
+                scenario.display()
+            );
+            return ExitCode::from(2);
+        }
+    }
+    let peer_setup = if lammps {
+        match grainspread::pipeline::peer_bench::Peer::find(peer) {
+            Ok(p) => Some(p),
+            Err(e) => {
+                eprintln!("error: --lammps: {e}");
+                return ExitCode::from(2);
+            }
+        }
+    } else {
+        None
+    };
+    let cache = cache.unwrap_or_else(default_scale_cache);
+    let wall0 = std::time::Instant::now();
+    let mut rows = Vec::new();
+    for &n in &sizes {
+        match scale_bench::measure(&base, n, &cache, |m| eprintln!("{m}")) {
+            Ok(r) => rows.push(r),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(1);
+            }
+        }
+    }
+    let mut peer_md = String::new();
+    let mut peer_json = serde_json::Value::Null;
+    if let Some(p) = peer_setup {
+        match p.compare(&base, &rows, &cache, |m| eprintln!("{m}")) {
+            Ok((md, json)) => {
+                peer_md = md;
+                peer_json = json;
+            }
+            Err(e) => {
+                eprintln!("error: the peer comparison failed: {e}");
+                return ExitCode::from(1);
+            }
+        }
+    }
+    let wall = wall0.elapsed().as_secs_f64();
+    let mut command = "grainspread bench-scale".to_string();
+    for &n in &sizes {
+        if !scale_bench::DEFAULT_SIZES.contains(&n) || sizes.len() < 3 {
+            command.push_str(&format!(" --grains {n}"));
+        }
+    }
+    if let Some(p) = periods {
+        command.push_str(&format!(" --periods {p}"));
+    }
+    if lammps {
+        command.push_str(" --lammps");
+    }
+    let md = scale_bench::render(&base, &rows, &peer_md, wall, &command);
+    let json = serde_json::json!({
+        "base": scenario.display().to_string(), "command": command, "wall_s": wall,
+        "rows": rows, "peer": peer_json,
+    });
+    print!("{md}");
+    match scale_bench::write_outputs(table, &md, &json, &rows) {
+        Ok(files) => {
+            for f in files {
+                println!("wrote {}", f.display());
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// Where bench-scale caches its settled heaps by default: $HOME/grainspread-runs/scale-heaps.
+fn default_scale_cache() -> PathBuf {
+    std::env::var_os("HOME")
+        .map(PathBuf::from)
+        .unwrap_or_else(std::env::temp_dir)
+        .join("grainspread-runs")
+        .join("scale-heaps")
+}
+
+/// `grainspread bench-scale --levers`: the levers on one heap (the largest --grains, default
+/// 47,000), each for --periods periods (default 10) from the same settled heap.
+fn bench_levers_cmd(
+    scenario: &Path,
+    grains: Vec<u64>,
+    periods: Option<f64>,
+    cache: Option<PathBuf>,
+    table: &Path,
+) -> ExitCode {
+    use grainspread::pipeline::{scale_bench, settings_bench};
+    let mut base = match load(scenario) {
+        Ok((s, _)) => s,
+        Err(code) => return code,
+    };
+    let p = periods.unwrap_or(10.0);
+    if !(p > 0.0 && p.is_finite()) {
+        eprintln!("error: --periods {p}: must be a number > 0");
+        return ExitCode::from(2);
+    }
+    base.duration_periods = p;
+    let n = grains.iter().copied().max().unwrap_or(47_000);
+    if n == 0 {
+        eprintln!("error: --grains 0: a heap needs at least one grain");
+        return ExitCode::from(2);
+    }
+    let s = scale_bench::sized(&base, n);
+    if let Err((field, message)) = scenario::check_ranges(&s) {
+        eprintln!(
+            "error: --grains {n} with {}: {field}: {message}",
+            scenario.display()
+        );
+        return ExitCode::from(2);
+    }
+    let levers = scale_bench::levers();
+    for l in &levers {
+        let mut t = s.clone();
+        (l.apply)(&mut t);
+        t.start = grainspread::scenario::Start::HeapFile(String::new());
+        if let Err((field, message)) = scenario::check_ranges(&t) {
+            eprintln!("error: lever {}: {field}: {message}", l.name);
+            return ExitCode::from(2);
+        }
+    }
+    let wall0 = std::time::Instant::now();
+    let cache = cache.unwrap_or_else(default_scale_cache);
+    let heap = match scale_bench::cached_settled_heap(&s, &cache, &mut |m| eprintln!("{m}")) {
+        Ok((h, _, _)) => h,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    let what = format!("Speed against error of the levers at scale ({n} grains)");
+    match settings_bench::sweep(&s, &heap, &levers, table, &what, wall0, |m| {
+        eprintln!("{m}")
+    }) {
+        Ok(sweep) => {
+            print!("{}", sweep.markdown);
+            for f in &sweep.files {
+                println!("wrote {}", f.display());
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
         }
     }
 }

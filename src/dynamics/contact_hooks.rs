@@ -38,6 +38,13 @@ pub struct ContactHooks {
     pub fresh_friction_margin: f64,
     /// The time step dt, in sqrt(d/g) (for the impact-time normal of new sphere contacts).
     pub dt: f64,
+    /// When set, every hook call adds its wall time here (nanoseconds, summed over threads):
+    /// the cost breakdown of `bench-scale`. None in ordinary runs (no clock reads).
+    pub timer: Option<std::sync::Arc<std::sync::atomic::AtomicU64>>,
+    /// Whether grain/grain pairs get the `Full` tangential outcome (false with `hook_pairs:
+    /// Plate`, where the only hooked grain/grain pairs are those across the periodic seam, and
+    /// they are treated like the unhooked ones: e_n, mu_p and the seam's corrections only).
+    pub full_grain_grain: bool,
 }
 
 /// A ball collider as the hook sees it (world frame).
@@ -145,6 +152,8 @@ impl ContactHooks {
             mode: HookMode::Full,
             fresh_friction_margin: FRESH_FRICTION_MARGIN,
             dt: 0.01,
+            timer: None,
+            full_grain_grain: true,
         }
     }
 
@@ -173,6 +182,21 @@ impl ContactHooks {
 
 impl PhysicsHooks for ContactHooks {
     fn modify_solver_contacts(&self, ctx: &mut ContactModificationContext) {
+        match &self.timer {
+            None => self.modify(ctx),
+            Some(t) => {
+                let t0 = std::time::Instant::now();
+                self.modify(ctx);
+                let ns = t0.elapsed().as_nanos() as u64;
+                t.fetch_add(ns, std::sync::atomic::Ordering::Relaxed);
+            }
+        }
+    }
+}
+
+impl ContactHooks {
+    /// The hook proper (see the type's doc).
+    fn modify(&self, ctx: &mut ContactModificationContext) {
         let k1 = ColliderKind::from_user_data(ctx.colliders[ctx.collider1].user_data);
         let k2 = ColliderKind::from_user_data(ctx.colliders[ctx.collider2].user_data);
         let law = *self.law(k1, k2);
@@ -192,13 +216,14 @@ impl PhysicsHooks for ContactHooks {
                 mass: body.map_or(0.0, |b| b.mass()) / super::periodic::fraction(co.user_data),
             })
         };
-        let ctx_balls = if self.mode == HookMode::Full {
+        let full = self.mode == HookMode::Full
+            && (self.full_grain_grain || (k1, k2) != (ColliderKind::Grain, ColliderKind::Grain));
+        let ctx_balls = if full {
             (ball(ctx.collider1), ball(ctx.collider2))
         } else {
             (None, None)
         };
         let (b1, b2) = (ctx.rigid_body1, ctx.rigid_body2);
-        let full = self.mode == HookMode::Full;
         // Periodic y: a body carrying part of a grain (see dynamics::periodic); 1 otherwise.
         let split = super::periodic::split_mass_ratio(ctx);
         let Some(m) = ctx.rigid_mut() else {

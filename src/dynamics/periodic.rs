@@ -105,6 +105,10 @@ pub struct PeriodicY {
     /// Grain density rho (the ghost and the primary get rho / 2 each).
     density: f32,
     ghosts: Vec<Option<Ghost>>,
+    /// Hook flags of both halves of a split grain (the hook corrects their contacts) ...
+    split_hooks: ActiveHooks,
+    /// ... and of a whole grain's collider.
+    whole_hooks: ActiveHooks,
     /// Ghosts created and removed so far (for reports).
     pub created: u64,
     pub removed: u64,
@@ -122,9 +126,18 @@ impl PeriodicY {
             hysteresis: h,
             density: density as f32,
             ghosts: vec![None; n],
+            split_hooks: ActiveHooks::MODIFY_SOLVER_CONTACTS,
+            whole_hooks: ActiveHooks::MODIFY_SOLVER_CONTACTS,
             created: 0,
             removed: 0,
         }
+    }
+
+    /// The hook flags of split grains' halves and of whole grains (`solver.hook_pairs`).
+    pub fn with_hooks(mut self, split: ActiveHooks, whole: ActiveHooks) -> PeriodicY {
+        self.split_hooks = split;
+        self.whole_hooks = whole;
+        self
     }
 
     /// Grains that have a ghost now.
@@ -262,15 +275,23 @@ impl PeriodicY {
             .angvel(rb.angvel())
             .can_sleep(false)
             .build();
-        let hooks = rb
+        let (restitution, friction) = rb
             .colliders()
             .first()
-            .map(|c| world.colliders[*c].active_hooks())
-            .unwrap_or(ActiveHooks::empty());
+            .map(|c| {
+                (
+                    world.colliders[*c].restitution(),
+                    world.colliders[*c].friction(),
+                )
+            })
+            .unwrap_or((0.0, 0.5));
+        let hooks = self.split_hooks;
         let rot = *rb.rotation();
         let half = 0.5 * self.density;
         let col = ColliderBuilder::ball(g.radius)
             .density(half)
+            .restitution(restitution)
+            .friction(friction)
             .user_data(with_fraction(
                 ColliderKind::Grain as u128 | SPLIT_FLAG | IMAGE_FLAG,
                 0.5,
@@ -283,6 +304,9 @@ impl PeriodicY {
             let co = &mut world.colliders[c];
             co.set_density(half);
             co.user_data = with_fraction(co.user_data | SPLIT_FLAG, 0.5);
+            if co.active_hooks() != hooks {
+                co.set_active_hooks(hooks);
+            }
         }
         let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_FIXED_AXES)
             .contacts_enabled(false)
@@ -304,6 +328,9 @@ impl PeriodicY {
                 let co = &mut world.colliders[c];
                 co.set_density(self.density);
                 co.user_data = with_fraction(co.user_data & !SPLIT_FLAG, 1.0);
+                if co.active_hooks() != self.whole_hooks {
+                    co.set_active_hooks(self.whole_hooks);
+                }
             }
             self.removed += 1;
         }

@@ -4,7 +4,7 @@
 use super::periodic::{self, PeriodicY};
 use super::ColliderKind;
 use crate::geometry::{heap, plate, Sphere};
-use crate::scenario::{DriveMethod, Plate, Scenario, YBoundary};
+use crate::scenario::{DriveMethod, HookPairs, Plate, Scenario, YBoundary};
 use rapier3d::prelude::*;
 
 /// Half thickness of the plate's backing slab and of the walls, in d. Thick, so that no grain
@@ -42,6 +42,16 @@ pub struct Scene {
     pub periodic: Option<PeriodicY>,
 }
 
+/// The hook flags of a grain's collider: the hook on every pair, or (`hook_pairs: Plate`) only on
+/// the plate's and walls' colliders (a pair is hooked if either collider is).
+pub fn grain_hooks(s: &Scenario) -> ActiveHooks {
+    if s.solver.hooks && s.solver.hook_pairs == HookPairs::All {
+        ActiveHooks::MODIFY_SOLVER_CONTACTS
+    } else {
+        ActiveHooks::empty()
+    }
+}
+
 /// rapier's integration parameters for a scenario's solver settings.
 pub fn integration_parameters(s: &Scenario) -> IntegrationParameters {
     let v = &s.solver;
@@ -76,10 +86,18 @@ impl Scene {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -1.0);
         world.integration_parameters = integration_parameters(s);
-        let hooks = if s.solver.hooks {
+        let plate_hooks = if s.solver.hooks {
             ActiveHooks::MODIFY_SOLVER_CONTACTS
         } else {
             ActiveHooks::empty()
+        };
+        let hooks = grain_hooks(s);
+        // Unhooked grain/grain pairs: the collider coefficients give e_n and mu_p (average of
+        // two equal values); hooked pairs have theirs set by the hook.
+        let gg = s.contacts.grain_grain;
+        let coefficients = |b: ColliderBuilder| match s.solver.hook_pairs {
+            HookPairs::Plate => b.restitution(gg.e_n as Real).friction(gg.mu_p as Real),
+            HookPairs::All => b,
         };
         let rho = s.grains.density as Real;
         let periodic_y = s.domain.y_boundary == YBoundary::Periodic;
@@ -92,7 +110,7 @@ impl Scene {
                     .can_sleep(false)
                     .ccd_enabled(s.solver.ccd);
                 let r = g.radius as Real;
-                let mut col = ColliderBuilder::ball(r)
+                let mut col = coefficients(ColliderBuilder::ball(r))
                     .density(rho)
                     .user_data(ColliderKind::Grain as u128)
                     .active_hooks(hooks);
@@ -113,7 +131,10 @@ impl Scene {
             DriveMethod::KinematicPlate => RigidBodyBuilder::kinematic_position_based(),
         };
         let plate_body = world.bodies.insert(plate_rb.build());
-        let plate_col = |b: ColliderBuilder| b.user_data(ColliderKind::Plate as u128);
+        let plate_col = |b: ColliderBuilder| {
+            b.user_data(ColliderKind::Plate as u128)
+                .active_hooks(plate_hooks)
+        };
         let (half_x, ly, lz) = (s.domain.lx / 2.0, s.domain.ly, s.domain.lz);
         let backing_top = match s.plate {
             Plate::Smooth => 0.0,
@@ -171,7 +192,8 @@ impl Scene {
         for y in walls {
             let wall = ColliderBuilder::cuboid(half_x as Real, SLAB_HALF as Real, lz as Real)
                 .translation(Vector::new(0.0, y as Real, (lz / 2.0) as Real))
-                .user_data(ColliderKind::Wall as u128);
+                .user_data(ColliderKind::Wall as u128)
+                .active_hooks(plate_hooks);
             world.colliders.insert(wall.build());
         }
         Scene {
@@ -180,8 +202,10 @@ impl Scene {
             bumps,
             plate_body: (s.drive.method == DriveMethod::KinematicPlate).then_some(plate_body),
             leak_height: 0.0,
-            periodic: periodic_y
-                .then(|| PeriodicY::new(ly, s.grains.diameter_max, s.grains.density, grains.len())),
+            periodic: periodic_y.then(|| {
+                PeriodicY::new(ly, s.grains.diameter_max, s.grains.density, grains.len())
+                    .with_hooks(plate_hooks, hooks)
+            }),
         }
     }
 }

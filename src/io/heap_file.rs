@@ -220,3 +220,21 @@ pub fn cache_path(s: &Scenario, out_dir: &Path) -> std::path::PathBuf {
         .join("heaps")
         .join(format!("prep-{}.heap.json", preparation_hash(s)))
 }
+
+/// The key of a scenario's quickly settled heap: its preparation hash (grains, box, plate,
+/// contacts, seed) and a hash of its `settle` section. Runs with the same key settle the same heap.
+/// Only the settling step enters (`settle.dt`, else `solver.dt`), not the driven run's `solver.dt`.
+pub fn settled_heap_key(s: &Scenario) -> String {
+    let mut k = s.clone();
+    k.solver.dt = s.settle_dt();
+    k.settle.dt = None;
+    format!(
+        "{}-{:016x}",
+        preparation_hash(&k),
+        fnv1a64(
+            serde_json::to_string(&k.settle)
+                .unwrap_or_default()
+                .as_bytes()
+        )
+    )
+}

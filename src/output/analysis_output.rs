@@ -25,6 +25,10 @@ impl AnalysisOutput {
 }
 
 impl Output for AnalysisOutput {
+    fn kind(&self) -> super::OutputKind {
+        super::OutputKind::Analysis
+    }
+
     fn setup(&mut self, info: &RunInfo) -> io::Result<()> {
         self.analyzer = Some(Analyzer::new(info.scenario, info.bumps));
         Ok(())

@@ -51,8 +51,21 @@ pub struct Sample<'a> {
     pub basal: Option<BasalForce>,
 }
 
+/// What an observer is, for the cost breakdown of a step (`bench-scale`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputKind {
+    /// Writes the run's log (MCAP, time series, dumps).
+    Log,
+    /// Measures (the live analysis).
+    Analysis,
+}
+
 /// An observer of the step loop.
 pub trait Output {
+    /// What it is (default: a log writer).
+    fn kind(&self) -> OutputKind {
+        OutputKind::Log
+    }
     /// Called once, before the first sample.
     fn setup(&mut self, info: &RunInfo) -> io::Result<()>;
     /// Called at every analysis sample.

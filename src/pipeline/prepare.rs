@@ -35,6 +35,7 @@ const WALL_HALF: f64 = 2.5;
 const SAMPLE_EVERY: f64 = 0.1;
 
 /// How to prepare.
+#[derive(Default)]
 pub struct PrepOptions {
     pub progress: bool,
     /// Set (by Ctrl-C) to stop; nothing is written then.

@@ -10,7 +10,7 @@ use crate::output::mcap_recorder::McapRecorder;
 use crate::output::progress::Progress;
 use crate::output::summary::{RunSummary, Shape};
 use crate::output::timeseries_csv::TimeseriesCsv;
-use crate::output::{Output, RunInfo, Sample};
+use crate::output::{Output, OutputKind, RunInfo, Sample};
 use crate::scenario::Scenario;
 use std::io;
 use std::path::{Path, PathBuf};
@@ -125,13 +125,17 @@ pub fn run_with(
     let summary_path = opts.out_dir.join(format!("{}.summary.json", s.name));
 
     // Settling (t < 0): gravity only.
-    let max_steps = (s.settle.max_time / s.solver.dt).ceil() as u64;
+    let settle_dt = s.settle_dt();
+    let max_steps = (s.settle.max_time / settle_dt).ceil() as u64;
     progress.stage("settle", max_steps);
     let dt = s.solver.dt;
     // A heap from a file or the preparation is already at rest: t = 0 is now.
     let settled = if s.start == crate::scenario::Start::Generated {
         sim.settle(|t, ke| {
-            progress.update((t / dt) as u64, format!("t = {t:.1}, KE/grain {ke:.2e}"))
+            progress.update(
+                (t / settle_dt) as u64,
+                format!("t = {t:.1}, KE/grain {ke:.2e}"),
+            )
         })
         .map(Some)
     } else {
@@ -193,8 +197,10 @@ pub fn run_with(
     loop {
         let due = sim.t >= sample_index as f64 * sample_dt - dt / 2.0;
         if due {
+            let ts = Instant::now();
             let frame = sim.frame();
             let profile = grid.measure(&frame.positions, &frame.radii, frame.plate_x);
+            sim.times.sampling += ts.elapsed().as_secs_f64();
             let shape = Shape {
                 t_over_period: frame.t / der.period,
                 height: profile.height,
@@ -218,7 +224,13 @@ pub fn run_with(
                 }),
             };
             for o in outputs.iter_mut() {
+                let to = Instant::now();
                 o.write(&sample).map_err(io_err(&opts.out_dir))?;
+                let spent = to.elapsed().as_secs_f64();
+                match o.kind() {
+                    OutputKind::Analysis => sim.times.analysis += spent,
+                    OutputKind::Log => sim.times.logging += spent,
+                }
             }
             above_set = sim.grains_above(z_cut);
             let (_, (q, m)) = sim.lab_momenta(&above_set);
@@ -239,9 +251,11 @@ pub fn run_with(
             failure = Some(e);
             break;
         }
+        let tb = Instant::now();
         let ((p, _), (q, _)) = sim.lab_momenta(&above_set);
         basal.step(p, mass, dt);
         above.step(q, above_mass, dt);
+        sim.times.basal += tb.elapsed().as_secs_f64();
         if sim.steps % 20 == 0 || sim.steps == der.n_steps {
             let el = run0.elapsed().as_secs_f64().max(1e-9);
             progress.update(

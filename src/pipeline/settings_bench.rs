@@ -38,6 +38,9 @@ pub struct Setting {
     /// Settle its own heap under its own settings (a heap settled in a periodic box does not
     /// fit between walls: grains at the seam would overlap them).
     pub own_heap: bool,
+    /// The setting its errors are measured against (by name; None: the first, the reference).
+    /// A noise floor of a cheaper setting is measured against that setting.
+    pub against: Option<&'static str>,
 }
 
 /// The one-at-a-time settings around the reference (the base scenario as written).
@@ -50,6 +53,7 @@ pub fn settings() -> Vec<Setting> {
             apply: none,
             perturbed: false,
             own_heap: false,
+            against: None,
         },
         Setting {
             name: "noise floor",
@@ -57,6 +61,7 @@ pub fn settings() -> Vec<Setting> {
             apply: none,
             perturbed: true,
             own_heap: false,
+            against: None,
         },
         Setting {
             name: "dt 1e-2",
@@ -64,6 +69,7 @@ pub fn settings() -> Vec<Setting> {
             apply: |s| s.solver.dt = 0.01,
             perturbed: false,
             own_heap: false,
+            against: None,
         },
         Setting {
             name: "dt 2e-2",
@@ -71,6 +77,7 @@ pub fn settings() -> Vec<Setting> {
             apply: |s| s.solver.dt = 0.02,
             perturbed: false,
             own_heap: false,
+            against: None,
         },
         Setting {
             name: "substeps 4",
@@ -78,6 +85,7 @@ pub fn settings() -> Vec<Setting> {
             apply: |s| s.solver.substeps = 4,
             perturbed: false,
             own_heap: false,
+            against: None,
         },
         Setting {
             name: "substeps 2",
@@ -85,6 +93,7 @@ pub fn settings() -> Vec<Setting> {
             apply: |s| s.solver.substeps = 2,
             perturbed: false,
             own_heap: false,
+            against: None,
         },
         Setting {
             name: "hook Restitution",
@@ -92,6 +101,7 @@ pub fn settings() -> Vec<Setting> {
             apply: |s| s.solver.hook_mode = HookMode::Restitution,
             perturbed: false,
             own_heap: false,
+            against: None,
         },
         Setting {
             name: "no hook",
@@ -99,6 +109,7 @@ pub fn settings() -> Vec<Setting> {
             apply: |s| s.solver.hooks = false,
             perturbed: false,
             own_heap: false,
+            against: None,
         },
         Setting {
             name: "body force",
@@ -106,6 +117,7 @@ pub fn settings() -> Vec<Setting> {
             apply: |s| s.drive.method = DriveMethod::BodyForce,
             perturbed: false,
             own_heap: false,
+            against: None,
         },
         Setting {
             name: "walls",
@@ -113,6 +125,7 @@ pub fn settings() -> Vec<Setting> {
             apply: |s| s.domain.y_boundary = YBoundary::Walls,
             perturbed: false,
             own_heap: true,
+            against: None,
         },
         Setting {
             name: "default",
@@ -127,6 +140,7 @@ pub fn settings() -> Vec<Setting> {
             },
             perturbed: false,
             own_heap: false,
+            against: None,
         },
     ]
 }
@@ -139,7 +153,12 @@ pub struct Row {
     pub dt: f64,
     pub substeps: u32,
     pub wall_s_per_period: f64,
+    /// Wall time per simulated time unit sqrt(d/g), in s.
+    pub wall_s_per_time_unit: f64,
     pub us_per_grain_step: f64,
+    /// Deepest overlaps of the driven run, grain/grain and grain/plate, in d.
+    pub max_overlap_grain: f64,
+    pub max_overlap_plate: f64,
     pub w_end: f64,
     pub h_end: f64,
     pub m: Option<f64>,
@@ -199,6 +218,23 @@ pub fn bench_settings(
     let wall0 = std::time::Instant::now();
     log("bench-settings: settling the reference heap ...");
     let heap = settled_heap(base)?;
+    let what = "Speed against error of the droplet run";
+    sweep(base, &heap, &settings(), table, what, wall0, log)
+}
+
+/// Runs every setting from `heap` for the base scenario's `duration_periods` (outputs in a
+/// scratch folder, removed after reading) and writes the table, JSON and plot under `table`
+/// (`<stem>.md`, `.json`, `.svg`, `.png`), titled `what`. Errors are measured against the first
+/// setting (or the one a setting names in `against`).
+pub fn sweep(
+    base: &Scenario,
+    heap: &HeapFile,
+    all: &[Setting],
+    table: &Path,
+    what: &str,
+    wall0: std::time::Instant,
+    mut log: impl FnMut(&str),
+) -> Result<Sweep, String> {
     let mut perturbed = heap.clone();
     {
         use rand::{Rng, SeedableRng};
@@ -215,7 +251,6 @@ pub fn bench_settings(
         Scenario,
         Result<(RunSummary, Report, Vec<f64>), String>,
     )> = Vec::new();
-    let all = settings();
     for (k, st) in all.iter().enumerate() {
         let mut s = base.clone();
         (st.apply)(&mut s);
@@ -239,7 +274,7 @@ pub fn bench_settings(
         } else if st.perturbed {
             &perturbed
         } else {
-            &heap
+            heap
         };
         let mut sim = super::start::from_heap(&s, start);
         let outputs: Vec<Box<dyn Output>> = vec![Box::new(AnalysisOutput::new(
@@ -281,20 +316,28 @@ pub fn bench_settings(
         .first()
         .and_then(|m| m.2.as_ref().ok())
         .ok_or("the reference run failed")?;
-    let (rt, rh, rw) = unpack(&reference.2);
-    let (ref_w, ref_h) = (period_means(&rt, &rw), period_means(&rt, &rh));
-    let ref_m = reference.1.spreading.first.map(|f| f.exponent);
-    let ref_n = reference.1.spreading.second.map(|f| f.exponent);
-    let ref_mu = reference.1.mu_plateau.map(|p| p.mean);
     let mut rows = Vec::new();
     for (st, s, res) in &measured {
+        let against = st
+            .against
+            .and_then(|name| measured.iter().find(|m| m.0.name == name))
+            .and_then(|m| m.2.as_ref().ok())
+            .unwrap_or(reference);
+        let (rt, rh, rw) = unpack(&against.2);
+        let (ref_w, ref_h) = (period_means(&rt, &rw), period_means(&rt, &rh));
+        let ref_m = against.1.spreading.first.map(|f| f.exponent);
+        let ref_n = against.1.spreading.second.map(|f| f.exponent);
+        let ref_mu = against.1.mu_plateau.map(|p| p.mean);
         let mut row = Row {
             name: st.name.into(),
             what: st.what.into(),
             dt: s.solver.dt,
             substeps: s.solver.substeps,
             wall_s_per_period: f64::NAN,
+            wall_s_per_time_unit: f64::NAN,
             us_per_grain_step: f64::NAN,
+            max_overlap_grain: f64::NAN,
+            max_overlap_plate: f64::NAN,
             w_end: f64::NAN,
             h_end: f64::NAN,
             m: None,
@@ -312,6 +355,9 @@ pub fn bench_settings(
                 let (t, h, w) = unpack(packed);
                 row.wall_s_per_period = sum.run_wall_s / sum.periods_done.max(1e-9);
                 row.us_per_grain_step = sum.us_per_grain_step;
+                row.wall_s_per_time_unit = sum.run_wall_s / (sum.steps.max(1) as f64 * s.solver.dt);
+                row.max_overlap_grain = sum.max_overlap.grain_grain.overlap;
+                row.max_overlap_plate = sum.max_overlap.grain_plate.overlap;
                 row.w_end = sum.end.width;
                 row.h_end = sum.end.height;
                 row.m = rep.spreading.first.map(|f| f.exponent);
@@ -329,11 +375,11 @@ pub fn bench_settings(
         rows.push(row);
     }
     let wall = wall0.elapsed().as_secs_f64();
-    let markdown = render(base, &rows, wall, reference.0.n_grains);
     let stem = table
         .file_stem()
         .map(|s| s.to_string_lossy().to_string())
         .unwrap_or("settings_sweep".into());
+    let markdown = render(base, &rows, wall, reference.0.n_grains, what, &stem);
     let dir = table
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
@@ -351,8 +397,7 @@ pub fn bench_settings(
     .map_err(|e| e.to_string())?;
     files.push(put(dir.join(format!("{stem}.json")), &json)?);
     let fig = Figure {
-        title: "Droplet run: error in W(t) against cost (one factor varied from the reference)"
-            .into(),
+        title: format!("{what}: error in W(t) against cost"),
         x_label: "wall time per simulated period (s, this machine)".into(),
         y_label: "max relative deviation of W(t) from the reference".into(),
         log_x: true,
@@ -393,11 +438,11 @@ fn pct(v: Option<f64>) -> String {
     v.map_or("-".into(), |v| format!("{:.1} %", 100.0 * v))
 }
 
-fn render(base: &Scenario, rows: &[Row], wall: f64, n: usize) -> String {
+fn render(base: &Scenario, rows: &[Row], wall: f64, n: usize, what: &str, stem: &str) -> String {
     let der = crate::scenario::Derived::of(base);
     let a = &base.analysis;
     let mut md = format!(
-        "# Speed against error of the droplet run\n\nGenerated by `grainspread bench-settings` \
+        "# {what}\n\nGenerated by `grainspread {}` \
          (`src/pipeline/settings_bench.rs`) from `{}`: {n} grains, lambda {}, Gamma = {:.2}, \
          {} periods (T = {:.2}), box {} x {} d. Every setting starts from the reference's settled \
          heap and changes one factor of the reference (dt {}, {} substeps, hook {:?}, {:?}, y {:?}). \
@@ -406,7 +451,8 @@ fn render(base: &Scenario, rows: &[Row], wall: f64, n: usize) -> String {
          (t0 = {} T, break at (t - t0)/T = {}), absolute; mu is the plateau (last {} T), relative. \
          The noise floor is the reference itself from a heap with velocities perturbed by 1e-4: \
          errors at or below it are not resolved. Wall times on this 2-core machine, shared with \
-         other work (single timings vary by +-30 %); whole sweep {wall:.0} s.\n\n",
+         other work unless said; whole sweep {wall:.0} s.\n\n",
+        if stem == "settings_sweep" { "bench-settings" } else { "bench-scale --levers" },
         base.name,
         match base.plate {
             crate::scenario::Plate::Smooth => 0.0,
@@ -427,18 +473,21 @@ fn render(base: &Scenario, rows: &[Row], wall: f64, n: usize) -> String {
         a.window_periods,
     );
     md.push_str(
-        "| setting | dt | substeps | wall s / period | us / grain-step | W(end) | H(end) | m | n | mu plateau | err W | err H | err m | err n | err mu | error |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| setting | dt | substeps | wall s / period | wall s / time unit | us / grain-step | max overlap g/g, g/p (d) | W(end) | H(end) | m | n | mu plateau | err W | err H | err m | err n | err mu | error |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {:.2} | {:.2} | {:.1} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.4}, {:.4} | {:.1} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r.name,
             r.dt,
             r.substeps,
             r.wall_s_per_period,
+            r.wall_s_per_time_unit,
             r.us_per_grain_step,
+            r.max_overlap_grain,
+            r.max_overlap_plate,
             r.w_end,
             r.h_end,
             f3(r.m),
@@ -456,6 +505,6 @@ fn render(base: &Scenario, rows: &[Row], wall: f64, n: usize) -> String {
     for r in rows {
         let _ = writeln!(md, "- **{}**: {}", r.name, r.what);
     }
-    md.push_str("\n![error against cost](settings_sweep.svg)\n");
+    let _ = writeln!(md, "\n![error against cost]({stem}.svg)");
     md
 }

@@ -2,12 +2,13 @@
 
 use super::frame::Frame;
 use super::overlap::Overlaps;
+use super::step_times::{since, StepTimes};
 use super::watchdog::{GrainState, Watchdog};
 use crate::dynamics::contact_hooks::ContactHooks;
 use crate::dynamics::drive::Drive;
 use crate::dynamics::rolling_resistance::RollingResistance;
 use crate::dynamics::scene::Scene;
-use crate::scenario::{ContactLaw, Derived, DriveMethod, Scenario};
+use crate::scenario::{ContactLaw, Derived, DriveMethod, HookPairs, Scenario};
 use rapier3d::prelude::*;
 
 pub use super::watchdog::SimError;
@@ -29,6 +30,8 @@ pub struct Simulation {
     pub driven: bool,
     /// Checks every step; holds the deepest overlaps of the current phase.
     pub watchdog: Watchdog,
+    /// Where the steps' wall time went (accumulated; `bench-scale` reads and resets it).
+    pub times: StepTimes,
     states: Vec<GrainState>,
 }
 
@@ -54,12 +57,16 @@ impl Simulation {
     pub fn from_scene(scenario: &Scenario, scene: Scene) -> Simulation {
         Simulation {
             watchdog: Watchdog::new(scenario, &scene),
+            times: StepTimes::default(),
             states: Vec::new(),
             scenario: scenario.clone(),
             derived: Derived::of(scenario),
-            hooks: ContactHooks::new(&scenario.contacts)
-                .with_mode(scenario.solver.hook_mode)
-                .with_dt(scenario.solver.dt),
+            hooks: ContactHooks {
+                full_grain_grain: scenario.solver.hook_pairs == HookPairs::All,
+                ..ContactHooks::new(&scenario.contacts)
+                    .with_mode(scenario.solver.hook_mode)
+                    .with_dt(scenario.solver.dt)
+            },
             rolling: RollingResistance::of(&scenario.contacts.rolling),
             drive: Drive::of(scenario),
             scene,
@@ -93,14 +100,39 @@ impl Simulation {
             },
             ..self.hooks.clone()
         };
+        let dt = self.scenario.settle_dt();
+        let settling = settling.with_dt(dt);
+        // Unhooked grain/grain pairs take e_n from the colliders: the settling value meanwhile.
+        self.set_grain_restitution(e);
         let run_hooks = std::mem::replace(&mut self.hooks, settling);
+        let run_dt = self.scene.world.integration_parameters.dt;
+        self.scene.world.integration_parameters.dt = dt as Real;
         let report = self.settle_inner(tick);
+        self.scene.world.integration_parameters.dt = run_dt;
         self.hooks = run_hooks;
+        self.set_grain_restitution(self.hooks.grain_grain.e_n);
         report
     }
 
+    /// With `hook_pairs: Plate`, sets every grain collider's restitution (the e_n of unhooked
+    /// grain/grain pairs); nothing otherwise.
+    fn set_grain_restitution(&mut self, e_n: f64) {
+        if self.scenario.solver.hook_pairs != HookPairs::Plate {
+            return;
+        }
+        let w = &mut self.scene.world;
+        let handles: Vec<_> = w.colliders.iter().map(|(h, _)| h).collect();
+        for h in handles {
+            let c = &mut w.colliders[h];
+            let kind = crate::dynamics::ColliderKind::from_user_data(c.user_data);
+            if kind == crate::dynamics::ColliderKind::Grain && c.restitution() != e_n as Real {
+                c.set_restitution(e_n as Real);
+            }
+        }
+    }
+
     fn settle_inner(&mut self, mut tick: impl FnMut(f64, f64)) -> Result<SettleReport, SimError> {
-        let dt = self.scenario.solver.dt;
+        let dt = self.scenario.settle_dt();
         let check_every = ((0.5 / dt).round() as u64).max(1);
         let (threshold, max_time) = (
             self.scenario.settle.ke_threshold,
@@ -186,25 +218,40 @@ impl Simulation {
                 .set_next_kinematic_translation(Vector::new(x as Real, 0.0, 0.0));
         }
         let w = &mut self.scene.world;
+        let t0 = std::time::Instant::now();
         if let Some(p) = &mut self.scene.periodic {
             p.prepare(w, &self.scene.grains);
         }
+        let t1 = std::time::Instant::now();
+        self.times.periodic += (t1 - t0).as_secs_f64();
         w.gravity = gravity;
         if let Some(r) = &mut self.rolling {
             r.apply(w);
         }
+        self.times.rolling += since(t1);
         if self.scenario.solver.hooks {
             w.step_with_events(&self.hooks, &());
         } else {
             w.step();
         }
+        self.times.add_rapier(&w.physics_pipeline.counters);
+        let t2 = std::time::Instant::now();
         if let Some(p) = &mut self.scene.periodic {
             p.merge(w, &self.scene.grains);
         }
+        self.times.periodic += since(t2);
+        self.times.steps += 1;
     }
 
     /// The watchdog's checks on the state now (see `watchdog`): step and t name it in errors.
     pub fn check(&mut self, step: u64, t: f64) -> Result<(), SimError> {
+        let t0 = std::time::Instant::now();
+        let result = self.check_inner(step, t);
+        self.times.watchdog += since(t0);
+        result
+    }
+
+    fn check_inner(&mut self, step: u64, t: f64) -> Result<(), SimError> {
         let (dx, dv) = self.lab_offset();
         // Kinematic plate: positions are lab-frame; the watchdog wants the plate frame.
         let plate_dx = match self.scene.plate_body {

@@ -426,15 +426,7 @@ fn shared_start(
     if s.start != scenario::Start::Generated {
         return Ok((s.clone(), vec![]));
     }
-    let key = format!(
-        "{}-{:016x}",
-        crate::io::heap_file::preparation_hash(s),
-        crate::io::heap_file::fnv1a64(
-            serde_json::to_string(&s.settle)
-                .unwrap_or_default()
-                .as_bytes()
-        )
-    );
+    let key = crate::io::heap_file::settled_heap_key(s);
     let mut files = Vec::new();
     let path = match heaps.get(&key) {
         Some(p) => p.clone(),

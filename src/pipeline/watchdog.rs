@@ -317,7 +317,7 @@ impl Watchdog {
         self.window = if driven {
             (der.period / 8.0 / s.solver.dt).round().max(1.0) as u64
         } else {
-            (0.5 / s.solver.dt).round().max(1.0) as u64
+            (0.5 / s.settle_dt()).round().max(1.0) as u64
         };
         self.since = 0;
         self.ke_ref = 0.0;

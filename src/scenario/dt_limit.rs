@@ -1,20 +1,27 @@
-//! The largest stable time step of a scenario.
+//! The largest stable time steps of a scenario: of the driven run and of the quick settle.
 //!
 //! rapier detects contacts once per step (the substeps only iterate the solver), so two grains
 //! closing at speed v overlap by up to about v dt before their contact acts. The limit keeps the
-//! distance a grain covers in one step at the scenario's reference speed below a fixed fraction
-//! of the smallest grain diameter:
+//! distance a grain covers in one step at the reference speed below a fixed fraction of the
+//! smallest grain diameter:
 //!
 //!   dt_limit = DT_SAFETY d_min / v_ref * sqrt(min(substeps, 4) / 4),   at most 0.05,
 //!
-//! with v_ref = max(2 a w, sqrt(2 g h_drop)): the largest relative speed of a grain and the
-//! plate under the drive, and the speed of a grain falling from the top of the generated
-//! lattice (h_drop = its height above the plate, in d). Fewer than 4 substeps overlap more at
-//! the same dt (measured), hence the square-root factor. DT_SAFETY is calibrated by
-//! `grainspread stability` (validation/stability.md): at dt_limit the deepest overlap of a
-//! settling and driven heap stays below 0.05 d.
+//! with two reference speeds, one per phase of a run:
+//! - the driven run (`solver.dt`): v_drive = 2 a w, the largest relative speed of a grain at rest
+//!   in the lab and the plate;
+//! - settling a generated lattice (`settle.dt`, default `solver.dt`), and the study's
+//!   preparation: v_fall = sqrt(2 g h_drop), the speed of a grain falling from the top of the
+//!   generated lattice (h_drop = its height above the plate, in d). A run that starts from a
+//!   settled heap (heap file, LAMMPS data file) does not settle, so only v_drive applies.
+//!
+//! When settling uses `solver.dt` (no `settle.dt`), and for the study's preparation (`start:
+//! Prepared`, which steps at `solver.dt`), `solver.dt` must meet both limits. Fewer
+//! than 4 substeps overlap more at the same dt (measured), hence the square-root factor.
+//! DT_SAFETY is calibrated by `grainspread stability` (validation/stability.md): at dt_limit the
+//! deepest overlap of a settling and driven heap stays below 0.05 d.
 
-use super::{Derived, Scenario};
+use super::{Derived, Scenario, Start};
 use serde::Serialize;
 
 /// Fraction of d_min a grain may travel per step at the reference speed.
@@ -22,12 +29,16 @@ pub const DT_SAFETY: f64 = 0.13;
 /// Above this no scenario is accepted (range check of solver.dt).
 pub const DT_MAX: f64 = 0.05;
 
-/// The stable time step of a scenario and what it follows from.
+/// The stable time steps of a scenario and what they follow from.
 #[derive(Debug, Clone, Copy, Serialize, PartialEq)]
 pub struct DtLimit {
-    /// Largest accepted solver.dt, in sqrt(d/g).
+    /// Largest accepted solver.dt, in sqrt(d/g) (the driven run's limit, and the settling
+    /// limit too when settling uses solver.dt).
     pub dt: f64,
-    /// Reference speed v_ref, in sqrt(g d).
+    /// Largest accepted settling step (`settle.dt`), in sqrt(d/g); None when the run does not
+    /// settle (it starts from a heap file or a LAMMPS data file).
+    pub settle_dt: Option<f64>,
+    /// Reference speed of solver.dt's limit, in sqrt(g d).
     pub v_ref: f64,
     /// 2 a w, in sqrt(g d).
     pub v_drive: f64,
@@ -47,12 +58,16 @@ impl DtLimit {
         let v_drive = 2.0 * s.drive.amplitude * der.omega;
         let h_drop = der.heap_lattice_height + der.plate_top + s.grains.diameter_max;
         let v_fall = (2.0 * h_drop.max(0.0)).sqrt();
-        let v_ref = v_drive.max(v_fall).max(1e-9);
         let d_min = s.grains.diameter_min;
         let sub = (s.solver.substeps.clamp(1, 4) as f64 / 4.0).sqrt();
-        let dt = (DT_SAFETY * d_min / v_ref * sub).min(DT_MAX);
+        let limit = |v: f64| (DT_SAFETY * d_min / v.max(1e-9) * sub).min(DT_MAX);
+        // The quick settle uses settle.dt (else solver.dt); the study's preparation solver.dt.
+        let settles = s.start == Start::Generated;
+        let shared = (settles && s.settle.dt.is_none()) || s.start == Start::Prepared;
+        let v_ref = if shared { v_drive.max(v_fall) } else { v_drive };
         DtLimit {
-            dt,
+            dt: limit(v_ref),
+            settle_dt: settles.then(|| limit(v_fall)),
             v_ref,
             v_drive,
             v_fall,
@@ -60,15 +75,37 @@ impl DtLimit {
         }
     }
 
-    /// The refusal of `s`'s time step, if it is beyond the limit.
-    pub fn refusal(&self, s: &Scenario) -> Option<String> {
+    /// The refused field and why, if a time step of `s` is beyond its limit.
+    pub fn refusal(&self, s: &Scenario) -> Option<(&'static str, String)> {
         let dt = s.solver.dt;
-        (dt > self.dt * (1.0 + 1e-9)).then(|| {
-            format!(
-                "value {dt} is beyond the stable time step of this scenario; allowed: (0, {:.4}] \
-                 (dt_limit = {DT_SAFETY} d_min / v_ref x sqrt(min(substeps, 4) / 4) with d_min = {}, \
-                 v_ref = max(2 a w = {:.3}, sqrt(2 g h_drop) = {:.3}), substeps = {}; see README, Stability)",
-                self.dt, self.d_min, self.v_drive, self.v_fall, s.solver.substeps
+        if dt > self.dt * (1.0 + 1e-9) {
+            let what = if self.v_ref > self.v_drive {
+                "; settling uses solver.dt: a smaller settle.dt lets the driven run take up to the drive's limit"
+            } else {
+                ""
+            };
+            return Some((
+                "solver.dt",
+                format!(
+                    "value {dt} is beyond the stable time step of this scenario; allowed: (0, {:.4}] \
+                     (dt_limit = {DT_SAFETY} d_min / v_ref x sqrt(min(substeps, 4) / 4) with d_min = {}, \
+                     v_ref = {:.3} (2 a w = {:.3}, sqrt(2 g h_drop) = {:.3}), substeps = {}{what}; see docs/speed.md)",
+                    self.dt, self.d_min, self.v_ref, self.v_drive, self.v_fall, s.solver.substeps
+                ),
+            ));
+        }
+        let (Some(lim), Some(sdt)) = (self.settle_dt, s.settle.dt) else {
+            return None;
+        };
+        (sdt > lim * (1.0 + 1e-9)).then(|| {
+            (
+                "settle.dt",
+                format!(
+                    "value {sdt} is beyond the stable settling step of this scenario; allowed: (0, {lim:.4}] \
+                     (DT_SAFETY d_min / sqrt(2 g h_drop) x sqrt(min(substeps, 4) / 4) with d_min = {}, \
+                     sqrt(2 g h_drop) = {:.3}: the fall from the generated lattice's top)",
+                    self.d_min, self.v_fall
+                ),
             )
         })
     }

@@ -16,6 +16,12 @@ pub use derived::Derived;
 pub use load::{load_file, parse_str, ScenarioError};
 pub use preparation::{Preparation, Start};
 
+/// The range checks of a scenario built in code (a file's are run by `parse_str`): Err gives the
+/// field and the message naming the value and the allowed range.
+pub fn check_ranges(s: &Scenario) -> Result<(), (String, String)> {
+    validate::validate(s).map_err(|v| (v.field, v.message))
+}
+
 use serde::{Deserialize, Serialize};
 
 /// The embedded default scenario (`scenarios/quick.ron`), run by `grainspread` with no arguments.
@@ -301,6 +307,22 @@ pub struct Solver {
     pub ccd: bool,
     /// What the hook sets when `hooks` is true (hook mode "none" is `hooks: false`).
     pub hook_mode: HookMode,
+    /// Which pairs the hook runs on (default `All`). rapier recycles no contact of a hooked
+    /// pair, so fewer hooked pairs cost less.
+    pub hook_pairs: HookPairs,
+}
+
+/// Which contact pairs run the contact hook.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum HookPairs {
+    /// Every pair (grain/grain, grain/plate, grain/wall).
+    #[default]
+    All,
+    /// Only pairs with the plate or a wall, and pairs of a grain split across the periodic seam.
+    /// Other grain/grain pairs take e_n and mu_p from the grains' collider coefficients (rapier
+    /// applies the restitution to new contacts, as the hook does) and get no e_t and no
+    /// sliding-friction fix: rapier's plain friction instead (see docs/speed.md).
+    Plate,
 }
 
 /// What the contact hook sets (see `src/dynamics/contact_hooks.rs` and the README's
@@ -324,6 +346,7 @@ impl Default for Solver {
             hooks: true,
             ccd: false,
             hook_mode: HookMode::Full,
+            hook_pairs: HookPairs::All,
         }
     }
 }
@@ -341,6 +364,18 @@ pub struct Settle {
     /// Normal restitution of every contact while settling (low: the lattice collapses in place
     /// instead of splashing outwards). The scenario's own e_n apply from t = 0.
     pub restitution: f64,
+    /// Time step while settling, in sqrt(d/g) (default: `solver.dt`). Settling a generated
+    /// lattice needs a smaller step than the driven run (grains fall from its top: see
+    /// `dt_limit`), so the driven run's `solver.dt` may then be larger.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dt: Option<f64>,
+}
+
+impl Scenario {
+    /// The time step of the quick settle: `settle.dt`, else `solver.dt`.
+    pub fn settle_dt(&self) -> f64 {
+        self.settle.dt.unwrap_or(self.solver.dt)
+    }
 }
 
 impl Default for Settle {
@@ -350,6 +385,7 @@ impl Default for Settle {
             max_time: 60.0,
             packing_fraction: 0.6,
             restitution: 0.0,
+            dt: None,
         }
     }
 }

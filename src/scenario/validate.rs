@@ -225,8 +225,11 @@ pub(crate) fn validate(s: &Scenario) -> Result<(), Invalid> {
             ),
         )?;
     }
-    if let Some(m) = super::dt_limit::DtLimit::from_derived(s, &der).refusal(s) {
-        bad("solver.dt", m)?;
+    if let Some(dt) = s.settle.dt {
+        range("settle.dt", dt, 0.0, true, 0.05)?;
+    }
+    if let Some((field, m)) = super::dt_limit::DtLimit::from_derived(s, &der).refusal(s) {
+        bad(field, m)?;
     }
     Ok(())
 }
