@@ -176,6 +176,9 @@ enum Command {
         /// The peer's inputs (in.vibrate, in.common, params.in, quarter/).
         #[arg(long, default_value = "../shared/peer/lammps")]
         peer: PathBuf,
+        /// Threads rapier runs on (default: RAYON_NUM_THREADS, else all cores).
+        #[arg(long)]
+        threads: Option<usize>,
         /// Instead of the sizes: speed against error of the levers (time step, hook pairs) on
         /// the largest heap, each from the same settled heap; writes validation/scale_levers.md.
         #[arg(long)]
@@ -240,15 +243,39 @@ fn main() -> ExitCode {
             lammps,
             peer,
             levers,
+            threads,
             table,
         }) => {
-            if levers {
-                let table = if table == Path::new("validation/scale.md") {
-                    PathBuf::from("validation/scale_levers.md")
-                } else {
-                    table
+            if threads == Some(0) {
+                eprintln!("error: --threads 0: at least one thread");
+                return ExitCode::from(2);
+            }
+            if let Some(n) = threads {
+                // The whole benchmark inside a pool of n threads (rapier uses the caller's pool).
+                return match rayon::ThreadPoolBuilder::new().num_threads(n).build() {
+                    Ok(pool) => pool.install(|| {
+                        if levers {
+                            bench_levers_cmd(
+                                &scenario,
+                                grains,
+                                periods,
+                                cache,
+                                &levers_table(table),
+                            )
+                        } else {
+                            bench_scale_cmd(
+                                &scenario, grains, periods, cache, lammps, &peer, &table,
+                            )
+                        }
+                    }),
+                    Err(e) => {
+                        eprintln!("error: --threads {n}: {e}");
+                        ExitCode::from(1)
+                    }
                 };
-                bench_levers_cmd(&scenario, grains, periods, cache, &table)
+            }
+            if levers {
+                bench_levers_cmd(&scenario, grains, periods, cache, &levers_table(table))
             } else {
                 bench_scale_cmd(&scenario, grains, periods, cache, lammps, &peer, &table)
             }
@@ -944,5 +971,14 @@ fn bench_levers_cmd(
             eprintln!("error: {e}");
             ExitCode::from(1)
         }
+    }
+}
+
+/// The levers' table: validation/scale_levers.md unless --table names another.
+fn levers_table(table: PathBuf) -> PathBuf {
+    if table == Path::new("validation/scale.md") {
+        PathBuf::from("validation/scale_levers.md")
+    } else {
+        table
     }
 }

@@ -210,6 +210,50 @@ fn a_time_step_beyond_the_derived_limit_is_refused_naming_the_limit() {
 }
 
 #[test]
+fn settling_and_the_driven_run_have_their_own_time_step_limits() {
+    // With settle.dt the driven run's solver.dt is limited by the drive alone (2 a w), the
+    // settling step by the fall from the lattice's top.
+    let settle = "restitution: 0.0, dt: 0.01)";
+    let with = |dt: &str, settle_dt: &str| {
+        quick_with(&[
+            ("dt: 0.01", dt),
+            ("restitution: 0.0)", &settle.replace("0.01", settle_dt)),
+        ])
+    };
+    let s = parse_str(&with("dt: 0.01", "0.01"), "q").unwrap();
+    assert_eq!(s.settle_dt(), 0.01);
+    let lim = grainspread::scenario::dt_limit::DtLimit::of(&s);
+    let drive = 0.13 * 0.8 / (2.0 * 1.10f64.sqrt());
+    assert!((lim.dt - drive).abs() < 1e-9, "{lim:?}");
+    let fall = lim.settle_dt.unwrap();
+    assert!(fall < lim.dt, "{lim:?}");
+    // solver.dt above the shared limit but below the drive's: accepted now.
+    let dt = format!("dt: {:.4}", 0.95 * lim.dt);
+    assert!(parse_str(&quick_with(&[("dt: 0.01", &dt)]), "shared.ron").is_err());
+    parse_str(&with(&dt, "0.01"), "ok.ron").unwrap();
+    // Above the drive's limit: refused, naming it.
+    let e = parse_str(
+        &with(&format!("dt: {:.5}", 1.005 * lim.dt), "0.01"),
+        "bad.ron",
+    )
+    .unwrap_err();
+    assert_eq!(e.field, "solver.dt", "{e}");
+    assert!(e.to_string().contains(&format!("{:.4}", lim.dt)), "{e}");
+    // A settling step beyond the fall's limit: refused, naming settle.dt, its value and line.
+    let over = format!("{:.4}", 1.2 * fall);
+    let e = parse_str(&with("dt: 0.01", &over), "bad.ron").unwrap_err();
+    assert_eq!(e.field, "settle.dt", "{e}");
+    assert!(e.to_string().contains(&over), "{e}");
+    assert!(e.line > 0, "{e}");
+    // A run from a heap file does not settle: only the drive's limit applies.
+    let heap_start = quick_with(&[
+        ("dt: 0.01", &dt),
+        ("start: Generated", "start: HeapFile(\"Cargo.toml\")"),
+    ]);
+    parse_str(&heap_start, "heap.ron").unwrap();
+}
+
+#[test]
 fn existing_outputs_are_kept_unless_forced() {
     let dir = common::temp_dir("force");
     let scen = tiny(&dir);
@@ -340,4 +384,33 @@ fn open_mcap_tells_missing_foreign_and_truncated_files_apart() {
         let o = bin(&[cmd, csv.to_str().unwrap(), "--out", dest.to_str().unwrap()]);
         assert_eq!(o.status.code(), Some(2), "{cmd}: {}", stderr(&o));
     }
+}
+
+#[test]
+fn bench_scale_refuses_bad_sizes_and_a_missing_peer() {
+    let dir = common::temp_dir("benchscale");
+    let table = dir.join("scale.md");
+    let t = table.to_str().unwrap();
+    let o = bin(&["bench-scale", "--grains", "0", "--table", t]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--grains 0"), "{}", stderr(&o));
+    // Ten million grains of the study's shape are wider than the 900 d box.
+    let o = bin(&["bench-scale", "--grains", "10000000", "--table", t]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("grains.heap.Count"), "{}", stderr(&o));
+    let o = bin(&["bench-scale", "--levers", "--grains", "0", "--table", t]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    // --lammps without `lmp` on PATH: refused before anything runs.
+    let o = Command::new(env!("CARGO_BIN_EXE_grainspread"))
+        .args(["bench-scale", "--lammps", "--grains", "200", "--table", t])
+        .env("PATH", dir.to_str().unwrap())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("`lmp` is not on PATH"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!table.exists(), "nothing is written");
 }

@@ -27,7 +27,10 @@ fn coast(sim: &mut Simulation, time: f64) -> Vec<Vector> {
 }
 
 fn ball_on_plate(plate: &str, speed: f64) -> f64 {
-    let s = plate_scenario(plate);
+    ball_on_plate_in(plate_scenario(plate), speed)
+}
+
+fn ball_on_plate_in(s: Scenario, speed: f64) -> f64 {
     let ly = s.domain.ly;
     let probe = Scene::with_grains(&s, &[]);
     // Above the bump nearest the box centre (or anywhere on the smooth plate).
@@ -70,7 +73,10 @@ fn ball_on_a_bump_bounces_with_grain_plate_e_n() {
 }
 
 fn head_on(r1: f64, r2: f64, speed: f64) -> f64 {
-    let s = plate_scenario("plate: Smooth");
+    head_on_in(plate_scenario("plate: Smooth"), r1, r2, speed)
+}
+
+fn head_on_in(s: Scenario, r1: f64, r2: f64, speed: f64) -> f64 {
     let y = s.domain.ly / 2.0;
     let grains = [
         Sphere {
@@ -100,6 +106,33 @@ fn head_on_grain_grain_collision_has_grain_grain_e_n() {
                 "speed {speed}, radii {r1}/{r2}: e_n = {e}"
             );
         }
+    }
+}
+
+#[test]
+fn hook_on_plate_pairs_only_keeps_e_n_of_both_pair_kinds() {
+    // `hook_pairs: Plate`: grain/grain e_n from the colliders' coefficients (rapier's own
+    // restitution on new contacts), grain/plate e_n from the hook.
+    let s = common::scenario(&[
+        ("plate: Bumpy(lambda: 1.0)", "plate: Smooth"),
+        ("hook_mode: Full,", "hook_mode: Full, hook_pairs: Plate,"),
+    ]);
+    assert_eq!(s.solver.hook_pairs, grainspread::scenario::HookPairs::Plate);
+    for speed in [0.2, 1.0, 5.0] {
+        for (r1, r2) in [(0.5, 0.5), (0.4, 0.6)] {
+            let e = head_on_in(s.clone(), r1, r2, speed);
+            assert!(
+                (e - 0.972).abs() < 0.00972,
+                "hook on plate pairs, speed {speed}, radii {r1}/{r2}: e_n = {e}"
+            );
+        }
+    }
+    for speed in [0.2, 1.0, 5.0] {
+        let e = ball_on_plate_in(s.clone(), speed);
+        assert!(
+            (e - 0.8).abs() < 0.008,
+            "hook on plate pairs, speed {speed}: grain/plate e_n = {e}"
+        );
     }
 }
 

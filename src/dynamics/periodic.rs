@@ -274,6 +274,7 @@ impl PeriodicY {
             .linvel(rb.linvel())
             .angvel(rb.angvel())
             .can_sleep(false)
+            .soft_ccd_prediction(rb.soft_ccd_prediction())
             .build();
         let (restitution, friction) = rb
             .colliders()

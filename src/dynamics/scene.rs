@@ -63,6 +63,7 @@ pub fn integration_parameters(s: &Scenario) -> IntegrationParameters {
     p.contact_softness.natural_frequency *= v.contact_stiffness as Real;
     p.static_contact_softness.natural_frequency *= v.contact_stiffness as Real;
     p.normalized_allowed_linear_error = v.allowed_overlap as Real;
+    p.normalized_prediction_distance = v.prediction_distance as Real;
     // Only the periodic ghosts' joints exist; warm-started like the contacts.
     p.warmstart_joints = s.domain.y_boundary == YBoundary::Periodic;
     p
@@ -108,7 +109,8 @@ impl Scene {
                 let rb = RigidBodyBuilder::dynamic()
                     .translation(Vector::new(x as Real, y as Real, z as Real))
                     .can_sleep(false)
-                    .ccd_enabled(s.solver.ccd);
+                    .ccd_enabled(s.solver.ccd)
+                    .soft_ccd_prediction(s.solver.soft_ccd as Real);
                 let r = g.radius as Real;
                 let mut col = coefficients(ColliderBuilder::ball(r))
                     .density(rho)

@@ -196,9 +196,27 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
 
 /// The cache key of a scenario's prepared heap: FNV-1a 64 of the JSON of everything the heap
 /// depends on (heap format version, seed, grains, box, plate, drive amplitude (it sets the plate's
-/// extent), contacts, solver, preparation), as 16 hex digits. The run's name, drive frequency,
-/// duration, output and quick-settle settings do not enter: runs at other Gamma share a heap.
+/// extent), contacts, solver (at the settling step, `Scenario::settle_dt`), preparation), as 16
+/// hex digits. The run's name, drive frequency, duration, output, the driven run's time step and
+/// the quick-settle settings do not enter: runs at other Gamma share a heap.
 pub fn preparation_hash(s: &Scenario) -> String {
+    // The preparation steps at the settling step: the driven run's solver.dt does not enter.
+    let mut solver = s.solver.clone();
+    solver.dt = s.settle_dt();
+    // Solver fields added after heaps were cached enter only when set (keys of earlier heaps hold).
+    let mut solver = serde_json::to_value(&solver).unwrap_or_default();
+    let base = crate::scenario::Solver::default();
+    if let Some(m) = solver.as_object_mut() {
+        if s.solver.prediction_distance == base.prediction_distance {
+            m.remove("prediction_distance");
+        }
+        if s.solver.soft_ccd == base.soft_ccd {
+            m.remove("soft_ccd");
+        }
+        if s.solver.hook_pairs == base.hook_pairs {
+            m.remove("hook_pairs");
+        }
+    }
     let key = serde_json::json!({
         "heap_format": VERSION,
         "protocol_code": crate::pipeline::prepare::PROTOCOL_CODE_VERSION,
@@ -208,7 +226,7 @@ pub fn preparation_hash(s: &Scenario) -> String {
         "plate": s.plate,
         "drive_amplitude": s.drive.amplitude,
         "contacts": s.contacts,
-        "solver": s.solver,
+        "solver": solver,
         "preparation": s.preparation,
     });
     format!("{:016x}", fnv1a64(key.to_string().as_bytes()))
@@ -226,11 +244,10 @@ pub fn cache_path(s: &Scenario, out_dir: &Path) -> std::path::PathBuf {
 /// Only the settling step enters (`settle.dt`, else `solver.dt`), not the driven run's `solver.dt`.
 pub fn settled_heap_key(s: &Scenario) -> String {
     let mut k = s.clone();
-    k.solver.dt = s.settle_dt();
     k.settle.dt = None;
     format!(
         "{}-{:016x}",
-        preparation_hash(&k),
+        preparation_hash(s),
         fnv1a64(
             serde_json::to_string(&k.settle)
                 .unwrap_or_default()

@@ -42,6 +42,8 @@ pub struct RunSummary {
     pub mcap_bytes_per_frame: f64,
     /// Deepest grain/grain and grain/plate overlaps of the driven run (checked every step), in d.
     pub max_overlap: Overlaps,
+    /// Deepest overlaps after the first period (the start-up transient left out), in d.
+    pub max_overlap_after_first_period: Overlaps,
     /// Whether Ctrl-C ended the run early.
     pub interrupted: bool,
     /// Why the run stopped early, if the physics failed.

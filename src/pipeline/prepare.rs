@@ -426,9 +426,12 @@ pub fn prepare(s: &Scenario, opts: &PrepOptions) -> Result<(HeapFile, Vec<KeSamp
     // periodic y boundary is not combined with preparation yet.
     let mut walled = s.clone();
     walled.domain.y_boundary = crate::scenario::YBoundary::Walls;
+    // The protocol steps at the settling step (`settle.dt`, else `solver.dt`).
+    walled.solver.dt = s.settle_dt();
+    walled.settle.dt = None;
     let mut sim = Simulation::from_scene(&walled, Scene::with_grains(&walled, &grains));
     let walls = add_walls(&mut sim, gap, lattice_top);
-    let every = ((SAMPLE_EVERY / s.solver.dt).round() as u64).max(1);
+    let every = ((SAMPLE_EVERY / walled.solver.dt).round() as u64).max(1);
     let mut prep = Prep {
         sim,
         opts,

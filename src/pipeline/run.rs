@@ -193,6 +193,8 @@ pub fn run_with(
     basal.reset(p0);
     above.reset(q0);
     let run0 = Instant::now();
+    let mut first_period_peaks = Default::default();
+    let mut in_first_period = true;
     progress.stage("drive", der.n_steps);
     loop {
         let due = sim.t >= sample_index as f64 * sample_dt - dt / 2.0;
@@ -251,6 +253,11 @@ pub fn run_with(
             failure = Some(e);
             break;
         }
+        if in_first_period && sim.t >= der.period - dt / 2.0 {
+            // The deepest overlaps of the first period kept apart (the start-up transient).
+            in_first_period = false;
+            first_period_peaks = std::mem::take(&mut sim.watchdog.peaks);
+        }
         let tb = Instant::now();
         let ((p, _), (q, _)) = sim.lab_momenta(&above_set);
         basal.step(p, mass, dt);
@@ -274,7 +281,12 @@ pub fn run_with(
     summary.run_wall_s = run0.elapsed().as_secs_f64();
     summary.steps = sim.steps;
     summary.periods_done = sim.t / der.period;
-    summary.max_overlap = sim.watchdog.peaks;
+    summary.max_overlap = sim.watchdog.peaks.max(first_period_peaks);
+    summary.max_overlap_after_first_period = if !in_first_period {
+        sim.watchdog.peaks
+    } else {
+        Default::default()
+    };
     summary.steps_per_s = sim.steps as f64 / summary.run_wall_s.max(1e-9);
     summary.us_per_grain_step =
         1e6 * summary.run_wall_s / (sim.steps.max(1) as f64 * sim.n_grains().max(1) as f64);

@@ -58,6 +58,9 @@ pub struct ScaleRow {
     /// Deepest overlaps of the driven run (grain/grain, grain/plate), in d.
     pub max_overlap_grain: f64,
     pub max_overlap_plate: f64,
+    /// The same after the first period (the start-up transient left out), in d.
+    pub steady_overlap_grain: f64,
+    pub steady_overlap_plate: f64,
     /// Settling: simulated time and wall time when it ran now (None: from the cache).
     pub settle_time: f64,
     pub settle_wall_s: Option<f64>,
@@ -263,6 +266,8 @@ pub fn measure(
         times,
         max_overlap_grain: summary.max_overlap.grain_grain.overlap,
         max_overlap_plate: summary.max_overlap.grain_plate.overlap,
+        steady_overlap_grain: summary.max_overlap_after_first_period.grain_grain.overlap,
+        steady_overlap_plate: summary.max_overlap_after_first_period.grain_plate.overlap,
         settle_time,
         settle_wall_s: settle_wall,
         heap: path.display().to_string(),
@@ -294,13 +299,13 @@ pub fn render(base: &Scenario, rows: &[ScaleRow], peer: &str, wall: f64, command
         std::thread::available_parallelism().map_or(1, |n| n.get()),
     );
     md.push_str(
-        "| grains | W x H (d) | dt | substeps | threads | steps | us/grain-step (wall) | us/grain-step (CPU) | steps/s | wall s / time unit | wall s / period | 120 periods (h) | peak MiB | max overlap g/g, g/p (d) |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| grains | W x H (d) | dt | substeps | threads | steps | us/grain-step (wall) | us/grain-step (CPU) | steps/s | wall s / time unit | wall s / period | 120 periods (h) | peak MiB | max overlap g/g, g/p (d) | after T: g/g, g/p (d) |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         let _ = writeln!(
             md,
-            "| {} | {:.1} x {:.1} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} | {:.2} | {:.0} | {:.4}, {:.4} |",
+            "| {} | {:.1} x {:.1} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} | {:.2} | {:.0} | {:.4}, {:.4} | {:.4}, {:.4} |",
             r.grains,
             r.width,
             r.height,
@@ -316,7 +321,9 @@ pub fn render(base: &Scenario, rows: &[ScaleRow], peer: &str, wall: f64, command
             r.projected_120_periods_h,
             r.peak_mem_mib,
             r.max_overlap_grain,
-            r.max_overlap_plate
+            r.max_overlap_plate,
+            r.steady_overlap_grain,
+            r.steady_overlap_plate
         );
     }
     md.push_str(
@@ -443,26 +450,54 @@ pub fn levers() -> Vec<super::settings_bench::Setting> {
     vec![
         plain(
             "reference (dt 0.01)",
-            "the base scenario's solver (dt 0.01, 4 substeps, Full hook on all pairs)",
-            |s| s.solver.dt = 0.01,
+            "the base scenario's solver (dt 0.01, 4 substeps, prediction 0.02 d, Full hook on all pairs)",
+            |s| {
+                s.solver.dt = 0.01;
+                s.solver.prediction_distance = 0.02;
+            },
         ),
-        plain("dt 0.02", "solver.dt = 0.02", |s| s.solver.dt = 0.02),
-        plain("dt 0.03", "solver.dt = 0.03", |s| s.solver.dt = 0.03),
-        plain("dt 0.04", "solver.dt = 0.04", |s| s.solver.dt = 0.04),
+        plain(
+            "dt 0.02, prediction 0.05",
+            "solver.dt = 0.02, solver.prediction_distance = 0.05 d",
+            |s| {
+                s.solver.dt = 0.02;
+                s.solver.prediction_distance = 0.05;
+            },
+        ),
+        plain(
+            "dt 0.04, prediction 0.1",
+            "solver.dt = 0.04, solver.prediction_distance = 0.1 d (speculative contacts from 0.1 d: a pair closing at 2 a w is caught a step ahead)",
+            |s| {
+                s.solver.dt = 0.04;
+                s.solver.prediction_distance = 0.1;
+            },
+        ),
         Setting {
-            against: Some("dt 0.04"),
+            against: Some("dt 0.04, prediction 0.1"),
             perturbed: true,
             ..plain(
-                "noise floor (dt 0.04)",
-                "dt 0.04 again from the heap with velocities perturbed by 1e-4 sqrt(g d); errors against dt 0.04",
-                |s| s.solver.dt = 0.04,
+                "noise floor (dt 0.04, prediction 0.1)",
+                "dt 0.04, prediction 0.1 again from the heap with velocities perturbed by 1e-4 sqrt(g d); errors against that setting",
+                |s| {
+                    s.solver.dt = 0.04;
+                    s.solver.prediction_distance = 0.1;
+                },
             )
         },
         plain(
-            "dt 0.04, hook on plate pairs",
-            "dt 0.04, solver.hook_pairs = Plate: grain/grain pairs by collider coefficients (no e_t, rapier's friction), recycled",
+            "dt 0.04, soft CCD 0.15",
+            "solver.dt = 0.04, solver.soft_ccd = 0.15 d (rapier's soft CCD: speculative contacts from max(0.02, dt |v_rel|) d, for moving pairs only)",
             |s| {
                 s.solver.dt = 0.04;
+                s.solver.soft_ccd = 0.15;
+            },
+        ),
+        plain(
+            "dt 0.04, prediction 0.1, hook on plate pairs",
+            "as dt 0.04, prediction 0.1, with solver.hook_pairs = Plate: grain/grain pairs by collider coefficients (no e_t, rapier's friction), recycled",
+            |s| {
+                s.solver.dt = 0.04;
+                s.solver.prediction_distance = 0.1;
                 s.solver.hook_pairs = HookPairs::Plate;
             },
         ),

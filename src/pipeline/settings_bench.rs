@@ -159,6 +159,9 @@ pub struct Row {
     /// Deepest overlaps of the driven run, grain/grain and grain/plate, in d.
     pub max_overlap_grain: f64,
     pub max_overlap_plate: f64,
+    /// The same after the first period (the start-up transient left out), in d.
+    pub steady_overlap_grain: f64,
+    pub steady_overlap_plate: f64,
     pub w_end: f64,
     pub h_end: f64,
     pub m: Option<f64>,
@@ -338,6 +341,8 @@ pub fn sweep(
             us_per_grain_step: f64::NAN,
             max_overlap_grain: f64::NAN,
             max_overlap_plate: f64::NAN,
+            steady_overlap_grain: f64::NAN,
+            steady_overlap_plate: f64::NAN,
             w_end: f64::NAN,
             h_end: f64::NAN,
             m: None,
@@ -358,6 +363,9 @@ pub fn sweep(
                 row.wall_s_per_time_unit = sum.run_wall_s / (sum.steps.max(1) as f64 * s.solver.dt);
                 row.max_overlap_grain = sum.max_overlap.grain_grain.overlap;
                 row.max_overlap_plate = sum.max_overlap.grain_plate.overlap;
+                let steady = &sum.max_overlap_after_first_period;
+                row.steady_overlap_grain = steady.grain_grain.overlap;
+                row.steady_overlap_plate = steady.grain_plate.overlap;
                 row.w_end = sum.end.width;
                 row.h_end = sum.end.height;
                 row.m = rep.spreading.first.map(|f| f.exponent);
@@ -473,13 +481,13 @@ fn render(base: &Scenario, rows: &[Row], wall: f64, n: usize, what: &str, stem: 
         a.window_periods,
     );
     md.push_str(
-        "| setting | dt | substeps | wall s / period | wall s / time unit | us / grain-step | max overlap g/g, g/p (d) | W(end) | H(end) | m | n | mu plateau | err W | err H | err m | err n | err mu | error |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| setting | dt | substeps | wall s / period | wall s / time unit | us / grain-step | max overlap g/g, g/p (d) | after T: g/g, g/p (d) | W(end) | H(end) | m | n | mu plateau | err W | err H | err m | err n | err mu | error |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.4}, {:.4} | {:.1} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.4}, {:.4} | {:.4}, {:.4} | {:.1} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r.name,
             r.dt,
             r.substeps,
@@ -488,6 +496,8 @@ fn render(base: &Scenario, rows: &[Row], wall: f64, n: usize, what: &str, stem: 
             r.us_per_grain_step,
             r.max_overlap_grain,
             r.max_overlap_plate,
+            r.steady_overlap_grain,
+            r.steady_overlap_plate,
             r.w_end,
             r.h_end,
             f3(r.m),

@@ -10,13 +10,13 @@
 //! with two reference speeds, one per phase of a run:
 //! - the driven run (`solver.dt`): v_drive = 2 a w, the largest relative speed of a grain at rest
 //!   in the lab and the plate;
-//! - settling a generated lattice (`settle.dt`, default `solver.dt`), and the study's
-//!   preparation: v_fall = sqrt(2 g h_drop), the speed of a grain falling from the top of the
+//! - settling a generated lattice and the study's preparation (`settle.dt`, default
+//!   `solver.dt`): v_fall = sqrt(2 g h_drop), the speed of a grain falling from the top of the
 //!   generated lattice (h_drop = its height above the plate, in d). A run that starts from a
 //!   settled heap (heap file, LAMMPS data file) does not settle, so only v_drive applies.
 //!
-//! When settling uses `solver.dt` (no `settle.dt`), and for the study's preparation (`start:
-//! Prepared`, which steps at `solver.dt`), `solver.dt` must meet both limits. Fewer
+//! The study's preparation (`start: Prepared`) steps at the settling step too. When settling uses
+//! `solver.dt` (no `settle.dt`), `solver.dt` must meet both limits. Fewer
 //! than 4 substeps overlap more at the same dt (measured), hence the square-root factor.
 //! DT_SAFETY is calibrated by `grainspread stability` (validation/stability.md): at dt_limit the
 //! deepest overlap of a settling and driven heap stays below 0.05 d.
@@ -61,9 +61,9 @@ impl DtLimit {
         let d_min = s.grains.diameter_min;
         let sub = (s.solver.substeps.clamp(1, 4) as f64 / 4.0).sqrt();
         let limit = |v: f64| (DT_SAFETY * d_min / v.max(1e-9) * sub).min(DT_MAX);
-        // The quick settle uses settle.dt (else solver.dt); the study's preparation solver.dt.
-        let settles = s.start == Start::Generated;
-        let shared = (settles && s.settle.dt.is_none()) || s.start == Start::Prepared;
+        // The quick settle and the study's preparation step at settle.dt (else solver.dt).
+        let settles = matches!(s.start, Start::Generated | Start::Prepared);
+        let shared = settles && s.settle.dt.is_none();
         let v_ref = if shared { v_drive.max(v_fall) } else { v_drive };
         DtLimit {
             dt: limit(v_ref),

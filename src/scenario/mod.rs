@@ -298,6 +298,16 @@ pub struct Solver {
     /// Allowed penetration before position correction, in d (rapier's
     /// `normalized_allowed_linear_error`).
     pub allowed_overlap: f64,
+    /// Distance below which rapier makes speculative contacts (its
+    /// `normalized_prediction_distance`), in d (default 0.02, rapier's). A pair closing at
+    /// speed v reaches an overlap of up to about v dt - prediction before its contact acts, so a
+    /// larger dt needs a larger prediction distance (see docs/speed.md).
+    pub prediction_distance: f64,
+    /// rapier's soft CCD on every grain (`RigidBody::set_soft_ccd_prediction`), in d (default 0:
+    /// off): a pair's speculative-contact distance becomes max(prediction_distance,
+    /// dt |v_rel|), |v_rel| capped at soft_ccd / dt, so only moving pairs get the larger
+    /// distance (see docs/speed.md).
+    pub soft_ccd: f64,
     /// Set e_n and mu_p per pair kind in a contact hook (true), or leave rapier's defaults (false:
     /// e_n = 0, mu = 0.5; only for measuring what the hook costs).
     pub hooks: bool,
@@ -343,6 +353,8 @@ impl Default for Solver {
             substeps: 4,
             contact_stiffness: 2.0,
             allowed_overlap: 0.001,
+            prediction_distance: 0.02,
+            soft_ccd: 0.0,
             hooks: true,
             ccd: false,
             hook_mode: HookMode::Full,
@@ -364,9 +376,10 @@ pub struct Settle {
     /// Normal restitution of every contact while settling (low: the lattice collapses in place
     /// instead of splashing outwards). The scenario's own e_n apply from t = 0.
     pub restitution: f64,
-    /// Time step while settling, in sqrt(d/g) (default: `solver.dt`). Settling a generated
-    /// lattice needs a smaller step than the driven run (grains fall from its top: see
-    /// `dt_limit`), so the driven run's `solver.dt` may then be larger.
+    /// Time step before t = 0, in sqrt(d/g): the quick settle and the study's preparation
+    /// (default: `solver.dt`). Settling a generated lattice needs a smaller step than the driven
+    /// run (grains fall from its top: see `dt_limit`), so the driven run's `solver.dt` may then
+    /// be larger.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub dt: Option<f64>,
 }

@@ -138,6 +138,14 @@ pub(crate) fn validate(s: &Scenario) -> Result<(), Invalid> {
         100.0,
     )?;
     range("solver.allowed_overlap", v.allowed_overlap, 0.0, false, 0.1)?;
+    range("solver.soft_ccd", v.soft_ccd, 0.0, false, 1.0)?;
+    range(
+        "solver.prediction_distance",
+        v.prediction_distance,
+        0.0,
+        true,
+        0.5,
+    )?;
     range("settle.ke_threshold", s.settle.ke_threshold, 0.0, true, INF)?;
     range("settle.max_time", s.settle.max_time, 0.0, false, 1e6)?;
     range(
