@@ -296,21 +296,11 @@ fn main() -> ExitCode {
                 }
                 s.duration_periods = p;
             }
-            match grainspread::pipeline::settings_bench::bench_settings(&s, &table, |m| {
-                eprintln!("{m}")
-            }) {
-                Ok(sweep) => {
-                    print!("{}", sweep.markdown);
-                    for f in &sweep.files {
-                        println!("wrote {}", f.display());
-                    }
-                    ExitCode::SUCCESS
-                }
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    ExitCode::from(1)
-                }
-            }
+            print_sweep(grainspread::pipeline::settings_bench::bench_settings(
+                &s,
+                &table,
+                |m| eprintln!("{m}"),
+            ))
         }
         Some(Command::Check { scenario }) => match load(&scenario) {
             Ok((s, _)) => {
@@ -957,9 +947,20 @@ fn bench_levers_cmd(
         }
     };
     let what = format!("Speed against error of the levers at scale ({n} grains)");
-    match settings_bench::sweep(&s, &heap, &levers, table, &what, wall0, |m| {
-        eprintln!("{m}")
-    }) {
+    print_sweep(settings_bench::sweep(
+        &s,
+        &heap,
+        &levers,
+        table,
+        &what,
+        wall0,
+        |m| eprintln!("{m}"),
+    ))
+}
+
+/// Prints a speed-against-error sweep's table and files (exit 0), or its error (exit 1).
+fn print_sweep(res: Result<grainspread::pipeline::settings_bench::Sweep, String>) -> ExitCode {
+    match res {
         Ok(sweep) => {
             print!("{}", sweep.markdown);
             for f in &sweep.files {

@@ -11,6 +11,7 @@ pub mod overlap;
 pub mod peer_bench;
 pub mod periodic_bench;
 pub mod prepare;
+pub mod process_stats;
 pub mod run;
 pub mod scale_bench;
 pub mod settings_bench;

@@ -5,6 +5,7 @@
 //! excluded). The droplet's W(t), H(t) and phi(t) (the study's definitions, src/analysis) of
 //! both runs are written as a second table and one figure.
 
+use super::process_stats::process_cpu_s;
 use super::simulation::Simulation;
 use crate::analysis::analyzer::{Analyzer, Row};
 use crate::plot::{Figure, Mark, Series};
@@ -39,16 +40,6 @@ pub struct PeriodicBench {
     /// W, H, phi of both boundaries (validation/periodic_vs_walls.md).
     pub comparison: String,
     pub runs: Vec<BoundaryRun>,
-}
-
-/// CPU time of this process (all threads), in seconds, from /proc/self/stat (Linux; None
-/// elsewhere). Clock ticks of 1/100 s.
-fn process_cpu_s() -> Option<f64> {
-    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
-    let rest = &stat[stat.rfind(')')? + 2..];
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let (u, s): (f64, f64) = (f.get(11)?.parse().ok()?, f.get(12)?.parse().ok()?);
-    Some((u + s) / 100.0)
 }
 
 fn median(v: &[f64]) -> f64 {

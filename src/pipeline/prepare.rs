@@ -405,17 +405,6 @@ fn add_walls(sim: &mut Simulation, gap: f64, top: f64) -> [RigidBodyHandle; 2] {
     bodies
 }
 
-fn peak_memory_mib() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
-        })
-        .map_or(0.0, |kb| kb / 1024.0)
-}
-
 /// Runs the protocol on scenario `s`. Returns the heap (with its report) and the KE log.
 pub fn prepare(s: &Scenario, opts: &PrepOptions) -> Result<(HeapFile, Vec<KeSample>), PrepError> {
     let wall0 = Instant::now();
@@ -481,7 +470,7 @@ pub fn prepare(s: &Scenario, opts: &PrepOptions) -> Result<(HeapFile, Vec<KeSamp
         slope_left_deg,
         slope_right_deg,
         wall_s: wall0.elapsed().as_secs_f64(),
-        peak_memory_mib: peak_memory_mib(),
+        peak_memory_mib: super::process_stats::peak_mem_mib(),
     };
     let heap = sim.heap_file(
         s,

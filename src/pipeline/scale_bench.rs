@@ -8,6 +8,7 @@
 //! never part of the figures. The table (`validation/scale.md`), its JSON and a plot of cost
 //! against grains are written; with `--lammps` the peer runs the same heaps too (`peer_bench`).
 
+use super::process_stats::{peak_mem_mib, process_cpu_s, reset_peak_mem};
 use super::run::{run_with, standard_outputs, RunOptions};
 use super::simulation::Simulation;
 use super::step_times::StepTimes;
@@ -66,37 +67,6 @@ pub struct ScaleRow {
     pub settle_wall_s: Option<f64>,
     /// The cached settled heap.
     pub heap: String,
-}
-
-/// Process CPU time (user + system) so far, in s, from /proc/self/stat (0 where unreadable).
-pub fn process_cpu_s() -> f64 {
-    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
-        return 0.0;
-    };
-    // Fields after the command name (which may hold spaces) in parentheses.
-    let rest = stat.rsplit_once(')').map(|(_, r)| r).unwrap_or("");
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let tick = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
-    // utime and stime are fields 14 and 15 of the whole line, 12 and 13 after the name; the
-    // kernel's USER_HZ is 100 on Linux.
-    (tick(11) + tick(12)) / 100.0
-}
-
-/// Peak resident memory of this process, in MiB (VmHWM), 0 where unreadable.
-pub fn peak_mem_mib() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
-        })
-        .map_or(0.0, |kb| kb / 1024.0)
-}
-
-/// Resets the peak resident memory (Linux: `5` into /proc/self/clear_refs); false if refused.
-pub fn reset_peak_mem() -> bool {
-    std::fs::write("/proc/self/clear_refs", "5").is_ok()
 }
 
 /// The base scenario with `Count(n)` grains, named `scale_<n>`.
@@ -192,9 +162,9 @@ pub fn timed_run(
         interrupt: Default::default(),
     };
     reset_peak_mem();
-    let cpu0 = process_cpu_s();
+    let cpu0 = process_cpu_s().unwrap_or(0.0);
     let res = run_with(sim, "", outputs, &opts);
-    let cpu = process_cpu_s() - cpu0;
+    let cpu = process_cpu_s().unwrap_or(0.0) - cpu0;
     let peak = peak_mem_mib();
     let _ = std::fs::remove_dir_all(scratch);
     let summary = res.map_err(|e| e.to_string())?;
