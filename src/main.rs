@@ -802,17 +802,8 @@ fn bench_scale_cmd(
         grains
     };
     for &n in &sizes {
-        if n == 0 {
-            eprintln!("error: --grains 0: a heap needs at least one grain");
-            return ExitCode::from(2);
-        }
-        let s = scale_bench::sized(&base, n);
-        if let Err((field, message)) = scenario::check_ranges(&s) {
-            eprintln!(
-                "error: --grains {n} with {}: {field}: {message}",
-                scenario.display()
-            );
-            return ExitCode::from(2);
+        if let Err(code) = sized_scenario(&base, n, scenario) {
+            return code;
         }
     }
     let peer_setup = if lammps {
@@ -915,18 +906,10 @@ fn bench_levers_cmd(
     }
     base.duration_periods = p;
     let n = grains.iter().copied().max().unwrap_or(47_000);
-    if n == 0 {
-        eprintln!("error: --grains 0: a heap needs at least one grain");
-        return ExitCode::from(2);
-    }
-    let s = scale_bench::sized(&base, n);
-    if let Err((field, message)) = scenario::check_ranges(&s) {
-        eprintln!(
-            "error: --grains {n} with {}: {field}: {message}",
-            scenario.display()
-        );
-        return ExitCode::from(2);
-    }
+    let s = match sized_scenario(&base, n, scenario) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
     let levers = scale_bench::levers();
     for l in &levers {
         let mut t = s.clone();
@@ -982,4 +965,23 @@ fn levers_table(table: PathBuf) -> PathBuf {
     } else {
         table
     }
+}
+
+/// bench-scale's base scenario with `n` grains, or exit code 2 with the reason (`--grains 0`, a
+/// heap that does not fit the box, ...).
+fn sized_scenario(base: &Scenario, n: u64, file: &Path) -> Result<Scenario, ExitCode> {
+    use grainspread::pipeline::scale_bench;
+    if n == 0 {
+        eprintln!("error: --grains 0: a heap needs at least one grain");
+        return Err(ExitCode::from(2));
+    }
+    let s = scale_bench::sized(base, n);
+    if let Err((field, message)) = scenario::check_ranges(&s) {
+        eprintln!(
+            "error: --grains {n} with {}: {field}: {message}",
+            file.display()
+        );
+        return Err(ExitCode::from(2));
+    }
+    Ok(s)
 }

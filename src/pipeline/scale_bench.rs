@@ -346,15 +346,7 @@ pub fn write_outputs(
     json: &serde_json::Value,
     rows: &[ScaleRow],
 ) -> Result<Vec<PathBuf>, String> {
-    let stem = table
-        .file_stem()
-        .map(|s| s.to_string_lossy().to_string())
-        .unwrap_or("scale".into());
-    let dir = table
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."))
-        .to_path_buf();
+    let (dir, stem) = super::settings_bench::table_parts(table, "scale");
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let put = |p: PathBuf, text: &str| {
         AtomicFile::write_all(&p, text.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))

@@ -184,6 +184,21 @@ pub struct Sweep {
     pub files: Vec<PathBuf>,
 }
 
+/// The folder and file stem of a table path (`fallback` if it has no stem); its JSON and plots
+/// go beside it with the same stem.
+pub fn table_parts(table: &Path, fallback: &str) -> (PathBuf, String) {
+    let stem = table
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or(fallback.into());
+    let dir = table
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."))
+        .to_path_buf();
+    (dir, stem)
+}
+
 /// Largest |a - b| / b over the common periods.
 fn max_rel(a: &[(f64, f64)], b: &[(f64, f64)]) -> Option<f64> {
     let n = a.len().min(b.len());
@@ -383,16 +398,8 @@ pub fn sweep(
         rows.push(row);
     }
     let wall = wall0.elapsed().as_secs_f64();
-    let stem = table
-        .file_stem()
-        .map(|s| s.to_string_lossy().to_string())
-        .unwrap_or("settings_sweep".into());
+    let (dir, stem) = table_parts(table, "settings_sweep");
     let markdown = render(base, &rows, wall, reference.0.n_grains, what, &stem);
-    let dir = table
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."))
-        .to_path_buf();
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let mut files = Vec::new();
     let put = |p: PathBuf, text: &str| {
