@@ -3,6 +3,9 @@
 use clap::{Parser, Subcommand};
 use grainspread::output::atomic_file::AtomicFile;
 use grainspread::pipeline::bench;
+use grainspread::io::checkpoint_file::Checkpoint;
+use grainspread::output::summary::RunSummary;
+use grainspread::pipeline::checkpoint::{self, Checkpointing};
 use grainspread::pipeline::run::{run, RunError, RunOptions};
 use grainspread::scenario::{self, Derived, Scenario, ScenarioError};
 use std::path::{Path, PathBuf};
@@ -30,12 +33,54 @@ struct Cli {
     force: bool,
 }
 
+/// Checkpoints and limits of a run (docs/long-runs.md).
+#[derive(clap::Args, Clone)]
+struct Chunks {
+    /// Stop at the next step after this wall time (e.g. 2h30m, 45m, 90s), write a checkpoint
+    /// and exit with code 75; running the same command again goes on.
+    #[arg(long, value_name = "DURATION")]
+    max_wall: Option<String>,
+    /// Write a checkpoint every this many minutes of wall time (0: only at stops and at the
+    /// scenario's `output.checkpoint_every_periods`).
+    #[arg(long, default_value_t = 10.0, value_name = "MINUTES")]
+    checkpoint_every_minutes: f64,
+    /// Start over even if --out holds a checkpoint of this run (replaces its outputs).
+    #[arg(long)]
+    restart: bool,
+    /// Resume a checkpoint written by another build of grainspread (the resumed run is then
+    /// not promised to equal the uninterrupted one).
+    #[arg(long)]
+    allow_other_build: bool,
+}
+
+impl Default for Chunks {
+    fn default() -> Chunks {
+        Chunks {
+            max_wall: None,
+            checkpoint_every_minutes: 10.0,
+            restart: false,
+            allow_other_build: false,
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run a scenario: writes <name>.mcap, <name>.summary.json, <name>.timeseries.csv.
+    /// Goes on from a checkpoint it finds in --out for the same scenario (a stopped run, or a
+    /// requeued job running the same command line); see docs/long-runs.md.
     Run {
         /// Scenario file (RON).
         scenario: PathBuf,
+        #[command(flatten)]
+        chunks: Chunks,
+    },
+    /// Go on with a stopped run from its checkpoint (outputs in the checkpoint's folder).
+    Resume {
+        /// The checkpoint, `<out>/<name>.checkpoint`.
+        checkpoint: PathBuf,
+        #[command(flatten)]
+        chunks: Chunks,
     },
     /// Validate a scenario without running it; print it resolved (defaults filled in) and derived values.
     Check {
@@ -222,13 +267,23 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         None => match quick() {
-            Ok(s) => run_cmd(&s, scenario::QUICK_RON, &cli.out, !cli.quiet, cli.force),
+            Ok(s) => run_cmd(
+                &s,
+                scenario::QUICK_RON,
+                &cli.out,
+                !cli.quiet,
+                cli.force,
+                &Chunks::default(),
+            ),
             Err(code) => code,
         },
-        Some(Command::Run { scenario }) => match load(&scenario) {
-            Ok((s, text)) => run_cmd(&s, &text, &cli.out, !cli.quiet, cli.force),
+        Some(Command::Run { scenario, chunks }) => match load(&scenario) {
+            Ok((s, text)) => run_cmd(&s, &text, &cli.out, !cli.quiet, cli.force, &chunks),
             Err(code) => code,
         },
+        Some(Command::Resume { checkpoint, chunks }) => {
+            resume_cmd(&checkpoint, !cli.quiet, &chunks)
+        }
         Some(Command::Recover { input, output }) => recover_cmd(&input, output, cli.force),
         Some(Command::Stability { table }) => {
             let report = grainspread::pipeline::stability::report(|m| eprintln!("{m}"));
@@ -658,27 +713,187 @@ fn recover_cmd(input: &Path, output: Option<PathBuf>, force: bool) -> ExitCode {
     }
 }
 
-fn run_cmd(s: &Scenario, source: &str, out: &Path, progress: bool, force: bool) -> ExitCode {
-    warn_dt(s);
-    let outputs = grainspread::pipeline::run::output_paths(s, out);
-    if let Err(e) = grainspread::output::preflight::check_outputs(&outputs, force) {
-        eprintln!("error: {e}");
-        return ExitCode::from(2);
-    }
+/// The flags a run stops on: Ctrl-C (`interrupt`: finish the files, checkpoint, exit 130) and
+/// SIGTERM / SIGUSR1 (`stop`: checkpoint, exit 75).
+fn run_signals() -> (Arc<AtomicBool>, Arc<AtomicBool>) {
     let interrupt = Arc::new(AtomicBool::new(false));
-    let flag = interrupt.clone();
-    if let Err(e) = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed)) {
-        eprintln!("warning: Ctrl-C will not finish the files cleanly: {e}");
+    let stop = Arc::new(AtomicBool::new(false));
+    use signal_hook::consts::{SIGINT, SIGTERM, SIGUSR1};
+    for (sig, flag) in [(SIGINT, &interrupt), (SIGTERM, &stop), (SIGUSR1, &stop)] {
+        if let Err(e) = signal_hook::flag::register(sig, flag.clone()) {
+            eprintln!("warning: signal {sig} will not stop the run cleanly: {e}");
+        }
     }
+    (interrupt, stop)
+}
+
+/// The checkpointing of a run from the command line's flags; the error is bad input.
+fn checkpointing(
+    chunks: &Chunks,
+    path: PathBuf,
+    stop: Arc<AtomicBool>,
+    started: std::time::Instant,
+) -> Result<Checkpointing, String> {
+    let max_wall = match &chunks.max_wall {
+        Some(t) => Some(checkpoint::parse_duration(t).map_err(|e| format!("--max-wall: {e}"))?),
+        None => None,
+    };
+    let m = chunks.checkpoint_every_minutes;
+    if !(m.is_finite() && m >= 0.0) {
+        return Err(format!(
+            "--checkpoint-every-minutes: value {m} is out of range; allowed: [0, inf) (0: off)"
+        ));
+    }
+    let every_wall = (m > 0.0).then(|| std::time::Duration::from_secs_f64(m * 60.0));
+    // The same command line resumes (a requeued job runs it again), without --restart.
+    let resume_command = std::env::args()
+        .filter(|a| a != "--restart")
+        .map(|a| shell_quote(&a))
+        .collect::<Vec<_>>()
+        .join(" ");
+    Ok(Checkpointing {
+        path,
+        every_wall,
+        max_wall,
+        started,
+        stop,
+        resume_command,
+    })
+}
+
+fn shell_quote(a: &str) -> String {
+    if !a.is_empty()
+        && a
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c))
+    {
+        a.to_string()
+    } else {
+        format!("'{}'", a.replace('\'', "'\\''"))
+    }
+}
+
+fn run_cmd(
+    s: &Scenario,
+    source: &str,
+    out: &Path,
+    progress: bool,
+    force: bool,
+    chunks: &Chunks,
+) -> ExitCode {
+    let started = std::time::Instant::now();
+    warn_dt(s);
+    let (interrupt, stop) = run_signals();
+    let path = checkpoint::path_for(out, &s.name);
+    let ckpt = match checkpointing(chunks, path.clone(), stop, started) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
     let opts = RunOptions {
         out_dir: out.to_path_buf(),
         progress,
         interrupt,
+        checkpoints: Some(ckpt),
     };
-    match run(s, source, &opts) {
+    if !chunks.restart && path.exists() {
+        let c = match checkpoint::open(&path, "run", Some(s), chunks.allow_other_build) {
+            Ok((c, _)) => c,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        };
+        return resume_with(s, &c, &opts);
+    }
+    let outputs = grainspread::pipeline::run::output_paths(s, out);
+    if let Err(e) = grainspread::output::preflight::check_outputs(&outputs, force || chunks.restart)
+    {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
+    finish_run(run(s, source, &opts), &opts)
+}
+
+fn resume_cmd(path: &Path, progress: bool, chunks: &Chunks) -> ExitCode {
+    let started = std::time::Instant::now();
+    let (c, s) = match checkpoint::open(path, "run", None, chunks.allow_other_build) {
+        Ok(x) => x,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let out = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."))
+        .to_path_buf();
+    let (interrupt, stop) = run_signals();
+    let ckpt = match checkpointing(chunks, path.to_path_buf(), stop, started) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let opts = RunOptions {
+        out_dir: out,
+        progress,
+        interrupt,
+        checkpoints: Some(ckpt),
+    };
+    resume_with(&s, &c, &opts)
+}
+
+fn resume_with(s: &Scenario, c: &Checkpoint, opts: &RunOptions) -> ExitCode {
+    let h = &c.header;
+    if h.build_id != checkpoint::build_id() {
+        eprintln!(
+            "warning: {} was written by another build ({}); the resumed run is not promised to \
+             equal the uninterrupted one",
+            c.path.display(),
+            h.build_id
+        );
+    }
+    eprintln!(
+        "resuming '{}' from {}: t/T = {:.3}, step {} ({:.0} s of wall time so far)",
+        h.scenario_name,
+        c.path.display(),
+        h.periods_done,
+        h.steps,
+        h.wall_s
+    );
+    finish_run(grainspread::pipeline::run::resume(s, c, opts), opts)
+}
+
+/// Prints how a run ended and gives its exit code: 0 done, 75 stopped to be resumed, 130
+/// Ctrl-C, 1 the physics failed or an output could not be written, 2 bad input.
+fn finish_run(result: Result<RunSummary, RunError>, opts: &RunOptions) -> ExitCode {
+    match result {
         Ok(summary) => {
             print!("{summary}");
-            if summary.interrupted {
+            let c = opts.checkpoints.as_ref();
+            if let (Some(reason), Some(c)) = (&summary.stopped, c) {
+                eprintln!(
+                    "stopped by {reason} at t/T = {:.3}; checkpoint {}\nresume with: {}\n   (or: grainspread resume {})",
+                    summary.periods_done,
+                    c.path.display(),
+                    c.resume_command,
+                    c.path.display()
+                );
+                ExitCode::from(checkpoint::EXIT_RESUME)
+            } else if summary.interrupted {
+                if let Some(c) = c {
+                    eprintln!(
+                        "interrupted at t/T = {:.3}; checkpoint {} (resume with: {})",
+                        summary.periods_done,
+                        c.path.display(),
+                        c.resume_command
+                    );
+                }
                 ExitCode::from(130)
             } else {
                 ExitCode::SUCCESS
@@ -692,6 +907,11 @@ fn run_cmd(s: &Scenario, source: &str, out: &Path, progress: bool, force: bool) 
             print!("{summary}");
             eprintln!("error: {error}");
             ExitCode::from(1)
+        }
+        Err(RunError::Io { error, .. }) if error.kind() == std::io::ErrorKind::InvalidData => {
+            // A checkpoint or a stopped run's output that cannot be resumed (it names the file).
+            eprintln!("error: {error}");
+            ExitCode::from(2)
         }
         Err(e) => {
             eprintln!("error: {e}");

@@ -285,6 +285,7 @@ fn live_analysis_and_analyze_of_the_log_agree_and_write_every_file() {
         out_dir: dir.clone(),
         progress: false,
         interrupt: Default::default(),
+        checkpoints: None,
     };
     let summary = run(&s, &s.to_ron(), &opts).expect("run");
     let live = dir.join("analysed.analysis");

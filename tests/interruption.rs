@@ -1,4 +1,5 @@
-//! Interruption: SIGTERM finishes a valid log and says at which t/T the run stopped; after
+//! Interruption: SIGTERM finishes a valid log, leaves a checkpoint, says at which t/T the run
+//! stopped and exits 75 (resume it: tests/checkpoint.rs); after
 //! kill -9 the `.mcap.partial` is readable up to its last flushed chunk (Python `mcap`,
 //! record by record) and `grainspread recover` turns it into a complete log.
 
@@ -59,16 +60,20 @@ fn sigterm_finishes_the_log_and_says_where_it_stopped() {
     wait_for_samples(&partial);
     sigterm(&child);
     let out = child.wait_with_output().unwrap();
-    assert_eq!(out.status.code(), Some(130));
+    // SIGTERM (a cluster's wall-time warning): checkpoint, finished files, exit 75.
+    assert_eq!(out.status.code(), Some(75));
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(text.contains("INTERRUPTED at t/T = "), "{text}");
+    assert!(text.contains("STOPPED TO RESUME at t/T = "), "{text}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("resume with: "), "{err}");
+    assert!(dir.join("term.checkpoint").is_file());
     assert!(!partial.exists());
     let log = open_mcap(&dir.join("term.mcap")).expect("a complete log");
     assert!(log.summary.stats.unwrap().message_count > 0);
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("term.summary.json")).unwrap())
             .unwrap();
-    assert_eq!(json["interrupted"], true);
+    assert!(json["stopped"].as_str().unwrap().contains("signal"), "{json}");
     assert!(json["periods_done"].as_f64().unwrap() > 0.0);
 }
 

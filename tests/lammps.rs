@@ -221,6 +221,7 @@ fn a_run_starts_from_a_lammps_file_and_its_mcap_exports_to_dumps_an_independent_
         out_dir: dir.clone(),
         progress: false,
         interrupt: Arc::new(AtomicBool::new(false)),
+        checkpoints: None,
     };
     let summary = run(&s, &s.to_ron(), &opts).expect("runs from the data file");
     // The file's grains and plate, not the scenario's count or generated plate.

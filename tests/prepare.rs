@@ -155,6 +155,7 @@ fn the_protocol_makes_a_heap_with_two_slip_faces_and_a_flat_top_that_runs_reuse(
         out_dir: dir.clone(),
         progress: false,
         interrupt: Arc::new(AtomicBool::new(false)),
+        checkpoints: None,
     };
     let summary = run_with(
         &mut sim,

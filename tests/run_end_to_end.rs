@@ -33,6 +33,12 @@ impl Output for Capture {
     fn finish(&mut self) -> io::Result<Vec<PathBuf>> {
         Ok(vec![])
     }
+    fn checkpoint(&mut self) -> io::Result<Vec<u8>> {
+        Ok(vec![])
+    }
+    fn resume(&mut self, _: &RunInfo, _: &[u8]) -> io::Result<()> {
+        Ok(())
+    }
 }
 
 fn run_captured(
@@ -46,6 +52,7 @@ fn run_captured(
         out_dir: dir.to_path_buf(),
         progress: false,
         interrupt: Arc::new(AtomicBool::new(false)),
+        checkpoints: None,
     };
     let summary =
         run_with(&mut Simulation::new(s), &s.to_ron(), outputs, &opts).expect("run succeeds");
@@ -250,6 +257,7 @@ fn a_grain_reaching_the_box_end_stops_the_run_with_a_clear_error_and_valid_files
         out_dir: dir.clone(),
         progress: false,
         interrupt: Arc::new(AtomicBool::new(false)),
+        checkpoints: None,
     };
     let err = grainspread::pipeline::run::run(&s, &s.to_ron(), &opts)
         .expect_err("the heap must reach x = +/-23");

@@ -132,6 +132,7 @@ fn deepest_overlaps_are_tracked_and_reported() {
         out_dir: dir.clone(),
         progress: false,
         interrupt: Default::default(),
+        checkpoints: None,
     };
     let summary = grainspread::pipeline::run::run(&s, &s.to_ron(), &opts).unwrap();
     let o = summary.max_overlap;

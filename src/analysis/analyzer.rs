@@ -99,6 +99,15 @@ pub struct Report {
     pub velocity_fields: Vec<(f64, usize, usize, f64)>,
 }
 
+/// The analysed frames of an [`Analyzer`], for checkpoints.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct AnalyzerState {
+    n_grains: usize,
+    rows: Vec<Row>,
+    profiles: Vec<Profile>,
+    fields: Vec<VelocityField>,
+}
+
 /// Feeds on frames; see the module doc.
 pub struct Analyzer {
     pub name: String,
@@ -135,6 +144,24 @@ impl Analyzer {
             profiles: Vec::new(),
             fields: Vec::new(),
         }
+    }
+
+    /// What a checkpoint keeps: the frames analysed so far (the rest comes from the scenario).
+    pub fn state(&self) -> AnalyzerState {
+        AnalyzerState {
+            n_grains: self.n_grains,
+            rows: self.rows.clone(),
+            profiles: self.profiles.clone(),
+            fields: self.fields.clone(),
+        }
+    }
+
+    /// Goes on from a checkpoint's state.
+    pub fn restore(&mut self, s: AnalyzerState) {
+        self.n_grains = s.n_grains;
+        self.rows = s.rows;
+        self.profiles = s.profiles;
+        self.fields = s.fields;
     }
 
     /// Analyses one frame; `basal` is the plate force over the interval since the last frame.

@@ -63,7 +63,7 @@ impl From<BasalForce> for AboveCut {
 }
 
 /// Accumulates the per-step plate force from the grains' total momentum.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct BasalForceMeter {
     last: Option<[f64; 3]>,
     sum_fx: f64,

@@ -82,7 +82,7 @@ pub fn image_bumps(bumps: &[Sphere], ly: f64, d_max: f64) -> Vec<Sphere> {
 const MARGIN: f32 = 0.1;
 
 /// One grain's ghost.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 struct Ghost {
     body: RigidBodyHandle,
     collider: ColliderHandle,
@@ -92,7 +92,7 @@ struct Ghost {
 }
 
 /// The periodic-y bookkeeping of a scene.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct PeriodicY {
     /// Period L_y, in d.
     pub ly: f32,

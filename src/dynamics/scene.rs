@@ -12,7 +12,7 @@ use rapier3d::prelude::*;
 const SLAB_HALF: f64 = 2.5;
 
 /// One grain's rapier body and its size.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct GrainBody {
     pub body: RigidBodyHandle,
     /// Radius, in d.
@@ -28,7 +28,9 @@ impl GrainBody {
     }
 }
 
-/// The rapier world of a scenario and what grainspread needs to know about it.
+/// The rapier world of a scenario and what grainspread needs to know about it (all of it goes
+/// into a checkpoint: `pipeline::checkpoint`).
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct Scene {
     pub world: PhysicsWorld,
     pub grains: Vec<GrainBody>,

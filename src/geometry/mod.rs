@@ -4,7 +4,7 @@ pub mod heap;
 pub mod plate;
 
 /// A sphere: centre (x, y, z) and radius, in d.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Sphere {
     pub centre: [f64; 3],
     pub radius: f64,

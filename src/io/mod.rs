@@ -1,6 +1,7 @@
 //! Files that carry grains in and out of grainspread: prepared heaps (our format), LAMMPS data
 //! files (import and export) and LAMMPS text dumps (export), and frames read back from an MCAP log.
 
+pub mod checkpoint_file;
 pub mod export;
 pub mod heap_file;
 pub mod lammps_data;

@@ -2,7 +2,7 @@
 //! results are written to `<out>/<name>.analysis/` (see `analysis_files`).
 
 use super::{analysis_files, Output, RunInfo, Sample};
-use crate::analysis::analyzer::Analyzer;
+use crate::analysis::analyzer::{Analyzer, AnalyzerState};
 use crate::analysis::basal_friction::BasalForce;
 use std::io;
 use std::path::PathBuf;
@@ -41,6 +41,22 @@ impl Output for AnalysisOutput {
                 a.add(s.frame, self.pending.take());
             }
         }
+        Ok(())
+    }
+
+    fn checkpoint(&mut self) -> io::Result<Vec<u8>> {
+        let state = self.analyzer.as_ref().map(|a| a.state());
+        bincode::serialize(&(state, self.pending)).map_err(io::Error::other)
+    }
+
+    fn resume(&mut self, info: &RunInfo, state: &[u8]) -> io::Result<()> {
+        let (state, pending): (Option<AnalyzerState>, Option<BasalForce>) =
+            bincode::deserialize(state).map_err(|e| super::bad_state("the analysis", e))?;
+        self.setup(info)?;
+        if let (Some(a), Some(s)) = (self.analyzer.as_mut(), state) {
+            a.restore(s);
+        }
+        self.pending = pending;
         Ok(())
     }
 

@@ -55,6 +55,44 @@ impl AtomicFile {
         &self.tmp
     }
 
+    /// Goes on writing a file that a stopped run wrote through `AtomicFile`: the first of
+    /// `<path>.resume` (a resume that was itself stopped), `<path>.partial` (a killed run) and
+    /// `<path>` (a run that stopped cleanly) whose bytes `accept` takes. A `.partial` source is
+    /// first moved to `<path>.resume`, so that the new `<path>.partial` can be written while
+    /// nothing is lost; `ResumedFrom::done` removes it once the new file holds its content.
+    /// None when no candidate is accepted (the files were moved or changed).
+    pub fn resume_source(
+        path: &Path,
+        accept: impl Fn(&[u8]) -> bool,
+    ) -> io::Result<Option<(Vec<u8>, ResumedFrom)>> {
+        let with = |suffix: &str| {
+            let mut p = path.as_os_str().to_owned();
+            p.push(suffix);
+            PathBuf::from(p)
+        };
+        let resume = with(".resume");
+        for candidate in [resume.clone(), with(".partial"), path.to_path_buf()] {
+            let Ok(bytes) = std::fs::read(&candidate) else {
+                continue;
+            };
+            if !accept(&bytes) {
+                continue;
+            }
+            let moved = candidate.extension().is_some_and(|e| e == "partial");
+            if moved {
+                std::fs::rename(&candidate, &resume)?;
+            }
+            let temporary = moved || candidate == resume;
+            return Ok(Some((
+                bytes,
+                ResumedFrom {
+                    temporary: temporary.then_some(resume),
+                },
+            )));
+        }
+        Ok(None)
+    }
+
     /// Writes `bytes` to `path` atomically.
     pub fn write_all(path: &Path, bytes: &[u8]) -> io::Result<PathBuf> {
         let (a, f) = AtomicFile::create(path)?;
@@ -62,5 +100,21 @@ impl AtomicFile {
         w.write_all(bytes)?;
         w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
         a.commit()
+    }
+}
+
+/// Where a resumed file's earlier content came from (see `AtomicFile::resume_source`).
+pub struct ResumedFrom {
+    temporary: Option<PathBuf>,
+}
+
+impl ResumedFrom {
+    /// The new partial file holds the earlier content (written and synced): drops the
+    /// temporary copy.
+    pub fn done(self) -> io::Result<()> {
+        match self.temporary {
+            Some(p) => std::fs::remove_file(p),
+            None => Ok(()),
+        }
     }
 }

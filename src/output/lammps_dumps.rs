@@ -72,6 +72,22 @@ impl Output for LammpsDumps {
         Ok(())
     }
 
+    fn checkpoint(&mut self) -> io::Result<Vec<u8>> {
+        // Every dump is written whole (AtomicFile) when its frame is: nothing to flush.
+        bincode::serialize(&self.files).map_err(io::Error::other)
+    }
+
+    fn resume(&mut self, info: &RunInfo, state: &[u8]) -> io::Result<()> {
+        let files: Vec<PathBuf> =
+            bincode::deserialize(state).map_err(|e| super::bad_state("the LAMMPS dumps", e))?;
+        if let Some(missing) = files.iter().find(|f| !f.is_file()) {
+            return Err(super::changed_output(missing, "is missing"));
+        }
+        self.setup(info)?;
+        self.files = files;
+        Ok(())
+    }
+
     fn finish(&mut self) -> io::Result<Vec<PathBuf>> {
         Ok(if self.files.is_empty() {
             vec![]

@@ -19,13 +19,14 @@ use foxglove::messages::{
     Quaternion, SceneEntity, SceneUpdate, SpherePrimitive, Timestamp, Vector3,
 };
 use foxglove::{
-    Channel, Context, McapAttachment, McapCompression, McapWriteOptions, McapWriterHandle,
+    Context, Encode, McapAttachment, McapCompression, McapWriteOptions, McapWriterHandle,
     RawChannel,
 };
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{self, BufWriter};
+use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -59,10 +60,37 @@ struct Open {
     _ctx: Arc<Context>,
     atomic: AtomicFile,
     writer: McapWriterHandle<BufWriter<File>>,
-    grains: Channel<PointCloud>,
-    plate: Channel<PoseInFrame>,
-    metrics: Arc<RawChannel>,
-    scene: Channel<SceneUpdate>,
+    /// The channels, in `TOPICS` order.
+    channels: Vec<Arc<RawChannel>>,
+}
+
+/// The topics, in the order of `Open::channels` (a message's topic index in a checkpoint).
+const TOPICS: [&str; 4] = [GRAINS_TOPIC, PLATE_TOPIC, METRICS_TOPIC, SCENE_TOPIC];
+
+/// What a checkpoint keeps of the log (see `Output::checkpoint`): the file up to the last flush
+/// is on disk in whole chunks; the messages since are kept here, so that a resumed run writes
+/// the same messages and the same chunks as one that was never stopped.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+struct Logged {
+    /// Messages on disk at the last flush, and the FNV-1a 64 digest of them (topic index, log
+    /// time, data).
+    flushed: u64,
+    flushed_digest: u64,
+    /// The message counts after which the log was flushed (chunk boundaries).
+    flushes: Vec<u64>,
+    /// The messages since the last flush: topic index, log time (ns), encoded data.
+    pending: Vec<(u8, u64, Vec<u8>)>,
+    digest: u64,
+}
+
+const FNV0: u64 = 0xcbf2_9ce4_8422_2325;
+
+fn digest_of(mut h: u64, topic: u8, ns: u64, data: &[u8]) -> u64 {
+    for b in [topic].iter().chain(ns.to_le_bytes().iter()).chain(data) {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x100_0000_01b3);
+    }
+    h
 }
 
 /// The MCAP observer.
@@ -73,6 +101,7 @@ pub struct McapRecorder {
     flush_every: u64,
     bumps: Vec<Sphere>,
     open: Option<Open>,
+    logged: Logged,
 }
 
 impl McapRecorder {
@@ -84,6 +113,11 @@ impl McapRecorder {
             flush_every: 8,
             bumps: Vec::new(),
             open: None,
+            logged: Logged {
+                flushed_digest: FNV0,
+                digest: FNV0,
+                ..Default::default()
+            },
         }
     }
 }
@@ -139,8 +173,9 @@ pub fn point_data(
     data
 }
 
-impl Output for McapRecorder {
-    fn setup(&mut self, info: &RunInfo) -> io::Result<()> {
+impl McapRecorder {
+    /// Opens `<path>.partial` and writes the log's head: metadata and attachments.
+    fn open(&mut self, info: &RunInfo) -> io::Result<()> {
         self.period = info.derived.period;
         self.scene_every = info.scenario.output.scene_every_frames as u64;
         self.flush_every = info.scenario.output.flush_every_samples.max(1) as u64;
@@ -200,18 +235,130 @@ impl Output for McapRecorder {
             _ctx: ctx,
             atomic,
             writer,
-            grains,
-            plate,
-            metrics,
-            scene,
+            channels: vec![grains.into_inner(), plate.into_inner(), metrics, scene.into_inner()],
         });
         Ok(())
     }
 
-    fn write(&mut self, s: &Sample) -> io::Result<()> {
+    /// Logs one message (topic index into `TOPICS`, log time in ns, encoded data).
+    fn log(&mut self, topic: u8, ns: u64, data: Vec<u8>) {
+        let Some(o) = self.open.as_ref() else {
+            return;
+        };
+        o.channels[topic as usize].log_with_meta(&data, foxglove::PartialMetadata::with_log_time(ns));
+        let l = &mut self.logged;
+        l.digest = digest_of(l.digest, topic, ns, &data);
+        l.pending.push((topic, ns, data));
+    }
+
+    fn log_msg(&mut self, topic: u8, ns: u64, msg: &impl Encode) {
+        let mut buf = Vec::with_capacity(msg.encoded_len().unwrap_or(256));
+        if msg.encode(&mut buf).is_ok() {
+            self.log(topic, ns, buf);
+        }
+    }
+
+    /// Ends the chunk and flushes the file: a killed run keeps everything up to here.
+    fn flush(&mut self) -> io::Result<()> {
         let Some(o) = self.open.as_ref() else {
             return Ok(());
         };
+        o.writer.flush().map_err(io::Error::other)?;
+        let l = &mut self.logged;
+        l.flushed += l.pending.len() as u64;
+        l.flushed_digest = l.digest;
+        l.flushes.push(l.flushed);
+        l.pending.clear();
+        Ok(())
+    }
+}
+
+/// The messages of an MCAP file's first chunks, in order (topic index, log time, data), up to
+/// `n` or to where the file ends or breaks off (a killed run's partial file).
+fn messages_of(bytes: &[u8], n: u64) -> Vec<(u8, u64, Vec<u8>)> {
+    use mcap::records::Record;
+    let mut out = Vec::new();
+    let Ok(records) =
+        mcap::read::ChunkFlattener::new_with_options(bytes, mcap::read::Options::IgnoreEndMagic.into())
+    else {
+        return out;
+    };
+    let mut topics: std::collections::HashMap<u16, u8> = Default::default();
+    for rec in records {
+        if out.len() as u64 >= n {
+            break;
+        }
+        match rec {
+            Ok(Record::Channel(c)) => {
+                if let Some(i) = TOPICS.iter().position(|t| *t == c.topic) {
+                    topics.insert(c.id, i as u8);
+                }
+            }
+            Ok(Record::Message { header, data }) => match topics.get(&header.channel_id) {
+                Some(&i) => out.push((i, header.log_time, data.into_owned())),
+                None => break,
+            },
+            Ok(_) => {}
+            Err(_) => break,
+        }
+    }
+    out
+}
+
+impl Output for McapRecorder {
+    fn setup(&mut self, info: &RunInfo) -> io::Result<()> {
+        self.open(info)
+    }
+
+    fn checkpoint(&mut self) -> io::Result<Vec<u8>> {
+        bincode::serialize(&self.logged).map_err(io::Error::other)
+    }
+
+    fn resume(&mut self, info: &RunInfo, state: &[u8]) -> io::Result<()> {
+        let want: Logged =
+            bincode::deserialize(state).map_err(|e| super::bad_state("the MCAP log", e))?;
+        let ours = |b: &[u8]| {
+            let m = messages_of(b, want.flushed);
+            m.len() as u64 == want.flushed
+                && m.iter().fold(FNV0, |h, (t, ns, d)| digest_of(h, *t, *ns, d)) == want.flushed_digest
+        };
+        let Some((bytes, from)) = AtomicFile::resume_source(&self.path, ours)? else {
+            return Err(super::changed_output(
+                &self.path,
+                &format!("does not hold the {} messages the run had logged", want.flushed),
+            ));
+        };
+        let earlier = messages_of(&bytes, want.flushed);
+        drop(bytes);
+        self.open(info)?;
+        self.logged = Logged {
+            flushed_digest: FNV0,
+            digest: FNV0,
+            ..Default::default()
+        };
+        // The same messages with the same chunk boundaries as the run that was stopped.
+        let mut flushes = want.flushes.iter().peekable();
+        for (i, (t, ns, d)) in earlier.into_iter().enumerate() {
+            self.log(t, ns, d);
+            if flushes.peek().is_some_and(|&&f| f == i as u64 + 1) {
+                flushes.next();
+                self.flush()?;
+            }
+        }
+        for (t, ns, d) in want.pending.iter().cloned() {
+            self.log(t, ns, d);
+        }
+        if self.logged.digest != want.digest || self.logged.flushes != want.flushes {
+            return Err(super::changed_output(&self.path, "replays to other messages than the run had logged"));
+        }
+        from.done()?;
+        Ok(())
+    }
+
+    fn write(&mut self, s: &Sample) -> io::Result<()> {
+        if self.open.is_none() {
+            return Ok(());
+        }
         let f = s.frame;
         let (ns, ts) = stamp(f.t);
         if s.is_frame {
@@ -232,7 +379,7 @@ impl Output for McapRecorder {
                 fields,
                 data: point_data(&f.positions, &f.radii, &f.velocities, &f.spins).into(),
             };
-            o.grains.log_with_time(&cloud, ns);
+            self.log_msg(0, ns, &cloud);
             if s.frame_index % self.scene_every == 0 {
                 let grain_color = Color {
                     r: 0.85,
@@ -283,22 +430,24 @@ impl Output for McapRecorder {
                         .collect(),
                     ..Default::default()
                 };
-                o.scene.log_with_time(
+                self.log_msg(
+                    3,
+                    ns,
                     &SceneUpdate {
                         deletions: vec![],
                         entities: vec![grains, plate],
                     },
-                    ns,
                 );
             }
         }
-        o.plate.log_with_time(
+        self.log_msg(
+            1,
+            ns,
             &PoseInFrame {
                 timestamp: Some(ts),
                 frame_id: "lab".to_string(),
                 pose: pose(f.plate_x, 0.0, 0.0),
             },
-            ns,
         );
         let above = s.basal.and_then(|b| b.above);
         let metrics = serde_json::json!({
@@ -309,13 +458,9 @@ impl Output for McapRecorder {
             "above_fx": above.map(|a| a.fx), "above_abs_fx": above.map(|a| a.abs_fx),
             "above_fz": above.map(|a| a.fz),
         });
-        o.metrics.log_with_meta(
-            metrics.to_string().as_bytes(),
-            foxglove::PartialMetadata::with_log_time(ns),
-        );
+        self.log(2, ns, metrics.to_string().into_bytes());
         if (s.index + 1) % self.flush_every == 0 {
-            // Ends the chunk and flushes the file: a killed run keeps everything up to here.
-            o.writer.flush().map_err(io::Error::other)?;
+            self.flush()?;
         }
         Ok(())
     }

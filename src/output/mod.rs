@@ -72,4 +72,31 @@ pub trait Output {
     fn write(&mut self, sample: &Sample) -> io::Result<()>;
     /// Called once at the end (also after an interruption); returns the files it wrote.
     fn finish(&mut self) -> io::Result<Vec<PathBuf>>;
+    /// At a checkpoint: makes what it wrote so far durable and returns what it needs to go on
+    /// exactly from here (its share of the checkpoint). Must not change what it writes.
+    fn checkpoint(&mut self) -> io::Result<Vec<u8>>;
+    /// Instead of `setup` when a run goes on from a checkpoint: takes back `state` (what
+    /// `checkpoint` returned) and the files it had written, refusing (an error naming the file)
+    /// when they were moved or changed since.
+    fn resume(&mut self, info: &RunInfo, state: &[u8]) -> io::Result<()>;
+}
+
+/// The error of an observer's state that does not decode.
+pub fn bad_state(what: &str, e: impl std::fmt::Display) -> io::Error {
+    io::Error::new(
+        io::ErrorKind::InvalidData,
+        format!("the checkpoint's state of {what} does not decode: {e}"),
+    )
+}
+
+/// The error of an output that cannot be resumed (moved or changed since the checkpoint).
+pub fn changed_output(path: &std::path::Path, what: &str) -> io::Error {
+    io::Error::new(
+        io::ErrorKind::InvalidData,
+        format!(
+            "cannot resume: {} {what} (was it moved or changed since the checkpoint? \
+             `--restart` starts the run over)",
+            path.display()
+        ),
+    )
 }

@@ -36,6 +36,15 @@ impl Progress {
         self.bar.set_message(msg);
     }
 
+    /// A line above the bar, on stderr; printed also when the bar is hidden (job logs, --quiet).
+    pub fn note(&self, line: String) {
+        if self.bar.is_hidden() {
+            eprintln!("{line}");
+        } else {
+            self.bar.println(line);
+        }
+    }
+
     pub fn done(&self) {
         self.bar.finish_and_clear();
     }

@@ -2,11 +2,11 @@
 
 use crate::pipeline::overlap::Overlaps;
 use crate::pipeline::simulation::SettleReport;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt;
 
 /// H and W at one instant.
-#[derive(Debug, Clone, Copy, Serialize, Default)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, Default)]
 pub struct Shape {
     /// t / T.
     pub t_over_period: f64,
@@ -17,7 +17,7 @@ pub struct Shape {
 }
 
 /// What a run did, as numbers.
-#[derive(Debug, Clone, Serialize, Default)]
+#[derive(Debug, Clone, Serialize, Deserialize, Default)]
 pub struct RunSummary {
     pub name: String,
     pub n_grains: usize,
@@ -46,6 +46,10 @@ pub struct RunSummary {
     pub max_overlap_after_first_period: Overlaps,
     /// Whether Ctrl-C ended the run early.
     pub interrupted: bool,
+    /// Why the run stopped early to be resumed from its checkpoint (a wall-time limit, a
+    /// signal); None when it ran to its end.
+    #[serde(default)]
+    pub stopped: Option<String>,
     /// Why the run stopped early, if the physics failed.
     pub error: Option<String>,
     pub files: Vec<String>,
@@ -106,6 +110,14 @@ impl fmt::Display for RunSummary {
             writeln!(
                 f,
                 "  INTERRUPTED at t/T = {:.3} (step {} of {}); files are complete up to there",
+                self.periods_done, self.steps, self.steps_planned
+            )?;
+        }
+        if let Some(why) = &self.stopped {
+            writeln!(
+                f,
+                "  STOPPED TO RESUME at t/T = {:.3} (step {} of {}) by {why}; files are complete up \
+                 to there, and the checkpoint goes on from there",
                 self.periods_done, self.steps, self.steps_planned
             )?;
         }

@@ -2,14 +2,43 @@
 
 use super::atomic_file::AtomicFile;
 use super::{Output, RunInfo, Sample};
+use serde::{Deserialize, Serialize};
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::PathBuf;
+
+const HEADER: &str = "t,t_over_T,H,W,ke_per_grain,plate_x\n";
 
 pub struct TimeseriesCsv {
     path: PathBuf,
     period: f64,
     file: Option<(AtomicFile, BufWriter<File>)>,
+    /// Bytes written and their FNV-1a 64 digest (a checkpoint's check that the file is ours).
+    written: Written,
+}
+
+/// What a checkpoint keeps: how much of the file was written, and its digest.
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
+struct Written {
+    bytes: u64,
+    digest: u64,
+}
+
+impl Written {
+    fn new() -> Written {
+        Written {
+            bytes: 0,
+            digest: 0xcbf2_9ce4_8422_2325,
+        }
+    }
+
+    fn add(&mut self, b: &[u8]) {
+        for x in b {
+            self.digest ^= *x as u64;
+            self.digest = self.digest.wrapping_mul(0x100_0000_01b3);
+        }
+        self.bytes += b.len() as u64;
+    }
 }
 
 impl TimeseriesCsv {
@@ -18,7 +47,16 @@ impl TimeseriesCsv {
             path,
             period: 1.0,
             file: None,
+            written: Written::new(),
         }
+    }
+
+    fn put(&mut self, text: &str) -> io::Result<()> {
+        if let Some((_, w)) = self.file.as_mut() {
+            w.write_all(text.as_bytes())?;
+            self.written.add(text.as_bytes());
+        }
+        Ok(())
     }
 }
 
@@ -26,26 +64,22 @@ impl Output for TimeseriesCsv {
     fn setup(&mut self, info: &RunInfo) -> io::Result<()> {
         self.period = info.derived.period;
         let (a, f) = AtomicFile::create(&self.path)?;
-        let mut w = BufWriter::new(f);
-        writeln!(w, "t,t_over_T,H,W,ke_per_grain,plate_x")?;
-        self.file = Some((a, w));
-        Ok(())
+        self.file = Some((a, BufWriter::new(f)));
+        self.written = Written::new();
+        self.put(HEADER)
     }
 
     fn write(&mut self, s: &Sample) -> io::Result<()> {
-        if let Some((_, w)) = self.file.as_mut() {
-            let t = s.frame.t;
-            writeln!(
-                w,
-                "{t:.6},{:.6},{:.6},{:.6},{:.8e},{:.6}",
-                t / self.period,
-                s.profile.height,
-                s.profile.width,
-                s.ke_per_grain,
-                s.frame.plate_x
-            )?;
-        }
-        Ok(())
+        let t = s.frame.t;
+        let line = format!(
+            "{t:.6},{:.6},{:.6},{:.6},{:.8e},{:.6}\n",
+            t / self.period,
+            s.profile.height,
+            s.profile.width,
+            s.ke_per_grain,
+            s.frame.plate_x
+        );
+        self.put(&line)
     }
 
     fn finish(&mut self) -> io::Result<Vec<PathBuf>> {
@@ -56,5 +90,42 @@ impl Output for TimeseriesCsv {
             }
             None => Ok(vec![]),
         }
+    }
+
+    fn checkpoint(&mut self) -> io::Result<Vec<u8>> {
+        if let Some((_, w)) = self.file.as_mut() {
+            w.flush()?;
+            w.get_ref().sync_data()?;
+        }
+        bincode::serialize(&self.written).map_err(io::Error::other)
+    }
+
+    fn resume(&mut self, info: &RunInfo, state: &[u8]) -> io::Result<()> {
+        self.period = info.derived.period;
+        let want: Written =
+            bincode::deserialize(state).map_err(|e| super::bad_state("the time series", e))?;
+        let n = want.bytes as usize;
+        let ours = |b: &[u8]| {
+            let mut w = Written::new();
+            b.len() >= n && {
+                w.add(&b[..n]);
+                w.digest == want.digest
+            }
+        };
+        let Some((bytes, from)) = AtomicFile::resume_source(&self.path, ours)? else {
+            return Err(super::changed_output(
+                &self.path,
+                &format!("does not begin with the {n} bytes the run had written"),
+            ));
+        };
+        let (a, f) = AtomicFile::create(&self.path)?;
+        let mut w = BufWriter::new(f);
+        w.write_all(&bytes[..n])?;
+        w.flush()?;
+        w.get_ref().sync_data()?;
+        from.done()?;
+        self.file = Some((a, w));
+        self.written = want;
+        Ok(())
     }
 }

@@ -57,6 +57,7 @@ pub fn bench(
             out_dir: std::env::temp_dir().join(format!("grainspread-bench-{}", std::process::id())),
             progress: false,
             interrupt: Default::default(),
+            checkpoints: None,
         };
         let _ = std::fs::create_dir_all(&opts.out_dir);
         let summary = match run_with(&mut Simulation::new(&s), "", vec![], &opts) {

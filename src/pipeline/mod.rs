@@ -3,6 +3,7 @@
 pub mod analysis_bench;
 pub mod analyze;
 pub mod bench;
+pub mod checkpoint;
 pub mod contact_bench;
 pub mod contact_fidelity;
 pub mod frame;

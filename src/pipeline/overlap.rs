@@ -9,7 +9,7 @@
 use crate::geometry::Sphere;
 
 /// The deepest overlap found, and where.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, Default)]
 pub struct Peak {
     /// Overlap delta, in d (0 when nothing overlaps).
     pub overlap: f64,
@@ -41,7 +41,7 @@ impl Peak {
 }
 
 /// Deepest grain/grain and grain/plate overlaps at one instant.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, Default)]
 pub struct Overlaps {
     pub grain_grain: Peak,
     pub grain_plate: Peak,

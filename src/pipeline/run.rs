@@ -1,7 +1,9 @@
 //! A whole run: settle the heap, drive it, feed every observer, write the summary.
 
+use super::checkpoint::{Checkpointing, LoopState, RunState, RunStateRef};
 use super::simulation::{SimError, Simulation};
-use crate::analysis::basal_friction::{AboveCut, BasalForceMeter};
+use crate::io::checkpoint_file::{self, Header};
+use crate::analysis::basal_friction::AboveCut;
 use crate::analysis::profile::ProfileGrid;
 use crate::output::analysis_output::AnalysisOutput;
 use crate::output::atomic_file::AtomicFile;
@@ -19,11 +21,15 @@ use std::sync::Arc;
 use std::time::Instant;
 
 /// How to run.
+#[derive(Default)]
 pub struct RunOptions {
     pub out_dir: PathBuf,
     pub progress: bool,
-    /// Set (by Ctrl-C) to end the run early; outputs are still finished.
+    /// Set (by Ctrl-C) to end the run early; outputs are still finished (and, with
+    /// `checkpoints`, a checkpoint written).
     pub interrupt: Arc<AtomicBool>,
+    /// When to write checkpoints and stop to be resumed (None: never; benches and tests).
+    pub checkpoints: Option<Checkpointing>,
 }
 
 /// Why a run failed.
@@ -104,6 +110,72 @@ pub fn run(s: &Scenario, source_ron: &str, opts: &RunOptions) -> Result<RunSumma
     run_with(&mut sim, source_ron, outputs, opts)
 }
 
+/// Goes on with a run from its checkpoint (read and checked by `checkpoint::open`), with the
+/// standard outputs in `opts.out_dir`: the same outputs as the run never stopped.
+pub fn resume(
+    s: &Scenario,
+    checkpoint: &checkpoint_file::Checkpoint,
+    opts: &RunOptions,
+) -> Result<RunSummary, RunError> {
+    let state: RunState = checkpoint.state().map_err(|e| RunError::Io {
+        path: checkpoint.path.clone(),
+        error: io::Error::new(io::ErrorKind::InvalidData, e.to_string()),
+    })?;
+    let mut sim = Simulation::from_state(s, state.sim);
+    let mut outputs = standard_outputs(s, &opts.out_dir);
+    if outputs.len() != state.outputs.len() {
+        return Err(RunError::Io {
+            path: checkpoint.path.clone(),
+            error: io::Error::new(
+                io::ErrorKind::InvalidData,
+                format!(
+                    "the checkpoint has {} outputs, the scenario {}",
+                    state.outputs.len(),
+                    outputs.len()
+                ),
+            ),
+        });
+    }
+    let resolved = s.to_ron();
+    let info = run_info(&sim, &resolved, &checkpoint.header.source_ron);
+    for (o, st) in outputs.iter_mut().zip(&state.outputs) {
+        o.resume(&info, st).map_err(io_err(&opts.out_dir))?;
+    }
+    drive(
+        &mut sim,
+        &checkpoint.header.source_ron,
+        outputs,
+        opts,
+        state.looped,
+        Instant::now(),
+    )
+}
+
+fn run_info<'a>(sim: &'a Simulation, resolved: &'a str, source_ron: &'a str) -> RunInfo<'a> {
+    RunInfo {
+        scenario: &sim.scenario,
+        derived: &sim.derived,
+        resolved_ron: resolved,
+        source_ron,
+        bumps: &sim.scene.bumps,
+        n_grains: sim.n_grains(),
+    }
+}
+
+/// Writes the summary of a run the physics stopped, and returns the error.
+fn failed(summary_path: &Path, error: SimError, mut summary: RunSummary, files: Vec<String>) -> RunError {
+    summary.error = Some(error.to_string());
+    summary.files = files;
+    let json = serde_json::to_string_pretty(&summary).unwrap_or_default();
+    if let Ok(p) = AtomicFile::write_all(summary_path, json.as_bytes()) {
+        summary.files.push(p.display().to_string());
+    }
+    RunError::Sim {
+        error,
+        summary: Box::new(summary),
+    }
+}
+
 /// Runs a prepared simulation with the given observers.
 pub fn run_with(
     sim: &mut Simulation,
@@ -128,7 +200,6 @@ pub fn run_with(
     let settle_dt = s.settle_dt();
     let max_steps = (s.settle.max_time / settle_dt).ceil() as u64;
     progress.stage("settle", max_steps);
-    let dt = s.solver.dt;
     // A heap from a file or the preparation is already at rest: t = 0 is now.
     let settled = if s.start == crate::scenario::Start::Generated {
         sim.settle(|t, ke| {
@@ -141,63 +212,75 @@ pub fn run_with(
     } else {
         Ok(None)
     };
+    progress.done();
     summary.settle_wall_s = wall0.elapsed().as_secs_f64();
-    let fail = |error: SimError, mut summary: RunSummary, files: Vec<String>| {
-        summary.error = Some(error.to_string());
-        summary.files = files;
-        let json = serde_json::to_string_pretty(&summary).unwrap_or_default();
-        if let Ok(p) = AtomicFile::write_all(&summary_path, json.as_bytes()) {
-            summary.files.push(p.display().to_string());
-        }
-        RunError::Sim {
-            error,
-            summary: Box::new(summary),
-        }
-    };
     match settled {
         Ok(r) => summary.settle = r,
-        Err(e) => {
-            progress.done();
-            return Err(fail(e, summary, vec![]));
-        }
+        Err(e) => return Err(failed(&summary_path, e, summary, vec![])),
     }
     sim.start_drive();
 
     let resolved = s.to_ron();
-    let info = RunInfo {
-        scenario: &s,
-        derived: &der,
-        resolved_ron: &resolved,
-        source_ron,
-        bumps: &sim.scene.bumps,
-        n_grains: sim.n_grains(),
-    };
+    let info = run_info(sim, &resolved, source_ron);
     for o in outputs.iter_mut() {
         o.setup(&info).map_err(io_err(&opts.out_dir))?;
     }
-    let grid = profile_grid(sim);
-    let sample_dt = der.period / 8.0;
-    let frame_every = s.output.frame_every_eighths as u64;
-    let mut sample_index = 0u64;
-    let mut failure = None;
     // The plate's force on all grains, and on the grains above the friction cut plane (that set
     // renewed every sample; analysis::basal_friction).
     let bump_top = match s.plate {
         crate::scenario::Plate::Bumpy { lambda } => 0.5 * lambda,
         crate::scenario::Plate::Smooth => 0.0,
     };
+    let above_set = sim.grains_above(bump_top + s.analysis.friction_cut);
+    let ((p0, mass), (q0, above_mass)) = sim.lab_momenta(&above_set);
+    let mut looped = LoopState {
+        summary,
+        in_first_period: true,
+        above_set,
+        mass,
+        above_mass,
+        ..Default::default()
+    };
+    looped.basal.reset(p0);
+    looped.above.reset(q0);
+    drive(sim, source_ron, outputs, opts, looped, wall0)
+}
+
+/// The driven run from where `st` is (t = 0 after `run_with`'s start, or a checkpoint's t):
+/// samples every T/8 to the observers, checkpoints and stops as `opts.checkpoints` says, then
+/// finishes the observers and writes the summary.
+fn drive(
+    sim: &mut Simulation,
+    source_ron: &str,
+    mut outputs: Vec<Box<dyn Output>>,
+    opts: &RunOptions,
+    mut st: LoopState,
+    wall0: Instant,
+) -> Result<RunSummary, RunError> {
+    let s = sim.scenario.clone();
+    let der = sim.derived.clone();
+    let dt = s.solver.dt;
+    let summary_path = opts.out_dir.join(format!("{}.summary.json", s.name));
+    let progress = Progress::new(0, opts.progress);
+    let grid = profile_grid(sim);
+    let sample_dt = der.period / 8.0;
+    let frame_every = s.output.frame_every_eighths as u64;
+    let bump_top = match s.plate {
+        crate::scenario::Plate::Bumpy { lambda } => 0.5 * lambda,
+        crate::scenario::Plate::Smooth => 0.0,
+    };
     let z_cut = bump_top + s.analysis.friction_cut;
-    let mut above_set = sim.grains_above(z_cut);
-    let ((p0, mass), (q0, mut above_mass)) = sim.lab_momenta(&above_set);
-    let (mut basal, mut above) = (BasalForceMeter::new(), BasalForceMeter::new());
-    basal.reset(p0);
-    above.reset(q0);
+    // Checkpoints by simulated time (`output.checkpoint_every_periods`): at the next multiple.
+    let every_t = s.output.checkpoint_every_periods.map(|p| p * der.period);
+    let mut next_t = every_t.map(|e| ((sim.t / e).floor() + 1.0) * e);
+    let mut last_checkpoint = Instant::now();
+    let mut failure = None;
     let run0 = Instant::now();
-    let mut first_period_peaks = Default::default();
-    let mut in_first_period = true;
+    let steps0 = sim.steps;
     progress.stage("drive", der.n_steps);
+    progress.update(sim.steps, String::new());
     loop {
-        let due = sim.t >= sample_index as f64 * sample_dt - dt / 2.0;
+        let due = sim.t >= st.sample_index as f64 * sample_dt - dt / 2.0;
         if due {
             let ts = Instant::now();
             let frame = sim.frame();
@@ -208,18 +291,19 @@ pub fn run_with(
                 height: profile.height,
                 width: profile.width,
             };
-            if sample_index == 0 {
-                summary.start = shape;
+            if st.sample_index == 0 {
+                st.summary.start = shape;
             }
-            summary.end = shape;
-            let is_frame = sample_index % frame_every == 0;
+            st.summary.end = shape;
+            let is_frame = st.sample_index % frame_every == 0;
+            let (basal, above) = (&mut st.basal, &mut st.above);
             let sample = Sample {
-                index: sample_index,
+                index: st.sample_index,
                 frame: &frame,
                 profile: &profile,
                 ke_per_grain: frame.kinetic_energy_per_grain(),
                 is_frame,
-                frame_index: summary.frames,
+                frame_index: st.summary.frames,
                 basal: basal.take().map(|mut b| {
                     b.above = above.take().map(AboveCut::from);
                     b
@@ -234,34 +318,66 @@ pub fn run_with(
                     OutputKind::Log => sim.times.logging += spent,
                 }
             }
-            above_set = sim.grains_above(z_cut);
-            let (_, (q, m)) = sim.lab_momenta(&above_set);
-            above.reset(q);
-            above_mass = m;
-            summary.samples += 1;
-            summary.frames += is_frame as u64;
-            sample_index += 1;
+            st.above_set = sim.grains_above(z_cut);
+            let (_, (q, m)) = sim.lab_momenta(&st.above_set);
+            st.above.reset(q);
+            st.above_mass = m;
+            st.summary.samples += 1;
+            st.summary.frames += is_frame as u64;
+            st.sample_index += 1;
         }
         if sim.steps >= der.n_steps {
             break;
         }
-        if opts.interrupt.load(Ordering::Relaxed) {
-            summary.interrupted = true;
+        // Between two steps: the one place a run checkpoints and stops.
+        let interrupted = opts.interrupt.load(Ordering::Relaxed);
+        if let Some(c) = &opts.checkpoints {
+            let stop = c.stop_reason();
+            let by_wall = c.every_wall.is_some_and(|e| last_checkpoint.elapsed() >= e);
+            let by_time = next_t.is_some_and(|n| sim.t >= n - dt / 2.0);
+            if interrupted || stop.is_some() || by_wall || by_time {
+                st.run_wall_before += run0.elapsed().as_secs_f64();
+                st.wall_before += wall0.elapsed().as_secs_f64();
+                let written = write_checkpoint(sim, source_ron, &mut outputs, &st, &c.path, opts);
+                st.run_wall_before -= run0.elapsed().as_secs_f64();
+                st.wall_before -= wall0.elapsed().as_secs_f64();
+                let w = written?;
+                progress.note(format!(
+                    "checkpoint at t/T {:.3} (step {}): {} ({:.1} MB, {:.0} B per grain, {:.2} s)",
+                    sim.t / der.period,
+                    sim.steps,
+                    c.path.display(),
+                    w.bytes as f64 / 1e6,
+                    w.bytes as f64 / sim.n_grains().max(1) as f64,
+                    w.seconds
+                ));
+                last_checkpoint = Instant::now();
+                if by_time {
+                    next_t = next_t.zip(every_t).map(|(n, e)| n + e);
+                }
+            }
+            if let Some(reason) = stop {
+                st.summary.stopped = Some(reason);
+                break;
+            }
+        }
+        if interrupted {
+            st.summary.interrupted = true;
             break;
         }
         if let Err(e) = sim.step() {
             failure = Some(e);
             break;
         }
-        if in_first_period && sim.t >= der.period - dt / 2.0 {
+        if st.in_first_period && sim.t >= der.period - dt / 2.0 {
             // The deepest overlaps of the first period kept apart (the start-up transient).
-            in_first_period = false;
-            first_period_peaks = std::mem::take(&mut sim.watchdog.peaks);
+            st.in_first_period = false;
+            st.first_period_peaks = std::mem::take(&mut sim.watchdog.peaks);
         }
         let tb = Instant::now();
-        let ((p, _), (q, _)) = sim.lab_momenta(&above_set);
-        basal.step(p, mass, dt);
-        above.step(q, above_mass, dt);
+        let ((p, _), (q, _)) = sim.lab_momenta(&st.above_set);
+        st.basal.step(p, st.mass, dt);
+        st.above.step(q, st.above_mass, dt);
         sim.times.basal += tb.elapsed().as_secs_f64();
         if sim.steps % 20 == 0 || sim.steps == der.n_steps {
             let el = run0.elapsed().as_secs_f64().max(1e-9);
@@ -272,17 +388,18 @@ pub fn run_with(
                     sim.t / der.period,
                     s.duration_periods,
                     sim.n_grains(),
-                    sim.steps as f64 / el
+                    (sim.steps - steps0) as f64 / el
                 ),
             );
         }
     }
     progress.done();
-    summary.run_wall_s = run0.elapsed().as_secs_f64();
+    let mut summary = st.summary;
+    summary.run_wall_s = st.run_wall_before + run0.elapsed().as_secs_f64();
     summary.steps = sim.steps;
     summary.periods_done = sim.t / der.period;
-    summary.max_overlap = sim.watchdog.peaks.max(first_period_peaks);
-    summary.max_overlap_after_first_period = if !in_first_period {
+    summary.max_overlap = sim.watchdog.peaks.max(st.first_period_peaks);
+    summary.max_overlap_after_first_period = if !st.in_first_period {
         sim.watchdog.peaks
     } else {
         Default::default()
@@ -302,13 +419,54 @@ pub fn run_with(
         summary.mcap_bytes_per_frame = bytes as f64 / summary.frames.max(1) as f64;
     }
     let files: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
-    summary.wall_s = wall0.elapsed().as_secs_f64();
+    summary.wall_s = st.wall_before + wall0.elapsed().as_secs_f64();
     if let Some(e) = failure {
-        return Err(fail(e, summary, files));
+        return Err(failed(&summary_path, e, summary, files));
     }
     summary.files = files;
     summary.files.push(summary_path.display().to_string());
     let json = serde_json::to_string_pretty(&summary).unwrap_or_default();
     AtomicFile::write_all(&summary_path, json.as_bytes()).map_err(io_err(&summary_path))?;
+    let finished = summary.stopped.is_none() && !summary.interrupted;
+    if let (Some(c), true) = (&opts.checkpoints, finished) {
+        // The run is complete: its checkpoint has nothing left to go on with.
+        let _ = std::fs::remove_file(&c.path);
+    }
     Ok(summary)
+}
+
+/// Writes the run's checkpoint now (see `pipeline::checkpoint`).
+fn write_checkpoint(
+    sim: &Simulation,
+    source_ron: &str,
+    outputs: &mut [Box<dyn Output>],
+    st: &LoopState,
+    path: &Path,
+    opts: &RunOptions,
+) -> Result<checkpoint_file::Written, RunError> {
+    let mut states = Vec::with_capacity(outputs.len());
+    for o in outputs.iter_mut() {
+        states.push(o.checkpoint().map_err(io_err(&opts.out_dir))?);
+    }
+    let header = Header {
+        kind: "run".to_string(),
+        scenario_name: sim.scenario.name.clone(),
+        scenario_ron: sim.scenario.to_ron(),
+        source_ron: source_ron.to_string(),
+        build_id: super::checkpoint::build_id(),
+        grainspread_version: env!("CARGO_PKG_VERSION").to_string(),
+        steps: sim.steps,
+        t: sim.t,
+        periods_done: sim.t / sim.derived.period,
+        stage: None,
+        out_dir: opts.out_dir.clone(),
+        n_grains: sim.n_grains(),
+        wall_s: st.wall_before,
+    };
+    let state = RunStateRef {
+        sim: sim.state(),
+        looped: st,
+        outputs: states,
+    };
+    checkpoint_file::write(path, &header, &state).map_err(io_err(path))
 }

@@ -160,6 +160,7 @@ pub fn timed_run(
         out_dir: scratch.to_path_buf(),
         progress: false,
         interrupt: Default::default(),
+        checkpoints: None,
     };
     reset_peak_mem();
     let cpu0 = process_cpu_s().unwrap_or(0.0);

@@ -302,6 +302,7 @@ pub fn sweep(
             out_dir: dir.clone(),
             progress: false,
             interrupt: Default::default(),
+            checkpoints: None,
         };
         let res = match run_with(&mut sim, "", outputs, &opts) {
             Ok(summary) => {

@@ -35,8 +35,32 @@ pub struct Simulation {
     states: Vec<GrainState>,
 }
 
+/// A simulation's state as a checkpoint holds it (see `pipeline::checkpoint`): the scene (rapier's
+/// whole world, contacts and their impulses included; the grains; the periodic ghosts), the drive
+/// time and step count, and the watchdog. Hooks, drive and rolling resistance are rebuilt from
+/// the scenario. Written by reference ([`SimStateRef`]), read back owned; the fields in the same
+/// order.
+#[derive(serde::Serialize)]
+pub struct SimStateRef<'a> {
+    scene: &'a Scene,
+    t: f64,
+    steps: u64,
+    driven: bool,
+    watchdog: super::watchdog::WatchdogState,
+}
+
+/// See [`SimStateRef`].
+#[derive(serde::Deserialize)]
+pub struct SimState {
+    scene: Scene,
+    t: f64,
+    steps: u64,
+    driven: bool,
+    watchdog: super::watchdog::WatchdogState,
+}
+
 /// How the settling went.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct SettleReport {
     /// Simulated settling time, in sqrt(d/g).
     pub time: f64,
@@ -74,6 +98,27 @@ impl Simulation {
             steps: 0,
             driven: false,
         }
+    }
+
+    /// The state to checkpoint (see [`SimStateRef`]).
+    pub fn state(&self) -> SimStateRef<'_> {
+        SimStateRef {
+            scene: &self.scene,
+            t: self.t,
+            steps: self.steps,
+            driven: self.driven,
+            watchdog: self.watchdog.state(),
+        }
+    }
+
+    /// The simulation of `scenario` going on from a checkpoint's state.
+    pub fn from_state(scenario: &Scenario, state: SimState) -> Simulation {
+        let mut sim = Simulation::from_scene(scenario, state.scene);
+        sim.t = state.t;
+        sim.steps = state.steps;
+        sim.driven = state.driven;
+        sim.watchdog.restore(&state.watchdog);
+        sim
     }
 
     pub fn n_grains(&self) -> usize {

@@ -560,6 +560,7 @@ pub fn validate(
                     out_dir: out.to_path_buf(),
                     progress,
                     interrupt: Default::default(),
+                    checkpoints: None,
                 };
                 run(started, text, &opts)
                     .map(|summary| {

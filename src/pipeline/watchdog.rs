@@ -224,6 +224,17 @@ pub struct GrainState {
     pub mass: f32,
 }
 
+/// The watchdog's running state (peaks, energy reference and window), for checkpoints.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct WatchdogState {
+    pub peaks: Overlaps,
+    e_scale: f64,
+    ke_ref: f64,
+    window: u64,
+    since: u64,
+    settling: bool,
+}
+
 /// Checks every step and keeps the deepest overlaps.
 #[derive(Debug, Clone)]
 pub struct Watchdog {
@@ -323,6 +334,28 @@ impl Watchdog {
         self.ke_ref = 0.0;
         self.settling = !driven;
         self.peaks = Overlaps::default();
+    }
+
+    /// What a checkpoint keeps of the watchdog (the rest is rebuilt from the scenario).
+    pub fn state(&self) -> WatchdogState {
+        WatchdogState {
+            peaks: self.peaks,
+            e_scale: self.e_scale,
+            ke_ref: self.ke_ref,
+            window: self.window,
+            since: self.since,
+            settling: self.settling,
+        }
+    }
+
+    /// Goes on from a checkpoint's state.
+    pub fn restore(&mut self, s: &WatchdogState) {
+        self.peaks = s.peaks;
+        self.e_scale = s.e_scale;
+        self.ke_ref = s.ke_ref;
+        self.window = s.window;
+        self.since = s.since;
+        self.settling = s.settling;
     }
 
     /// Takes `ke_per_grain` (the state now, e.g. after velocities were set by hand) as the

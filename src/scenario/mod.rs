@@ -416,6 +416,10 @@ pub struct Output {
     /// Close the current MCAP chunk and flush the file every this many samples (T/8 each), so
     /// that a killed run's log is readable up to there (default 8: once a period).
     pub flush_every_samples: u32,
+    /// Write a checkpoint every this many periods of simulated time (P; `run`'s
+    /// `--checkpoint-every-minutes` adds checkpoints by wall time). None: by wall time only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checkpoint_every_periods: Option<f64>,
 }
 
 impl Default for Output {
@@ -425,6 +429,7 @@ impl Default for Output {
             scene_every_frames: 10,
             lammps_dump: false,
             flush_every_samples: 8,
+            checkpoint_every_periods: None,
         }
     }
 }

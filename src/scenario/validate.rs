@@ -205,6 +205,14 @@ pub(crate) fn validate(s: &Scenario) -> Result<(), Invalid> {
             "value 0 is out of range; allowed: [1, inf)".into(),
         )?;
     }
+    if let Some(p) = s.output.checkpoint_every_periods {
+        if !(p.is_finite() && p > 0.0) {
+            bad(
+                "output.checkpoint_every_periods",
+                format!("value {p} is out of range; allowed: (0, inf) periods"),
+            )?;
+        }
+    }
     // Geometry that only the derived values can judge.
     let der = Derived::of(s);
     let (field, base) = match g.heap {
