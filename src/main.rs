@@ -10,7 +10,7 @@ use grainspread::pipeline::run::{run, RunError, RunOptions};
 use grainspread::scenario::{self, Derived, Scenario, ScenarioError};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 #[derive(Parser)]
@@ -142,9 +142,13 @@ enum Command {
     /// `--out FILE.json` the heap goes there; with `--out DIR` (default `out`) into the cache
     /// `DIR/heaps/prep-<hash>.heap.json` that runs with `start: Prepared` and `--out DIR` reuse.
     /// Writes the KE log beside it (`.ke.csv`, `.ke.svg`, `.ke.png`).
+    /// Goes on from the checkpoint `<heap>.checkpoint` beside the heap when there is one for
+    /// the same scenario (docs/long-runs.md).
     Prepare {
         /// Scenario file (RON).
         scenario: PathBuf,
+        #[command(flatten)]
+        chunks: Chunks,
     },
     /// Write LAMMPS files into `--out DIR`: a text dump per frame of an MCAP log, a data file
     /// and a dump of a heap file, or a dump of a LAMMPS data file.
@@ -453,8 +457,8 @@ fn main() -> ExitCode {
             write_table(&table, &report)
         }
         Some(Command::Analyze { logs }) => analyze_cmd(&logs, &cli.out, !cli.quiet),
-        Some(Command::Prepare { scenario }) => match load(&scenario) {
-            Ok((s, _)) => prepare_cmd(&s, &cli.out, !cli.quiet, cli.force),
+        Some(Command::Prepare { scenario, chunks }) => match load(&scenario) {
+            Ok((s, _)) => prepare_cmd(&s, &cli.out, !cli.quiet, cli.force, &chunks),
             Err(code) => code,
         },
         Some(Command::Export { input }) => {
@@ -731,6 +735,7 @@ fn run_signals() -> (Arc<AtomicBool>, Arc<AtomicBool>) {
 fn checkpointing(
     chunks: &Chunks,
     path: PathBuf,
+    output: PathBuf,
     stop: Arc<AtomicBool>,
     started: std::time::Instant,
 ) -> Result<Checkpointing, String> {
@@ -753,6 +758,7 @@ fn checkpointing(
         .join(" ");
     Ok(Checkpointing {
         path,
+        output,
         every_wall,
         max_wall,
         started,
@@ -785,7 +791,7 @@ fn run_cmd(
     warn_dt(s);
     let (interrupt, stop) = run_signals();
     let path = checkpoint::path_for(out, &s.name);
-    let ckpt = match checkpointing(chunks, path.clone(), stop, started) {
+    let ckpt = match checkpointing(chunks, path.clone(), out.to_path_buf(), stop, started) {
         Ok(c) => c,
         Err(e) => {
             eprintln!("error: {e}");
@@ -819,6 +825,25 @@ fn run_cmd(
 
 fn resume_cmd(path: &Path, progress: bool, chunks: &Chunks) -> ExitCode {
     let started = std::time::Instant::now();
+    let kind = match grainspread::io::checkpoint_file::read(path) {
+        Ok(c) => c.header.kind,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if kind == "prepare" {
+        return match checkpoint::open(path, "prepare", None, chunks.allow_other_build) {
+            Ok((c, s)) => {
+                let heap = c.header.out_dir.clone();
+                prepare_at(&s, &heap, progress, false, chunks, Some(c))
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(2)
+            }
+        };
+    }
     let (c, s) = match checkpoint::open(path, "run", None, chunks.allow_other_build) {
         Ok(x) => x,
         Err(e) => {
@@ -832,7 +857,7 @@ fn resume_cmd(path: &Path, progress: bool, chunks: &Chunks) -> ExitCode {
         .unwrap_or(Path::new("."))
         .to_path_buf();
     let (interrupt, stop) = run_signals();
-    let ckpt = match checkpointing(chunks, path.to_path_buf(), stop, started) {
+    let ckpt = match checkpointing(chunks, path.to_path_buf(), out.clone(), stop, started) {
         Ok(c) => c,
         Err(e) => {
             eprintln!("error: {e}");
@@ -920,34 +945,89 @@ fn finish_run(result: Result<RunSummary, RunError>, opts: &RunOptions) -> ExitCo
     }
 }
 
-fn interrupt_flag() -> Arc<AtomicBool> {
-    let interrupt = Arc::new(AtomicBool::new(false));
-    let flag = interrupt.clone();
-    if let Err(e) = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed)) {
-        eprintln!("warning: Ctrl-C will not stop cleanly: {e}");
-    }
-    interrupt
+
+/// Where a preparation writing the heap `heap` keeps its checkpoint: beside it.
+fn prep_checkpoint_path(heap: &Path) -> PathBuf {
+    let name = heap.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+    let stem = name.strip_suffix(".heap.json").or_else(|| name.strip_suffix(".json")).unwrap_or(&name);
+    heap.with_file_name(format!("{stem}.checkpoint"))
 }
 
-fn prepare_cmd(s: &Scenario, out: &Path, progress: bool, force: bool) -> ExitCode {
+fn prepare_cmd(s: &Scenario, out: &Path, progress: bool, force: bool, chunks: &Chunks) -> ExitCode {
     use grainspread::io::heap_file;
-    use grainspread::pipeline::prepare::PrepOptions;
     let path = if out.extension().is_some_and(|e| e == "json") {
         out.to_path_buf()
     } else {
         heap_file::cache_path(s, out)
     };
-    let mut outputs = vec![path.clone()];
-    outputs.extend(grainspread::output::prep_log::paths(&path));
-    if let Err(e) = grainspread::output::preflight::check_outputs(&outputs, force) {
-        eprintln!("error: {e}");
-        return ExitCode::from(2);
+    prepare_at(s, &path, progress, force, chunks, None)
+}
+
+/// `prepare` into the heap file `path`, from the checkpoint `from` (a `resume`) or from the one
+/// beside the heap, or from the start.
+fn prepare_at(
+    s: &Scenario,
+    path: &Path,
+    progress: bool,
+    force: bool,
+    chunks: &Chunks,
+    from: Option<Checkpoint>,
+) -> ExitCode {
+    use grainspread::pipeline::prepare::{PrepError, PrepOptions};
+    use grainspread::pipeline::start::StartError;
+    let started = std::time::Instant::now();
+    let ck_path = from.as_ref().map_or_else(|| prep_checkpoint_path(path), |c| c.path.clone());
+    let (interrupt, stop) = run_signals();
+    let ckpt = match checkpointing(chunks, ck_path.clone(), path.to_path_buf(), stop, started) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let from = match from {
+        Some(c) => Some(c),
+        None if !chunks.restart && ck_path.exists() => {
+            match checkpoint::open(&ck_path, "prepare", Some(s), chunks.allow_other_build) {
+                Ok((c, _)) => Some(c),
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
+                }
+            }
+        }
+        None => None,
+    };
+    if let Some(c) = &from {
+        let h = &c.header;
+        eprintln!(
+            "resuming the preparation of '{}' from {}: stage `{}`, t = {:.2} ({:.0} s of wall time so far)",
+            h.scenario_name,
+            c.path.display(),
+            h.stage.as_deref().unwrap_or("?"),
+            h.t,
+            h.wall_s
+        );
+    } else {
+        let mut outputs = vec![path.to_path_buf()];
+        outputs.extend(grainspread::output::prep_log::paths(path));
+        if let Err(e) = grainspread::output::preflight::check_outputs(&outputs, force || chunks.restart) {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
     }
+    let resume_command = ckpt.resume_command.clone();
     let opts = PrepOptions {
         progress,
-        interrupt: interrupt_flag(),
+        interrupt,
+        checkpoints: Some(ckpt),
     };
-    match grainspread::pipeline::start::prepare_to_file(s, &path, &opts) {
+    let result = grainspread::pipeline::start::prepare_to_file_from(s, path, &opts, from.as_ref());
+    if let Err(e @ StartError::Prep(PrepError::Stopped { .. })) = &result {
+        eprintln!("{e}\nresume with: {resume_command}\n   (or: grainspread resume {})", ck_path.display());
+        return ExitCode::from(e.exit_code());
+    }
+    match result {
         Ok((heap, _, files)) => {
             let r = &heap.report;
             println!(

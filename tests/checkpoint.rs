@@ -422,3 +422,61 @@ fn bad_limits_are_refused_before_anything_runs() {
         assert!(!dir.join("ck.mcap.partial").exists() && !dir.join("ck.mcap").exists());
     }
 }
+
+/// The heap file without its wall times (the report's `wall_s`, the stages' `wall_s` and the
+/// peak memory).
+fn heap_without_wall_times(path: &Path) -> serde_json::Value {
+    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
+    let r = v["report"].as_object_mut().unwrap();
+    r.remove("wall_s");
+    r.remove("peak_memory_mib");
+    for st in r["stages"].as_array_mut().unwrap() {
+        st.as_object_mut().unwrap().remove("wall_s");
+    }
+    v
+}
+
+#[test]
+fn a_preparation_stopped_in_chunks_gives_the_heap_of_one_never_stopped() {
+    let dir = common::temp_dir("ck-prepare");
+    let mut s = common::small("ckprep", 200, 1.0);
+    s.preparation.shake_periods = 6.0;
+    let sc = dir.join("ckprep.ron");
+    std::fs::write(&sc, s.to_ron()).unwrap();
+    let prepare = |heap: &Path, extra: &[&str]| {
+        bin()
+            .args(["prepare", sc.to_str().unwrap(), "--quiet", "--out"])
+            .arg(heap)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let whole = dir.join("whole.heap.json");
+    let o = prepare(&whole, &["--checkpoint-every-minutes", "0"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let chunked = dir.join("chunked.heap.json");
+    let mut stops = 0;
+    let mut stages = std::collections::BTreeSet::new();
+    loop {
+        let o = prepare(&chunked, &["--max-wall", "1s"]);
+        match o.status.code() {
+            Some(75) => {
+                stops += 1;
+                let c = checkpoint_file::read(&dir.join("chunked.checkpoint")).unwrap();
+                stages.insert(c.header.stage.clone().unwrap());
+            }
+            Some(0) => break,
+            _ => panic!("{}", text(&o)),
+        }
+        assert!(stops < 100, "no progress");
+    }
+    assert!(stops >= 2, "stopped {stops} times");
+    assert!(!dir.join("chunked.checkpoint").exists());
+    assert_eq!(
+        heap_without_wall_times(&chunked),
+        heap_without_wall_times(&whole),
+        "stopped in stages {stages:?}"
+    );
+    let ke = |p: &str| std::fs::read(dir.join(p)).unwrap();
+    assert!(ke("chunked.ke.csv") == ke("whole.ke.csv"), "the KE logs differ");
+}

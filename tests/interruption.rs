@@ -161,7 +161,7 @@ fn after_kill_9_the_log_is_readable_and_recoverable() {
 }
 
 #[test]
-fn sigterm_during_prepare_names_the_stage_and_time_and_keeps_the_old_heap() {
+fn sigterm_during_prepare_names_the_stage_and_time_keeps_the_old_heap_and_a_checkpoint() {
     let dir = common::temp_dir("sigterm-prepare");
     // The study's protocol (130 shaking periods) on a small heap: long enough to interrupt.
     let mut s = common::small("prep-term", 300, 1.0);
@@ -182,15 +182,17 @@ fn sigterm_during_prepare_names_the_stage_and_time_and_keeps_the_old_heap() {
     sigterm(&child);
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert_eq!(out.status.code(), Some(75), "{err}");
     assert!(
-        err.contains("preparation interrupted in stage `") && err.contains(" at t = "),
+        err.contains("preparation stopped by a signal") && err.contains(" in stage `") && err.contains(" at t = "),
         "{err}"
     );
+    assert!(err.contains("resume with: "), "{err}");
     assert_eq!(
         std::fs::read_to_string(&heap).unwrap(),
         "the user's earlier heap"
     );
+    assert!(dir.join("old.checkpoint").is_file(), "{err}");
     let left: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().to_string())

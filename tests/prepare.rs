@@ -21,6 +21,7 @@ fn opts() -> PrepOptions {
     PrepOptions {
         progress: false,
         interrupt: Arc::new(AtomicBool::new(false)),
+        checkpoints: None,
     }
 }
 

@@ -44,7 +44,8 @@ pub struct Header {
     /// The preparation's stage and the step within it (`prepare` only).
     #[serde(default)]
     pub stage: Option<String>,
-    /// Where the run's outputs are (the folder it was started with).
+    /// Where the run's outputs are (the folder it was started with), or the heap file a
+    /// preparation writes.
     pub out_dir: PathBuf,
     /// Grains in the scene.
     pub n_grains: usize,

@@ -54,6 +54,8 @@ pub fn build_id() -> String {
 pub struct Checkpointing {
     /// The checkpoint file (`path_for`).
     pub path: PathBuf,
+    /// What the run writes: its output folder, or the heap file a preparation writes.
+    pub output: PathBuf,
     /// Every this much wall time (`--checkpoint-every-minutes`; None: never by wall time).
     pub every_wall: Option<Duration>,
     /// Stop at the next step after this wall time since `started` (`--max-wall`).

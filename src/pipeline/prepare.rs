@@ -21,7 +21,7 @@ use crate::scenario::Scenario;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use rapier3d::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
@@ -34,12 +34,26 @@ const WALL_HALF: f64 = 2.5;
 /// Time between checks, KE samples and progress updates, in sqrt(d/g).
 const SAMPLE_EVERY: f64 = 0.1;
 
+/// The protocol's stages, in order.
+pub const STAGES: [&str; 5] = ["pour", "shake", "relax", "open", "final"];
+
+/// A stage's name read back from a checkpoint, as its `STAGES` entry.
+fn stage_of<E: serde::de::Error>(name: &str) -> Result<&'static str, E> {
+    STAGES
+        .iter()
+        .find(|s| **s == name)
+        .copied()
+        .ok_or_else(|| E::custom(format!("unknown preparation stage `{name}`")))
+}
+
 /// How to prepare.
 #[derive(Default)]
 pub struct PrepOptions {
     pub progress: bool,
-    /// Set (by Ctrl-C) to stop; nothing is written then.
+    /// Set (by Ctrl-C) to stop; without checkpoints nothing is written then.
     pub interrupt: Arc<AtomicBool>,
+    /// When to write checkpoints and stop to be resumed (None: never).
+    pub checkpoints: Option<super::checkpoint::Checkpointing>,
 }
 
 /// Why a preparation did not produce a heap.
@@ -60,6 +74,19 @@ pub enum PrepError {
         stage_t: f64,
         periods: Option<f64>,
     },
+    /// Stopped on a limit or a signal with a checkpoint written (exit code 75), or Ctrl-C
+    /// with a checkpoint (`interrupted`, exit code 130).
+    #[error("preparation stopped by {reason} in stage `{stage}` at t = {t:.2}; checkpoint {}; no heap written yet", checkpoint.display())]
+    Stopped {
+        stage: &'static str,
+        t: f64,
+        reason: String,
+        checkpoint: std::path::PathBuf,
+        interrupted: bool,
+    },
+    /// A checkpoint that cannot be written or read back.
+    #[error("{0}")]
+    Checkpoint(String),
 }
 
 /// One stage, as numbers.
@@ -87,6 +114,49 @@ pub struct KeSample {
     pub ke_per_grain: f64,
     /// Position of the right wall's face, in d (NaN once removed).
     pub wall_x: f64,
+}
+
+// Read back from checkpoints: the stage names as text, then as their `STAGES` entry.
+impl<'de> Deserialize<'de> for StageReport {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        struct Raw {
+            name: String,
+            time: f64,
+            steps: u64,
+            ke_end: f64,
+            converged: bool,
+            wall_s: f64,
+        }
+        let r = Raw::deserialize(d)?;
+        Ok(StageReport {
+            name: stage_of(&r.name)?,
+            time: r.time,
+            steps: r.steps,
+            ke_end: r.ke_end,
+            converged: r.converged,
+            wall_s: r.wall_s,
+        })
+    }
+}
+
+impl<'de> Deserialize<'de> for KeSample {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        struct Raw {
+            t: f64,
+            stage: String,
+            ke_per_grain: f64,
+            wall_x: f64,
+        }
+        let r = Raw::deserialize(d)?;
+        Ok(KeSample {
+            t: r.t,
+            stage: stage_of(&r.stage)?,
+            ke_per_grain: r.ke_per_grain,
+            wall_x: r.wall_x,
+        })
+    }
 }
 
 /// What the preparation measured on the final heap.
@@ -163,18 +233,142 @@ pub fn pour_lattice(s: &Scenario, n: usize, gap: f64) -> (Vec<Sphere>, f64) {
 /// The preparation in progress: the simulation, the walls, the log.
 struct Prep<'a> {
     sim: Simulation,
+    /// The scenario as the user gave it (`sim` runs a walled copy of it).
+    original: Scenario,
     opts: &'a PrepOptions,
     progress: Progress,
+    /// The step loop's own state (what a checkpoint keeps besides the simulation).
+    st: PrepLoop,
+    every: u64,
+    last_checkpoint: Instant,
+    wall0: Instant,
+}
+
+/// Where the preparation is: what a checkpoint holds besides the simulation.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct PrepLoop {
     /// Right wall face position (the left is at -wall_x), in d.
     wall_x: f64,
     walls: Option<[RigidBodyHandle; 2]>,
+    /// Preparation time, in sqrt(d/g).
     t: f64,
-    every: u64,
     log: Vec<KeSample>,
+    /// The stages done.
     stages: Vec<StageReport>,
+    /// The current stage's step and, for relaxations, since when the energy was below its
+    /// threshold (t, sqrt(d/g)).
+    k: u64,
+    below_since: Option<f64>,
+    /// Where the walls were removed, once they were (|x|, d).
+    removed_at: Option<f64>,
+    /// Initial wall gap and the lattice's top, in d (for the report).
+    gap: f64,
+    lattice_top: f64,
+    /// Wall seconds of the earlier chunks.
+    wall_before: f64,
+}
+
+/// A preparation's checkpoint, written by reference.
+#[derive(Serialize)]
+struct PrepStateRef<'a> {
+    sim: super::simulation::SimStateRef<'a>,
+    st: &'a PrepLoop,
+}
+
+/// A preparation's checkpoint read back.
+#[derive(Deserialize)]
+struct PrepState {
+    sim: super::simulation::SimState,
+    st: PrepLoop,
 }
 
 impl Prep<'_> {
+    /// Between two steps of stage `stage` at its step `k` (and `below_since`): writes a
+    /// checkpoint when one is due, and stops (Err) on a limit, a signal or Ctrl-C.
+    fn between_steps(
+        &mut self,
+        stage: &'static str,
+        k: u64,
+        below_since: Option<f64>,
+    ) -> Result<(), PrepError> {
+        let Some(c) = &self.opts.checkpoints else {
+            return Ok(());
+        };
+        let interrupted = self.opts.interrupt.load(Ordering::Relaxed);
+        let stop = c.stop_reason();
+        let by_wall = c
+            .every_wall
+            .is_some_and(|e| self.last_checkpoint.elapsed() >= e);
+        if !(interrupted || stop.is_some() || by_wall) {
+            return Ok(());
+        }
+        self.st.k = k;
+        self.st.below_since = below_since;
+        let path = c.path.clone();
+        let written = self.write_checkpoint(stage, &path)?;
+        self.progress.note(format!(
+            "checkpoint in stage `{stage}` at t = {:.2} (step {k} of the stage): {} ({:.1} MB, {:.2} s)",
+            self.st.t,
+            path.display(),
+            written.bytes as f64 / 1e6,
+            written.seconds
+        ));
+        self.last_checkpoint = Instant::now();
+        match (stop, interrupted) {
+            (Some(reason), _) => Err(PrepError::Stopped {
+                stage,
+                t: self.st.t,
+                reason,
+                checkpoint: path,
+                interrupted: false,
+            }),
+            (None, true) => Err(PrepError::Stopped {
+                stage,
+                t: self.st.t,
+                reason: "Ctrl-C".to_string(),
+                checkpoint: path,
+                interrupted: true,
+            }),
+            _ => Ok(()),
+        }
+    }
+
+    fn write_checkpoint(
+        &mut self,
+        stage: &'static str,
+        path: &std::path::Path,
+    ) -> Result<crate::io::checkpoint_file::Written, PrepError> {
+        let original = &self.original;
+        let output = self
+            .opts
+            .checkpoints
+            .as_ref()
+            .map_or_else(|| path.to_path_buf(), |c| c.output.clone());
+        let mut st = self.st.clone();
+        st.wall_before += self.wall0.elapsed().as_secs_f64();
+        let header = crate::io::checkpoint_file::Header {
+            kind: "prepare".to_string(),
+            scenario_name: original.name.clone(),
+            scenario_ron: original.to_ron(),
+            source_ron: String::new(),
+            build_id: super::checkpoint::build_id(),
+            grainspread_version: env!("CARGO_PKG_VERSION").to_string(),
+            steps: st.k,
+            t: st.t,
+            periods_done: 0.0,
+            stage: Some(stage.to_string()),
+            out_dir: output,
+            n_grains: self.sim.n_grains(),
+            wall_s: st.wall_before,
+        };
+        let state = PrepStateRef {
+            sim: self.sim.state(),
+            st: &st,
+        };
+        crate::io::checkpoint_file::write(path, &header, &state)
+            .map_err(|e| PrepError::Checkpoint(format!("cannot write {}: {e}", path.display())))
+    }
+
     fn dt(&self) -> f64 {
         self.sim.scenario.solver.dt
     }
@@ -186,21 +380,21 @@ impl Prep<'_> {
     /// One step with horizontal body force `gx` (box frame); walls moved to `wall_x`.
     /// Every SAMPLE_EVERY: checks, logs, and returns Some(KE).
     fn step(&mut self, stage: &'static str, gx: f64, k: u64) -> Result<Option<f64>, PrepError> {
-        if let Some([l, r]) = self.walls {
-            let off = (self.wall_x + WALL_HALF) as Real;
+        if let Some([l, r]) = self.st.walls {
+            let off = (self.st.wall_x + WALL_HALF) as Real;
             let w = &mut self.sim.scene.world;
             w.bodies[l].set_next_kinematic_translation(Vector::new(-off, 0.0, 0.0));
             w.bodies[r].set_next_kinematic_translation(Vector::new(off, 0.0, 0.0));
         }
         self.sim.raw_step(Vector::new(gx as Real, 0.0, -1.0), None);
-        self.t += self.dt();
+        self.st.t += self.dt();
         if (k + 1) % self.every != 0 {
             return Ok(None);
         }
         self.sim
-            .check(k + 1, self.t)
+            .check(k + 1, self.st.t)
             .map_err(|error| PrepError::Sim { stage, error })?;
-        if self.opts.interrupt.load(Ordering::Relaxed) {
+        if self.opts.checkpoints.is_none() && self.opts.interrupt.load(Ordering::Relaxed) {
             let stage_t = (k + 1) as f64 * self.dt();
             let p = &self.sim.scenario.preparation;
             let periods = (stage == "shake" && p.shake_gamma > 0.0 && p.shake_amplitude > 0.0)
@@ -210,18 +404,18 @@ impl Prep<'_> {
                 });
             return Err(PrepError::Interrupted {
                 stage,
-                t: self.t,
+                t: self.st.t,
                 stage_t,
                 periods,
             });
         }
         let ke = self.ke();
-        self.log.push(KeSample {
-            t: self.t,
+        self.st.log.push(KeSample {
+            t: self.st.t,
             stage,
             ke_per_grain: ke,
-            wall_x: if self.walls.is_some() {
-                self.wall_x
+            wall_x: if self.st.walls.is_some() {
+                self.st.wall_x
             } else {
                 f64::NAN
             },
@@ -230,7 +424,7 @@ impl Prep<'_> {
     }
 
     fn finish_stage(&mut self, name: &'static str, steps: u64, converged: bool, wall0: Instant) {
-        self.stages.push(StageReport {
+        self.st.stages.push(StageReport {
             name,
             time: steps as f64 * self.dt(),
             steps,
@@ -238,6 +432,8 @@ impl Prep<'_> {
             converged,
             wall_s: wall0.elapsed().as_secs_f64(),
         });
+        self.st.k = 0;
+        self.st.below_since = None;
     }
 
     /// Relaxes until KE per grain < ke_threshold for steady_time, or relax_max_time.
@@ -246,16 +442,18 @@ impl Prep<'_> {
         let wall0 = Instant::now();
         let max_steps = (p.relax_max_time / self.dt()).ceil() as u64;
         self.progress.stage(name, max_steps);
-        let mut below_since: Option<f64> = None;
+        // From the checkpoint's step when resumed, else from 0.
+        let mut below_since = self.st.below_since;
         let mut converged = false;
-        let mut k = 0;
+        let mut k = self.st.k;
         while k < max_steps {
+            self.between_steps(name, k, below_since)?;
             let ke = self.step(name, 0.0, k)?;
             k += 1;
             if let Some(ke) = ke {
                 if ke < p.ke_threshold {
-                    let since = *below_since.get_or_insert(self.t);
-                    if self.t - since >= p.steady_time - 1e-9 {
+                    let since = *below_since.get_or_insert(self.st.t);
+                    if self.st.t - since >= p.steady_time - 1e-9 {
                         converged = true;
                         break;
                     }
@@ -266,7 +464,7 @@ impl Prep<'_> {
                     k,
                     format!(
                         "t = {:.1}, KE/grain {ke:.2e} (< {:.0e} steady)",
-                        self.t, p.ke_threshold
+                        self.st.t, p.ke_threshold
                     ),
                 );
             }
@@ -288,7 +486,8 @@ impl Prep<'_> {
             0
         };
         self.progress.stage("shake", n);
-        for k in 0..n {
+        for k in self.st.k..n {
+            self.between_steps("shake", k, None)?;
             let tm = (k as f64 + 0.5) * dt;
             let gx = -p.shake_amplitude * omega * omega * (omega * tm).cos();
             if let Some(ke) = self.step("shake", gx, k)? {
@@ -314,12 +513,13 @@ impl Prep<'_> {
         let wall0 = Instant::now();
         let dt = self.dt();
         let end = self.sim.scenario.domain.lx / 2.0 - self.sim.scenario.drive.amplitude - 2.0;
-        let total = ((end - self.wall_x).max(0.0) / p.wall_speed / dt).ceil() as u64;
+        let total = ((end - self.st.wall_x).max(0.0) / p.wall_speed / dt).ceil() as u64;
         self.progress.stage("open", total);
-        let mut k = 0;
+        let mut k = self.st.k;
         let mut free = false;
-        while self.wall_x < end {
-            self.wall_x = (self.wall_x + p.wall_speed * dt).min(end);
+        while self.st.wall_x < end {
+            self.between_steps("open", k, None)?;
+            self.st.wall_x = (self.st.wall_x + p.wall_speed * dt).min(end);
             let sampled = self.step("open", 0.0, k)?;
             k += 1;
             if sampled.is_some() {
@@ -328,7 +528,7 @@ impl Prep<'_> {
                     k,
                     format!(
                         "walls at +/-{:.1} d, {touching} grains touching",
-                        self.wall_x
+                        self.st.wall_x
                     ),
                 );
                 if touching == 0 {
@@ -338,13 +538,14 @@ impl Prep<'_> {
             }
         }
         self.remove_walls();
+        self.st.removed_at = Some(self.st.wall_x);
         self.finish_stage("open", k, free, wall0);
         Ok(())
     }
 
     /// Grains whose surface is within `gap` of either wall face.
     fn touching(&self, gap: f64) -> usize {
-        let w = self.wall_x;
+        let w = self.st.wall_x;
         self.sim
             .scene
             .grains
@@ -357,7 +558,7 @@ impl Prep<'_> {
     }
 
     fn remove_walls(&mut self) {
-        if let Some(walls) = self.walls.take() {
+        if let Some(walls) = self.st.walls.take() {
             let w = &mut self.sim.scene.world;
             for h in walls {
                 w.remove_body(h);
@@ -405,44 +606,92 @@ fn add_walls(sim: &mut Simulation, gap: f64, top: f64) -> [RigidBodyHandle; 2] {
     bodies
 }
 
+/// The copy of `s` the protocol runs: its own frictionless y walls (the periodic y boundary is
+/// not combined with preparation yet), stepped at the settling step (`settle.dt`, else
+/// `solver.dt`).
+fn walled(s: &Scenario) -> Scenario {
+    let mut walled = s.clone();
+    walled.domain.y_boundary = crate::scenario::YBoundary::Walls;
+    walled.solver.dt = s.settle_dt();
+    walled.settle.dt = None;
+    walled
+}
+
 /// Runs the protocol on scenario `s`. Returns the heap (with its report) and the KE log.
 pub fn prepare(s: &Scenario, opts: &PrepOptions) -> Result<(HeapFile, Vec<KeSample>), PrepError> {
-    let wall0 = Instant::now();
     let n = heap_file::scenario_grain_count(s);
     let gap = s.preparation.gap(n, s.domain.ly);
     let (grains, lattice_top) = pour_lattice(s, n, gap);
-    // The protocol's box has frictionless y walls (its own, added below with the x walls); the
-    // periodic y boundary is not combined with preparation yet.
-    let mut walled = s.clone();
-    walled.domain.y_boundary = crate::scenario::YBoundary::Walls;
-    // The protocol steps at the settling step (`settle.dt`, else `solver.dt`).
-    walled.solver.dt = s.settle_dt();
-    walled.settle.dt = None;
+    let walled = walled(s);
     let mut sim = Simulation::from_scene(&walled, Scene::with_grains(&walled, &grains));
     let walls = add_walls(&mut sim, gap, lattice_top);
-    let every = ((SAMPLE_EVERY / walled.solver.dt).round() as u64).max(1);
-    let mut prep = Prep {
-        sim,
-        opts,
-        progress: Progress::new(0, opts.progress),
+    let st = PrepLoop {
         wall_x: gap / 2.0,
         walls: Some(walls),
         t: 0.0,
-        every,
         log: Vec::new(),
         stages: Vec::new(),
+        k: 0,
+        below_since: None,
+        removed_at: None,
+        gap,
+        lattice_top,
+        wall_before: 0.0,
+    };
+    protocol(s, sim, st, opts)
+}
+
+/// Goes on with a preparation from its checkpoint (read and checked by `checkpoint::open`):
+/// the stage and step it reached. The heap is the one the preparation never stopped gives.
+pub fn resume(
+    s: &Scenario,
+    checkpoint: &crate::io::checkpoint_file::Checkpoint,
+    opts: &PrepOptions,
+) -> Result<(HeapFile, Vec<KeSample>), PrepError> {
+    let state: PrepState = checkpoint
+        .state()
+        .map_err(|e| PrepError::Checkpoint(e.to_string()))?;
+    let sim = Simulation::from_state(&walled(s), state.sim);
+    protocol(s, sim, state.st, opts)
+}
+
+/// The stages from where `st` is, then the heap and its report.
+fn protocol(
+    s: &Scenario,
+    sim: Simulation,
+    st: PrepLoop,
+    opts: &PrepOptions,
+) -> Result<(HeapFile, Vec<KeSample>), PrepError> {
+    let wall0 = Instant::now();
+    let n = sim.n_grains();
+    let every = ((SAMPLE_EVERY / sim.scenario.solver.dt).round() as u64).max(1);
+    let mut prep = Prep {
+        sim,
+        original: s.clone(),
+        opts,
+        progress: Progress::new(0, opts.progress),
+        st,
+        every,
+        last_checkpoint: Instant::now(),
+        wall0,
     };
     let result = (|| {
-        prep.relax("pour")?;
-        prep.shake()?;
-        prep.relax("relax")?;
-        prep.open()?;
-        let removed_at = prep.wall_x;
-        prep.relax("final")?;
-        Ok(removed_at)
+        // The stages done before a checkpoint are skipped.
+        for (i, name) in STAGES.iter().enumerate() {
+            if i < prep.st.stages.len() {
+                continue;
+            }
+            match *name {
+                "shake" => prep.shake()?,
+                "open" => prep.open()?,
+                relaxation => prep.relax(relaxation)?,
+            }
+        }
+        Ok(prep.st.removed_at.unwrap_or(f64::NAN))
     })();
     prep.progress.done();
     let removed_at = result?;
+    let (gap, lattice_top) = (prep.st.gap, prep.st.lattice_top);
 
     let sim = &prep.sim;
     let frame = sim.frame();
@@ -456,7 +705,7 @@ pub fn prepare(s: &Scenario, opts: &PrepOptions) -> Result<(HeapFile, Vec<KeSamp
         wall_gap: gap,
         lattice_top,
         walls_removed_at: removed_at,
-        stages: prep.stages.clone(),
+        stages: prep.st.stages.clone(),
         width: profile.width,
         height: profile.height,
         top_width: top_width(&profile),
@@ -469,7 +718,7 @@ pub fn prepare(s: &Scenario, opts: &PrepOptions) -> Result<(HeapFile, Vec<KeSamp
         ),
         slope_left_deg,
         slope_right_deg,
-        wall_s: wall0.elapsed().as_secs_f64(),
+        wall_s: prep.st.wall_before + wall0.elapsed().as_secs_f64(),
         peak_memory_mib: super::process_stats::peak_mem_mib(),
     };
     let heap = sim.heap_file(
@@ -477,7 +726,7 @@ pub fn prepare(s: &Scenario, opts: &PrepOptions) -> Result<(HeapFile, Vec<KeSamp
         report.protocol.clone(),
         serde_json::to_value(&report).unwrap_or_default(),
     );
-    Ok((heap, prep.log))
+    Ok((heap, prep.st.log))
 }
 
 /// Width of the flat top: the bins within 1 d of the profile's maximum, in d.

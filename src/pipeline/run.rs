@@ -103,6 +103,7 @@ pub fn run(s: &Scenario, source_ron: &str, opts: &RunOptions) -> Result<RunSumma
     let prep = super::prepare::PrepOptions {
         progress: opts.progress,
         interrupt: opts.interrupt.clone(),
+        checkpoints: None,
     };
     let (mut sim, _) =
         super::start::simulation(s, &opts.out_dir, &prep).map_err(RunError::Start)?;
@@ -343,11 +344,12 @@ fn drive(
                 st.wall_before -= wall0.elapsed().as_secs_f64();
                 let w = written?;
                 progress.note(format!(
-                    "checkpoint at t/T {:.3} (step {}): {} ({:.1} MB, {:.0} B per grain, {:.2} s)",
+                    "checkpoint at t/T {:.3} (step {}): {} ({:.1} MB, {:.1} MB uncompressed, {:.0} B per grain, {:.2} s)",
                     sim.t / der.period,
                     sim.steps,
                     c.path.display(),
                     w.bytes as f64 / 1e6,
+                    w.raw_bytes as f64 / 1e6,
                     w.bytes as f64 / sim.n_grains().max(1) as f64,
                     w.seconds
                 ));

@@ -37,6 +37,14 @@ impl StartError {
         match self {
             StartError::Heap(_) | StartError::Lammps(_) => 2,
             StartError::Prep(PrepError::Interrupted { .. }) => 130,
+            StartError::Prep(PrepError::Stopped { interrupted, .. }) => {
+                if *interrupted {
+                    130
+                } else {
+                    crate::pipeline::checkpoint::EXIT_RESUME
+                }
+            }
+            StartError::Prep(PrepError::Checkpoint(_)) => 2,
             _ => 1,
         }
     }
@@ -49,6 +57,17 @@ pub fn prepare_to_file(
     path: &Path,
     opts: &PrepOptions,
 ) -> Result<(HeapFile, Vec<KeSample>, Vec<PathBuf>), StartError> {
+    prepare_to_file_from(s, path, opts, None)
+}
+
+/// As `prepare_to_file`, going on from a preparation's checkpoint when one is given; a
+/// finished preparation removes its checkpoint (`opts.checkpoints`).
+pub fn prepare_to_file_from(
+    s: &Scenario,
+    path: &Path,
+    opts: &PrepOptions,
+    from: Option<&crate::io::checkpoint_file::Checkpoint>,
+) -> Result<(HeapFile, Vec<KeSample>, Vec<PathBuf>), StartError> {
     let io = |error| StartError::Io {
         path: path.to_path_buf(),
         error,
@@ -56,7 +75,10 @@ pub fn prepare_to_file(
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(io)?;
     }
-    let (heap, log) = prepare(s, opts)?;
+    let (heap, log) = match from {
+        Some(c) => crate::pipeline::prepare::resume(s, c, opts)?,
+        None => prepare(s, opts)?,
+    };
     let mut files = vec![AtomicFile::write_all(path, heap.to_json().as_bytes()).map_err(io)?];
     let title = format!(
         "{}: preparation of {} grains ({})",
@@ -69,6 +91,10 @@ pub fn prepare_to_file(
         }
     );
     files.extend(prep_log::write(path, &log, s.preparation.ke_threshold, &title).map_err(io)?);
+    if let Some(c) = &opts.checkpoints {
+        // The heap is written: its checkpoint has nothing left to go on with.
+        let _ = std::fs::remove_file(&c.path);
+    }
     Ok((heap, log, files))
 }
 
