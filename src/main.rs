@@ -457,8 +457,12 @@ fn main() -> ExitCode {
             write_table(&table, &report)
         }
         Some(Command::Analyze { logs }) => analyze_cmd(&logs, &cli.out, !cli.quiet),
-        Some(Command::Prepare { scenario, chunks }) => match load(&scenario) {
-            Ok((s, _)) => prepare_cmd(&s, &cli.out, !cli.quiet, cli.force, &chunks),
+        Some(Command::Prepare { scenario, chunks }) => match load(&scenario).and_then(|(s, t)| {
+            scenario::check_for_preparation(&s, &t, &scenario.display().to_string())
+                .map_err(report_scenario_error)
+                .map(|_| s)
+        }) {
+            Ok(s) => prepare_cmd(&s, &cli.out, !cli.quiet, cli.force, &chunks),
             Err(code) => code,
         },
         Some(Command::Export { input }) => {

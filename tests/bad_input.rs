@@ -414,3 +414,28 @@ fn bench_scale_refuses_bad_sizes_and_a_missing_peer() {
     );
     assert!(!table.exists(), "nothing is written");
 }
+
+#[test]
+fn a_pouring_lattice_taller_than_the_box_is_refused_naming_box_lz() {
+    // The study's 47,000 grains pour from a lattice about 93 d tall: lz 30 cannot hold it.
+    let dir = common::temp_dir("pour-lz");
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/study.ron"))
+        .unwrap()
+        .replace("lz: 100.0", "lz: 30.0");
+    let sc = dir.join("study-lz30.ron");
+    std::fs::write(&sc, &text).unwrap();
+    let heap = dir.join("h.heap.json");
+    for args in [
+        vec!["prepare", sc.to_str().unwrap(), "--out", heap.to_str().unwrap()],
+        vec!["check", sc.to_str().unwrap()],
+    ] {
+        let o = bin(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(
+            e.contains("study-lz30.ron:") && e.contains("field `box.lz`: value 30") && e.contains("allowed: [96, inf)"),
+            "{e}"
+        );
+    }
+    assert!(std::fs::read_dir(&dir).unwrap().count() == 1, "nothing written");
+}

@@ -108,6 +108,21 @@ pub fn parse_str(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
     Ok(scenario)
 }
 
+/// What `prepare` checks beyond `parse_str` (the pouring lattice fits under `box.lz`; `start:
+/// Prepared` scenarios get it from `parse_str` already), as the same error.
+pub fn check_for_preparation(s: &Scenario, text: &str, file: &str) -> Result<(), ScenarioError> {
+    super::validate::pour_fits_the_box(s).map_err(|v| {
+        let (line, col) = locate(text, &v.field).unwrap_or((0, 0));
+        ScenarioError {
+            file: file.to_string(),
+            line,
+            col,
+            field: v.field,
+            message: v.message,
+        }
+    })
+}
+
 fn spanned(file: &str, path: &str, e: ron::error::SpannedError) -> ScenarioError {
     // For an unknown field the path stops at its parent; ron knows the field's name.
     let field = match &e.code {

@@ -169,3 +169,18 @@ pub(crate) fn validate(p: &Preparation, diameter_max: f64) -> Result<(), (String
     check("relax_max_time", p.relax_max_time, 0.0, true, 1e6)?;
     Ok(())
 }
+
+/// About where the top layer of the preparation's pouring lattice lies (z, in d), for `n`
+/// grains: `pipeline::prepare::pour_lattice` fills layers of `lattice_step` between walls
+/// `gap` apart, each site with probability `occupancy`; 5 % more layers than expected.
+pub fn pour_top_estimate(s: &super::Scenario, n: usize) -> f64 {
+    let p = &s.preparation;
+    let dmax = s.grains.diameter_max;
+    let margin = dmax / 2.0 + 0.01 * dmax;
+    let step = p.lattice_step;
+    let gap = p.gap(n, s.domain.ly);
+    let nx = (((gap - 2.0 * margin) / step).floor() + 1.0).max(1.0);
+    let ny = (((s.domain.ly - 2.0 * margin) / step).floor() + 1.0).max(1.0);
+    let layers = (n as f64 / (nx * ny * p.occupancy.max(1e-9))).ceil() * 1.05;
+    super::Derived::of(s).plate_top + margin + layers * step
+}

@@ -199,6 +199,9 @@ pub(crate) fn validate(s: &Scenario) -> Result<(), Invalid> {
     }
     super::preparation::validate(&s.preparation, g.diameter_max)
         .map_err(|(field, message)| Invalid { field, message })?;
+    if s.start == super::Start::Prepared {
+        pour_fits_the_box(s)?;
+    }
     if s.output.flush_every_samples == 0 {
         bad(
             "output.flush_every_samples",
@@ -246,6 +249,28 @@ pub(crate) fn validate(s: &Scenario) -> Result<(), Invalid> {
     }
     if let Some((field, m)) = super::dt_limit::DtLimit::from_derived(s, &der).refusal(s) {
         bad(field, m)?;
+    }
+    Ok(())
+}
+
+/// The preparation's pouring lattice must fit under `box.lz` (the watchdog stops any grain
+/// above it): `prepare` and `start: Prepared` check this before anything runs.
+pub fn pour_fits_the_box(s: &Scenario) -> Result<(), Invalid> {
+    let n = match s.grains.heap {
+        Heap::Count(n) => n as usize,
+        Heap::Trapezoid { .. } => crate::geometry::heap::grains(s).len(),
+    };
+    let top = super::preparation::pour_top_estimate(s, n);
+    let need = (top + 2.0 * s.grains.diameter_max).ceil();
+    if s.domain.lz < need {
+        bad(
+            "box.lz",
+            format!(
+                "value {} is below the preparation's pouring lattice (its top layer at about \
+                 z = {top:.0} d for {n} grains); allowed: [{need}, inf)",
+                s.domain.lz
+            ),
+        )?;
     }
     Ok(())
 }
