@@ -1,10 +1,10 @@
 //! The `grainspread` command: a thin binary over the library.
 
 use clap::{Parser, Subcommand};
-use grainspread::output::atomic_file::AtomicFile;
-use grainspread::pipeline::bench;
 use grainspread::io::checkpoint_file::Checkpoint;
+use grainspread::output::atomic_file::AtomicFile;
 use grainspread::output::summary::RunSummary;
+use grainspread::pipeline::bench;
 use grainspread::pipeline::checkpoint::{self, Checkpointing};
 use grainspread::pipeline::run::{run, RunError, RunOptions};
 use grainspread::scenario::{self, Derived, Scenario, ScenarioError};
@@ -773,8 +773,7 @@ fn checkpointing(
 
 fn shell_quote(a: &str) -> String {
     if !a.is_empty()
-        && a
-            .chars()
+        && a.chars()
             .all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c))
     {
         a.to_string()
@@ -949,11 +948,16 @@ fn finish_run(result: Result<RunSummary, RunError>, opts: &RunOptions) -> ExitCo
     }
 }
 
-
 /// Where a preparation writing the heap `heap` keeps its checkpoint: beside it.
 fn prep_checkpoint_path(heap: &Path) -> PathBuf {
-    let name = heap.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
-    let stem = name.strip_suffix(".heap.json").or_else(|| name.strip_suffix(".json")).unwrap_or(&name);
+    let name = heap
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
+    let stem = name
+        .strip_suffix(".heap.json")
+        .or_else(|| name.strip_suffix(".json"))
+        .unwrap_or(&name);
     heap.with_file_name(format!("{stem}.checkpoint"))
 }
 
@@ -980,7 +984,9 @@ fn prepare_at(
     use grainspread::pipeline::prepare::{PrepError, PrepOptions};
     use grainspread::pipeline::start::StartError;
     let started = std::time::Instant::now();
-    let ck_path = from.as_ref().map_or_else(|| prep_checkpoint_path(path), |c| c.path.clone());
+    let ck_path = from
+        .as_ref()
+        .map_or_else(|| prep_checkpoint_path(path), |c| c.path.clone());
     let (interrupt, stop) = run_signals();
     let ckpt = match checkpointing(chunks, ck_path.clone(), path.to_path_buf(), stop, started) {
         Ok(c) => c,
@@ -1015,7 +1021,9 @@ fn prepare_at(
     } else {
         let mut outputs = vec![path.to_path_buf()];
         outputs.extend(grainspread::output::prep_log::paths(path));
-        if let Err(e) = grainspread::output::preflight::check_outputs(&outputs, force || chunks.restart) {
+        if let Err(e) =
+            grainspread::output::preflight::check_outputs(&outputs, force || chunks.restart)
+        {
             eprintln!("error: {e}");
             return ExitCode::from(2);
         }
@@ -1028,7 +1036,10 @@ fn prepare_at(
     };
     let result = grainspread::pipeline::start::prepare_to_file_from(s, path, &opts, from.as_ref());
     if let Err(e @ StartError::Prep(PrepError::Stopped { .. })) = &result {
-        eprintln!("{e}\nresume with: {resume_command}\n   (or: grainspread resume {})", ck_path.display());
+        eprintln!(
+            "{e}\nresume with: {resume_command}\n   (or: grainspread resume {})",
+            ck_path.display()
+        );
         return ExitCode::from(e.exit_code());
     }
     match result {

@@ -426,16 +426,26 @@ fn a_pouring_lattice_taller_than_the_box_is_refused_naming_box_lz() {
     std::fs::write(&sc, &text).unwrap();
     let heap = dir.join("h.heap.json");
     for args in [
-        vec!["prepare", sc.to_str().unwrap(), "--out", heap.to_str().unwrap()],
+        vec![
+            "prepare",
+            sc.to_str().unwrap(),
+            "--out",
+            heap.to_str().unwrap(),
+        ],
         vec!["check", sc.to_str().unwrap()],
     ] {
         let o = bin(&args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
         let e = stderr(&o);
         assert!(
-            e.contains("study-lz30.ron:") && e.contains("field `box.lz`: value 30") && e.contains("allowed: [96, inf)"),
+            e.contains("study-lz30.ron:")
+                && e.contains("field `box.lz`: value 30")
+                && e.contains("allowed: [96, inf)"),
             "{e}"
         );
     }
-    assert!(std::fs::read_dir(&dir).unwrap().count() == 1, "nothing written");
+    assert!(
+        std::fs::read_dir(&dir).unwrap().count() == 1,
+        "nothing written"
+    );
 }

@@ -21,7 +21,11 @@ fn scenario_file(dir: &Path, gamma: Option<f64>) -> PathBuf {
     if let Some(g) = gamma {
         s.drive.gamma = Some(g);
     }
-    let p = dir.join(if gamma.is_some() { "ck-other.ron" } else { "ck.ron" });
+    let p = dir.join(if gamma.is_some() {
+        "ck-other.ron"
+    } else {
+        "ck.ron"
+    });
     std::fs::write(&p, s.to_ron()).unwrap();
     p
 }
@@ -134,7 +138,11 @@ fn outputs(dir: &Path) -> Outputs {
         .as_array()
         .unwrap()
         .iter()
-        .map(|f| f.as_str().unwrap().replace(&dir.display().to_string(), "<out>"))
+        .map(|f| {
+            f.as_str()
+                .unwrap()
+                .replace(&dir.display().to_string(), "<out>")
+        })
         .collect();
     summary["files"] = serde_json::json!(names);
     let mut files = vec![];
@@ -168,7 +176,11 @@ fn assert_same_as_reference(dir: &Path) {
     let got = outputs(dir);
     let want = reference();
     assert!(!want.messages.is_empty() && !want.files.is_empty());
-    assert_eq!(got.messages.len(), want.messages.len(), "MCAP message count");
+    assert_eq!(
+        got.messages.len(),
+        want.messages.len(),
+        "MCAP message count"
+    );
     for (i, (a, b)) in got.messages.iter().zip(&want.messages).enumerate() {
         assert!(a == b, "MCAP message {i} differs ({} at {} ns)", b.0, b.2);
     }
@@ -193,44 +205,49 @@ fn wait_for_drive(dir: &Path) {
     let partial = dir.join("ck.mcap.partial");
     let t0 = Instant::now();
     while std::fs::metadata(&partial).map(|m| m.len()).unwrap_or(0) < 200_000 {
-        assert!(t0.elapsed() < Duration::from_secs(120), "the drive never started");
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "the drive never started"
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
 }
 
-#[test]
-fn sigterm_then_the_same_command_line_equals_the_run_never_stopped() {
-    let dir = common::temp_dir("ck-sigterm");
+/// The test run in a fresh folder `name`, sent `signal` (`kill` syntax) once its drive has
+/// logged a few chunks; returns the folder, the scenario and what the run printed.
+fn signalled_run(name: &str, signal: &str) -> (PathBuf, PathBuf, Output) {
+    let dir = common::temp_dir(name);
     let sc = scenario_file(&dir, None);
     let child = spawn(&sc, &dir, &[]);
     wait_for_drive(&dir);
     let ok = Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
+        .args([signal, &child.id().to_string()])
         .status()
         .unwrap();
     assert!(ok.success());
     let o = child.wait_with_output().unwrap();
+    (dir, sc, o)
+}
+
+#[test]
+fn sigterm_then_the_same_command_line_equals_the_run_never_stopped() {
+    let (dir, sc, o) = signalled_run("ck-sigterm", "-TERM");
     assert_eq!(o.status.code(), Some(75), "{}", text(&o));
     assert!(text(&o).contains("resume with: "), "{}", text(&o));
     assert!(dir.join("ck.checkpoint").is_file());
     let again = run(&sc, &dir, &[]);
     assert!(again.status.success(), "{}", text(&again));
-    assert!(text(&again).contains("resuming 'ck' from "), "{}", text(&again));
+    assert!(
+        text(&again).contains("resuming 'ck' from "),
+        "{}",
+        text(&again)
+    );
     assert_same_as_reference(&dir);
 }
 
 #[test]
 fn ctrl_c_finishes_the_files_leaves_a_checkpoint_and_exits_130() {
-    let dir = common::temp_dir("ck-sigint");
-    let sc = scenario_file(&dir, None);
-    let child = spawn(&sc, &dir, &[]);
-    wait_for_drive(&dir);
-    let ok = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(ok.success());
-    let o = child.wait_with_output().unwrap();
+    let (dir, sc, o) = signalled_run("ck-sigint", "-INT");
     assert_eq!(o.status.code(), Some(130), "{}", text(&o));
     assert!(text(&o).contains("INTERRUPTED at t/T = "), "{}", text(&o));
     assert!(dir.join("ck.mcap").is_file() && dir.join("ck.checkpoint").is_file());
@@ -276,7 +293,10 @@ fn stopped_twice_in_a_row_by_max_wall_equals_the_run_never_stopped() {
         }
         assert!(stops < 60, "no progress");
     }
-    assert!(stops >= 2, "the run should have been stopped at least twice ({stops})");
+    assert!(
+        stops >= 2,
+        "the run should have been stopped at least twice ({stops})"
+    );
     assert_same_as_reference(&dir);
 }
 
@@ -339,27 +359,47 @@ fn bad_checkpoint_files_are_refused_with_exit_code_2() {
             .unwrap()
     };
     let cases: Vec<(&str, Vec<u8>, &str)> = vec![
-        ("not.checkpoint", b"a text file\n".to_vec(), "is not a grainspread checkpoint"),
-        ("version.checkpoint", {
-            let mut b = good.clone();
-            b[checkpoint_file::MAGIC.len()..checkpoint_file::MAGIC.len() + 4]
-                .copy_from_slice(&99u32.to_le_bytes());
-            b
-        }, "format version 99"),
-        ("cut.checkpoint", good[..good.len() / 2].to_vec(), "is truncated"),
-        ("flipped.checkpoint", {
-            let mut b = good.clone();
-            let n = b.len();
-            b[n - 20] ^= 0xff;
-            b
-        }, "is corrupted"),
+        (
+            "not.checkpoint",
+            b"a text file\n".to_vec(),
+            "is not a grainspread checkpoint",
+        ),
+        (
+            "version.checkpoint",
+            {
+                let mut b = good.clone();
+                b[checkpoint_file::MAGIC.len()..checkpoint_file::MAGIC.len() + 4]
+                    .copy_from_slice(&99u32.to_le_bytes());
+                b
+            },
+            "format version 99",
+        ),
+        (
+            "cut.checkpoint",
+            good[..good.len() / 2].to_vec(),
+            "is truncated",
+        ),
+        (
+            "flipped.checkpoint",
+            {
+                let mut b = good.clone();
+                let n = b.len();
+                b[n - 20] ^= 0xff;
+                b
+            },
+            "is corrupted",
+        ),
     ];
     for (name, bytes, want) in cases {
         let p = dir.join(name);
         std::fs::write(&p, &bytes).unwrap();
         let o = resume(&p, &[]);
         assert_eq!(o.status.code(), Some(2), "{name}: {}", text(&o));
-        assert!(text(&o).contains(want) && text(&o).contains(name), "{name}: {}", text(&o));
+        assert!(
+            text(&o).contains(want) && text(&o).contains(name),
+            "{name}: {}",
+            text(&o)
+        );
         assert_eq!(std::fs::read(&p).unwrap(), bytes, "{name} untouched");
     }
     assert_eq!(std::fs::read(&ck).unwrap(), good);
@@ -381,7 +421,12 @@ fn a_checkpoint_of_another_build_needs_allow_other_build() {
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("another build") && text(&o).contains("--allow-other-build"));
     let o = bin()
-        .args(["resume", ck.to_str().unwrap(), "--quiet", "--allow-other-build"])
+        .args([
+            "resume",
+            ck.to_str().unwrap(),
+            "--quiet",
+            "--allow-other-build",
+        ])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", text(&o));
@@ -412,9 +457,18 @@ fn bad_limits_are_refused_before_anything_runs() {
     let dir = common::temp_dir("ck-bad-limits");
     let sc = scenario_file(&dir, None);
     for (args, want) in [
-        (vec!["--max-wall", "soon"], "--max-wall: `soon` is not a duration"),
-        (vec!["--max-wall", "0s"], "--max-wall: `0s` is not a duration"),
-        (vec!["--checkpoint-every-minutes=-1"], "--checkpoint-every-minutes: value -1"),
+        (
+            vec!["--max-wall", "soon"],
+            "--max-wall: `soon` is not a duration",
+        ),
+        (
+            vec!["--max-wall", "0s"],
+            "--max-wall: `0s` is not a duration",
+        ),
+        (
+            vec!["--checkpoint-every-minutes=-1"],
+            "--checkpoint-every-minutes: value -1",
+        ),
     ] {
         let o = run(&sc, &dir, &args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
@@ -478,5 +532,8 @@ fn a_preparation_stopped_in_chunks_gives_the_heap_of_one_never_stopped() {
         "stopped in stages {stages:?}"
     );
     let ke = |p: &str| std::fs::read(dir.join(p)).unwrap();
-    assert!(ke("chunked.ke.csv") == ke("whole.ke.csv"), "the KE logs differ");
+    assert!(
+        ke("chunked.ke.csv") == ke("whole.ke.csv"),
+        "the KE logs differ"
+    );
 }

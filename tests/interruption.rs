@@ -73,7 +73,10 @@ fn sigterm_finishes_the_log_and_says_where_it_stopped() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("term.summary.json")).unwrap())
             .unwrap();
-    assert!(json["stopped"].as_str().unwrap().contains("signal"), "{json}");
+    assert!(
+        json["stopped"].as_str().unwrap().contains("signal"),
+        "{json}"
+    );
     assert!(json["periods_done"].as_f64().unwrap() > 0.0);
 }
 
@@ -184,7 +187,9 @@ fn sigterm_during_prepare_names_the_stage_and_time_keeps_the_old_heap_and_a_chec
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(75), "{err}");
     assert!(
-        err.contains("preparation stopped by a signal") && err.contains(" in stage `") && err.contains(" at t = "),
+        err.contains("preparation stopped by a signal")
+            && err.contains(" in stage `")
+            && err.contains(" at t = "),
         "{err}"
     );
     assert!(err.contains("resume with: "), "{err}");

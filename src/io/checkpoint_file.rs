@@ -137,7 +137,12 @@ impl Checkpoint {
     }
 }
 
-fn take<'a>(bytes: &mut &'a [u8], n: usize, path: &Path, what: &str) -> Result<&'a [u8], CheckpointError> {
+fn take<'a>(
+    bytes: &mut &'a [u8],
+    n: usize,
+    path: &Path,
+    what: &str,
+) -> Result<&'a [u8], CheckpointError> {
     if bytes.len() < n {
         return Err(CheckpointError::Truncated {
             path: path.to_path_buf(),
@@ -167,7 +172,11 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
         });
     }
     take(&mut rest, MAGIC.len(), p, "magic")?;
-    let version = u32::from_le_bytes(take(&mut rest, 4, p, "format version")?.try_into().unwrap_or([0; 4]));
+    let version = u32::from_le_bytes(
+        take(&mut rest, 4, p, "format version")?
+            .try_into()
+            .unwrap_or([0; 4]),
+    );
     if version != FORMAT_VERSION {
         return Err(CheckpointError::OtherFormat {
             path: p.to_path_buf(),

@@ -22,11 +22,11 @@ use foxglove::{
     Context, Encode, McapAttachment, McapCompression, McapWriteOptions, McapWriterHandle,
     RawChannel,
 };
+use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{self, BufWriter};
-use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -235,7 +235,12 @@ impl McapRecorder {
             _ctx: ctx,
             atomic,
             writer,
-            channels: vec![grains.into_inner(), plate.into_inner(), metrics, scene.into_inner()],
+            channels: vec![
+                grains.into_inner(),
+                plate.into_inner(),
+                metrics,
+                scene.into_inner(),
+            ],
         });
         Ok(())
     }
@@ -245,7 +250,8 @@ impl McapRecorder {
         let Some(o) = self.open.as_ref() else {
             return;
         };
-        o.channels[topic as usize].log_with_meta(&data, foxglove::PartialMetadata::with_log_time(ns));
+        o.channels[topic as usize]
+            .log_with_meta(&data, foxglove::PartialMetadata::with_log_time(ns));
         let l = &mut self.logged;
         l.digest = digest_of(l.digest, topic, ns, &data);
         l.pending.push((topic, ns, data));
@@ -278,9 +284,10 @@ impl McapRecorder {
 fn messages_of(bytes: &[u8], n: u64) -> Vec<(u8, u64, Vec<u8>)> {
     use mcap::records::Record;
     let mut out = Vec::new();
-    let Ok(records) =
-        mcap::read::ChunkFlattener::new_with_options(bytes, mcap::read::Options::IgnoreEndMagic.into())
-    else {
+    let Ok(records) = mcap::read::ChunkFlattener::new_with_options(
+        bytes,
+        mcap::read::Options::IgnoreEndMagic.into(),
+    ) else {
         return out;
     };
     let mut topics: std::collections::HashMap<u16, u8> = Default::default();
@@ -320,12 +327,17 @@ impl Output for McapRecorder {
         let ours = |b: &[u8]| {
             let m = messages_of(b, want.flushed);
             m.len() as u64 == want.flushed
-                && m.iter().fold(FNV0, |h, (t, ns, d)| digest_of(h, *t, *ns, d)) == want.flushed_digest
+                && m.iter()
+                    .fold(FNV0, |h, (t, ns, d)| digest_of(h, *t, *ns, d))
+                    == want.flushed_digest
         };
         let Some((bytes, from)) = AtomicFile::resume_source(&self.path, ours)? else {
             return Err(super::changed_output(
                 &self.path,
-                &format!("does not hold the {} messages the run had logged", want.flushed),
+                &format!(
+                    "does not hold the {} messages the run had logged",
+                    want.flushed
+                ),
             ));
         };
         let earlier = messages_of(&bytes, want.flushed);
@@ -349,7 +361,10 @@ impl Output for McapRecorder {
             self.log(t, ns, d);
         }
         if self.logged.digest != want.digest || self.logged.flushes != want.flushes {
-            return Err(super::changed_output(&self.path, "replays to other messages than the run had logged"));
+            return Err(super::changed_output(
+                &self.path,
+                "replays to other messages than the run had logged",
+            ));
         }
         from.done()?;
         Ok(())

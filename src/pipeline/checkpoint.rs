@@ -74,9 +74,10 @@ impl Checkpointing {
             return Some("a signal (SIGTERM or SIGUSR1)".to_string());
         }
         match self.max_wall {
-            Some(m) if self.started.elapsed() >= m => {
-                Some(format!("the wall-time limit (--max-wall {})", format_duration(m)))
-            }
+            Some(m) if self.started.elapsed() >= m => Some(format!(
+                "the wall-time limit (--max-wall {})",
+                format_duration(m)
+            )),
             _ => None,
         }
     }
@@ -85,9 +86,7 @@ impl Checkpointing {
 /// `2h30m`, `90s`, `1.5h`, `45m`, or plain seconds, as a duration; the error says what is wrong.
 pub fn parse_duration(text: &str) -> Result<Duration, String> {
     let t = text.trim();
-    let bad = || {
-        format!("`{text}` is not a duration (write e.g. 2h30m, 45m, 90s or 1.5h)")
-    };
+    let bad = || format!("`{text}` is not a duration (write e.g. 2h30m, 45m, 90s or 1.5h)");
     if t.is_empty() {
         return Err(bad());
     }
@@ -123,7 +122,11 @@ pub fn parse_duration(text: &str) -> Result<Duration, String> {
 /// A duration as `2h30m0s`-like text.
 pub fn format_duration(d: Duration) -> String {
     let s = d.as_secs_f64();
-    let (h, m, sec) = ((s / 3600.0).floor(), ((s % 3600.0) / 60.0).floor(), s % 60.0);
+    let (h, m, sec) = (
+        (s / 3600.0).floor(),
+        ((s % 3600.0) / 60.0).floor(),
+        s % 60.0,
+    );
     let mut out = String::new();
     if h > 0.0 {
         out += &format!("{h}h");
@@ -230,7 +233,9 @@ pub fn scenario_difference(checkpoint: &Scenario, here: &Scenario) -> Option<Str
                 None
             }
             _ if a == b => None,
-            _ => Some(format!("`{path}` is {a} in the checkpoint and {b} in the scenario")),
+            _ => Some(format!(
+                "`{path}` is {a} in the checkpoint and {b} in the scenario"
+            )),
         }
     }
     walk(&a, &b, "")
@@ -255,12 +260,11 @@ pub fn open(
         });
     }
     let what = format!("{} (its scenario)", path.display());
-    let found = crate::scenario::parse_str(&h.scenario_ron, &what).map_err(|e| {
-        Refusal::BadScenario {
+    let found =
+        crate::scenario::parse_str(&h.scenario_ron, &what).map_err(|e| Refusal::BadScenario {
             path: path.to_path_buf(),
             message: e.to_string(),
-        }
-    })?;
+        })?;
     if let Some(s) = scenario {
         if let Some(difference) = scenario_difference(&found, s) {
             return Err(Refusal::OtherScenario {

@@ -2,9 +2,9 @@
 
 use super::checkpoint::{Checkpointing, LoopState, RunState, RunStateRef};
 use super::simulation::{SimError, Simulation};
-use crate::io::checkpoint_file::{self, Header};
 use crate::analysis::basal_friction::AboveCut;
 use crate::analysis::profile::ProfileGrid;
+use crate::io::checkpoint_file::{self, Header};
 use crate::output::analysis_output::AnalysisOutput;
 use crate::output::atomic_file::AtomicFile;
 use crate::output::lammps_dumps::LammpsDumps;
@@ -164,7 +164,12 @@ fn run_info<'a>(sim: &'a Simulation, resolved: &'a str, source_ron: &'a str) -> 
 }
 
 /// Writes the summary of a run the physics stopped, and returns the error.
-fn failed(summary_path: &Path, error: SimError, mut summary: RunSummary, files: Vec<String>) -> RunError {
+fn failed(
+    summary_path: &Path,
+    error: SimError,
+    mut summary: RunSummary,
+    files: Vec<String>,
+) -> RunError {
     summary.error = Some(error.to_string());
     summary.files = files;
     let json = serde_json::to_string_pretty(&summary).unwrap_or_default();

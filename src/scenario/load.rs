@@ -95,32 +95,26 @@ pub fn parse_str(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
         }
     };
     de.end().map_err(|e| spanned(file, "", de.span_error(e)))?;
-    super::validate::validate(&scenario).map_err(|v| {
-        let (line, col) = locate(text, &v.field).unwrap_or((0, 0));
-        ScenarioError {
-            file: file.to_string(),
-            line,
-            col,
-            field: v.field,
-            message: v.message,
-        }
-    })?;
+    super::validate::validate(&scenario).map_err(|v| refused(text, file, v))?;
     Ok(scenario)
+}
+
+/// A refused value as the error naming the file, the field's line and column.
+fn refused(text: &str, file: &str, v: super::validate::Invalid) -> ScenarioError {
+    let (line, col) = locate(text, &v.field).unwrap_or((0, 0));
+    ScenarioError {
+        file: file.to_string(),
+        line,
+        col,
+        field: v.field,
+        message: v.message,
+    }
 }
 
 /// What `prepare` checks beyond `parse_str` (the pouring lattice fits under `box.lz`; `start:
 /// Prepared` scenarios get it from `parse_str` already), as the same error.
 pub fn check_for_preparation(s: &Scenario, text: &str, file: &str) -> Result<(), ScenarioError> {
-    super::validate::pour_fits_the_box(s).map_err(|v| {
-        let (line, col) = locate(text, &v.field).unwrap_or((0, 0));
-        ScenarioError {
-            file: file.to_string(),
-            line,
-            col,
-            field: v.field,
-            message: v.message,
-        }
-    })
+    super::validate::pour_fits_the_box(s).map_err(|v| refused(text, file, v))
 }
 
 fn spanned(file: &str, path: &str, e: ron::error::SpannedError) -> ScenarioError {

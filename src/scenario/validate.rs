@@ -255,7 +255,7 @@ pub(crate) fn validate(s: &Scenario) -> Result<(), Invalid> {
 
 /// The preparation's pouring lattice must fit under `box.lz` (the watchdog stops any grain
 /// above it): `prepare` and `start: Prepared` check this before anything runs.
-pub fn pour_fits_the_box(s: &Scenario) -> Result<(), Invalid> {
+pub(crate) fn pour_fits_the_box(s: &Scenario) -> Result<(), Invalid> {
     let n = match s.grains.heap {
         Heap::Count(n) => n as usize,
         Heap::Trapezoid { .. } => crate::geometry::heap::grains(s).len(),
