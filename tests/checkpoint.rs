@@ -246,6 +246,17 @@ fn sigterm_then_the_same_command_line_equals_the_run_never_stopped() {
 }
 
 #[test]
+fn sigusr1_stops_like_sigterm() {
+    // Slurm's `--signal=USR1@...` warning before the wall-time limit.
+    let (dir, sc, o) = signalled_run("ck-sigusr1", "-USR1");
+    assert_eq!(o.status.code(), Some(75), "{}", text(&o));
+    assert!(dir.join("ck.checkpoint").is_file());
+    let again = run(&sc, &dir, &[]);
+    assert!(again.status.success(), "{}", text(&again));
+    assert_same_as_reference(&dir);
+}
+
+#[test]
 fn ctrl_c_finishes_the_files_leaves_a_checkpoint_and_exits_130() {
     let (dir, sc, o) = signalled_run("ck-sigint", "-INT");
     assert_eq!(o.status.code(), Some(130), "{}", text(&o));
