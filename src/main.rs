@@ -72,6 +72,9 @@ enum Command {
     Run {
         /// Scenario file (RON).
         scenario: PathBuf,
+        /// Change a field for this run, written as in the file: --set drive.gamma=2.47 (repeat).
+        #[arg(long = "set", value_name = "FIELD=VALUE")]
+        set: Vec<String>,
         #[command(flatten)]
         chunks: Chunks,
     },
@@ -86,6 +89,9 @@ enum Command {
     Check {
         /// Scenario file (RON).
         scenario: PathBuf,
+        /// Change a field, written as in the file: --set drive.gamma=2.47 (repeat).
+        #[arg(long = "set", value_name = "FIELD=VALUE")]
+        set: Vec<String>,
     },
     /// Speed against outcome of the plate representations and hook modes; prints a table and
     /// writes it to validation/plate_representation.md.
@@ -147,6 +153,9 @@ enum Command {
     Prepare {
         /// Scenario file (RON).
         scenario: PathBuf,
+        /// Change a field, written as in the file: --set grains.heap=Count(20000) (repeat).
+        #[arg(long = "set", value_name = "FIELD=VALUE")]
+        set: Vec<String>,
         #[command(flatten)]
         chunks: Chunks,
     },
@@ -256,6 +265,14 @@ fn load(path: &Path) -> Result<(Scenario, String), ExitCode> {
     scenario::load_file(path).map_err(report_scenario_error)
 }
 
+/// A scenario file with the command line's `--set` overrides applied (checked like the file);
+/// the text returned records them at its end.
+fn load_with(path: &Path, sets: &[String]) -> Result<(Scenario, String), ExitCode> {
+    let (s, text) = load(path)?;
+    let s = scenario::overrides::apply(&s, sets).map_err(report_scenario_error)?;
+    Ok((s, scenario::overrides::annotated_source(&text, sets)))
+}
+
 /// The embedded default scenario, `scenarios/quick.ron`.
 fn quick() -> Result<Scenario, ExitCode> {
     scenario::parse_str(scenario::QUICK_RON, "<embedded scenarios/quick.ron>")
@@ -281,7 +298,11 @@ fn main() -> ExitCode {
             ),
             Err(code) => code,
         },
-        Some(Command::Run { scenario, chunks }) => match load(&scenario) {
+        Some(Command::Run {
+            scenario,
+            set,
+            chunks,
+        }) => match load_with(&scenario, &set) {
             Ok((s, text)) => run_cmd(&s, &text, &cli.out, !cli.quiet, cli.force, &chunks),
             Err(code) => code,
         },
@@ -361,7 +382,7 @@ fn main() -> ExitCode {
                 |m| eprintln!("{m}"),
             ))
         }
-        Some(Command::Check { scenario }) => match load(&scenario) {
+        Some(Command::Check { scenario, set }) => match load_with(&scenario, &set) {
             Ok((s, _)) => {
                 warn_dt(&s);
                 println!("// {}: valid. Resolved scenario:", scenario.display());
@@ -457,7 +478,11 @@ fn main() -> ExitCode {
             write_table(&table, &report)
         }
         Some(Command::Analyze { logs }) => analyze_cmd(&logs, &cli.out, !cli.quiet),
-        Some(Command::Prepare { scenario, chunks }) => match load(&scenario).and_then(|(s, t)| {
+        Some(Command::Prepare {
+            scenario,
+            set,
+            chunks,
+        }) => match load_with(&scenario, &set).and_then(|(s, t)| {
             scenario::check_for_preparation(&s, &t, &scenario.display().to_string())
                 .map_err(report_scenario_error)
                 .map(|_| s)

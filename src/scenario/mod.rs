@@ -8,6 +8,7 @@ mod analysis;
 pub(crate) mod derived;
 pub mod dt_limit;
 mod load;
+pub mod overrides;
 pub mod preparation;
 mod validate;
 
