@@ -817,20 +817,10 @@ fn run_cmd(
 ) -> ExitCode {
     let started = std::time::Instant::now();
     warn_dt(s);
-    let (interrupt, stop) = run_signals();
     let path = checkpoint::path_for(out, &s.name);
-    let ckpt = match checkpointing(chunks, path.clone(), out.to_path_buf(), stop, started) {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let opts = RunOptions {
-        out_dir: out.to_path_buf(),
-        progress,
-        interrupt,
-        checkpoints: Some(ckpt),
+    let opts = match run_options(chunks, &path, out, progress, started) {
+        Ok(o) => o,
+        Err(code) => return code,
     };
     if !chunks.restart && path.exists() {
         let c = match checkpoint::open(&path, "run", Some(s), chunks.allow_other_build) {
@@ -884,21 +874,33 @@ fn resume_cmd(path: &Path, progress: bool, chunks: &Chunks) -> ExitCode {
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."))
         .to_path_buf();
+    match run_options(chunks, path, &out, progress, started) {
+        Ok(opts) => resume_with(&s, &c, &opts),
+        Err(code) => code,
+    }
+}
+
+/// A run's options from the command line: the signals it stops on and its checkpointing into
+/// `path`, outputs in `out`; Err is bad input (reported, exit code 2).
+fn run_options(
+    chunks: &Chunks,
+    path: &Path,
+    out: &Path,
+    progress: bool,
+    started: std::time::Instant,
+) -> Result<RunOptions, ExitCode> {
     let (interrupt, stop) = run_signals();
-    let ckpt = match checkpointing(chunks, path.to_path_buf(), out.clone(), stop, started) {
-        Ok(c) => c,
-        Err(e) => {
+    let ckpt = checkpointing(chunks, path.to_path_buf(), out.to_path_buf(), stop, started)
+        .map_err(|e| {
             eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let opts = RunOptions {
-        out_dir: out,
+            ExitCode::from(2)
+        })?;
+    Ok(RunOptions {
+        out_dir: out.to_path_buf(),
         progress,
         interrupt,
         checkpoints: Some(ckpt),
-    };
-    resume_with(&s, &c, &opts)
+    })
 }
 
 fn resume_with(s: &Scenario, c: &Checkpoint, opts: &RunOptions) -> ExitCode {

@@ -379,7 +379,7 @@ fn drive(
         if st.in_first_period && sim.t >= der.period - dt / 2.0 {
             // The deepest overlaps of the first period kept apart (the start-up transient).
             st.in_first_period = false;
-            st.first_period_peaks = std::mem::take(&mut sim.watchdog.peaks);
+            st.first_period_peaks = std::mem::take(&mut sim.watchdog.state.peaks);
         }
         let tb = Instant::now();
         let ((p, _), (q, _)) = sim.lab_momenta(&st.above_set);
@@ -405,9 +405,9 @@ fn drive(
     summary.run_wall_s = st.run_wall_before + run0.elapsed().as_secs_f64();
     summary.steps = sim.steps;
     summary.periods_done = sim.t / der.period;
-    summary.max_overlap = sim.watchdog.peaks.max(st.first_period_peaks);
+    summary.max_overlap = sim.watchdog.state.peaks.max(st.first_period_peaks);
     summary.max_overlap_after_first_period = if !st.in_first_period {
-        sim.watchdog.peaks
+        sim.watchdog.state.peaks
     } else {
         Default::default()
     };

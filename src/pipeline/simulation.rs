@@ -195,7 +195,7 @@ impl Simulation {
                     steps,
                     ke_per_grain: ke,
                     converged: false,
-                    max_overlap: self.watchdog.peaks,
+                    max_overlap: self.watchdog.state.peaks,
                 });
             }
             self.raw_step(Vector::new(0.0, 0.0, -1.0), None);
@@ -210,7 +210,7 @@ impl Simulation {
                         steps,
                         ke_per_grain: ke,
                         converged: true,
-                        max_overlap: self.watchdog.peaks,
+                        max_overlap: self.watchdog.state.peaks,
                     });
                 }
             }

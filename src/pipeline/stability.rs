@@ -57,7 +57,7 @@ pub struct Shake {
 pub fn shake(s: &Scenario) -> Shake {
     let mut sim = Simulation::new(s);
     let settled = sim.settle(|_, _| {});
-    let settle_overlap = sim.watchdog.peaks;
+    let settle_overlap = sim.watchdog.state.peaks;
     let der = sim.derived.clone();
     let ke_plate = 0.5 * (s.drive.amplitude * der.omega).powi(2);
     let mut out = Shake {
@@ -94,7 +94,7 @@ pub fn shake(s: &Scenario) -> Shake {
         }
     }
     out.us_per_grain_step = wall_us(t0.elapsed().as_secs_f64(), sim.steps, sim.n_grains());
-    out.drive_overlap = sim.watchdog.peaks;
+    out.drive_overlap = sim.watchdog.state.peaks;
     out.periods_done = sim.t / der.period;
     out
 }
@@ -154,7 +154,7 @@ pub fn wedged(lambda: f64, settle: f64, watch: f64) -> Wedged {
             return out;
         }
     }
-    sim.watchdog.peaks = Overlaps::default();
+    sim.watchdog.state.peaks = Overlaps::default();
     let z = |sim: &Simulation| -> Vec<f64> {
         sim.scene
             .grains
@@ -185,7 +185,7 @@ pub fn wedged(lambda: f64, settle: f64, watch: f64) -> Wedged {
         out.sink = out.sink.max(z0[i] - z1[i]);
     }
     out.ke_end = sim.frame().kinetic_energy_per_grain();
-    out.overlap = sim.watchdog.peaks;
+    out.overlap = sim.watchdog.state.peaks;
     out
 }
 
@@ -265,7 +265,7 @@ pub fn pile_logged(
         n_grains: sim.n_grains(),
         ke,
         settle_time: 0.0,
-        settle_overlap: sim.watchdog.peaks,
+        settle_overlap: sim.watchdog.state.peaks,
         top_before: top(&sim),
         top_after: 0.0,
         half_width_before: half_width(&sim),
@@ -281,7 +281,7 @@ pub fn pile_logged(
             return out;
         }
     }
-    sim.watchdog.peaks = Overlaps::default();
+    sim.watchdog.state.peaks = Overlaps::default();
     let dt = s.solver.dt;
     let every = ((1.0 / dt).round() as u64).max(1);
     for k in 1..=(rest / dt).round() as u64 {
@@ -301,7 +301,7 @@ pub fn pile_logged(
     out.top_after = top(&sim);
     out.half_width_after = half_width(&sim);
     out.ke_rest = sim.frame().kinetic_energy_per_grain();
-    out.rest_overlap = sim.watchdog.peaks;
+    out.rest_overlap = sim.watchdog.state.peaks;
     out.wall_s = t0.elapsed().as_secs_f64();
     out
 }
@@ -429,7 +429,7 @@ pub fn impact(target: Target, speed: f64, dt: f64, ccd: bool) -> Impact {
         }
     }
     out.us_per_grain_step = wall_us(t0.elapsed().as_secs_f64(), steps, sim.n_grains());
-    out.overlap = sim.watchdog.peaks;
+    out.overlap = sim.watchdog.state.peaks;
     if gravity == Vector::ZERO {
         out.restitution = sim.scene.world.bodies[proj.body].linvel().z as f64 / speed;
     }

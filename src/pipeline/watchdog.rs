@@ -227,9 +227,13 @@ pub struct GrainState {
 /// The watchdog's running state (peaks, energy reference and window), for checkpoints.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct WatchdogState {
+    /// Deepest overlaps since the last `reset`.
     pub peaks: Overlaps,
+    /// Energy scale of the run: 1/2 (a w)^2 (driven) + g d_max, in m g d.
     e_scale: f64,
+    /// Kinetic energy per grain at the start of the current window, in m g d.
     ke_ref: f64,
+    /// Steps per energy window, and steps into the current one.
     window: u64,
     since: u64,
     settling: bool,
@@ -239,14 +243,8 @@ pub struct WatchdogState {
 #[derive(Debug, Clone)]
 pub struct Watchdog {
     meter: OverlapMeter,
-    /// Deepest overlaps since the last `reset`.
-    pub peaks: Overlaps,
-    /// Energy scale of the run: 1/2 (a w)^2 (driven) + g d_max, in m g d.
-    e_scale: f64,
-    ke_ref: f64,
-    window: u64,
-    since: u64,
-    settling: bool,
+    /// What changes from step to step (the peaks, the energy reference): a checkpoint's share.
+    pub state: WatchdogState,
     leak_height: f64,
     half_lx: f64,
     ly: f64,
@@ -295,12 +293,14 @@ impl Watchdog {
         let r_min = s.grains.diameter_min / 2.0;
         let mut w = Watchdog {
             meter: OverlapMeter::new(plate, der.r_max),
-            peaks: Overlaps::default(),
-            e_scale: 0.0,
-            ke_ref: 0.0,
-            window: 1,
-            since: 0,
-            settling: true,
+            state: WatchdogState {
+                peaks: Overlaps::default(),
+                e_scale: 0.0,
+                ke_ref: 0.0,
+                window: 1,
+                since: 0,
+                settling: true,
+            },
             leak_height: scene.leak_height,
             half_lx: s.domain.lx / 2.0,
             ly: s.domain.ly,
@@ -324,50 +324,38 @@ impl Watchdog {
         } else {
             0.0
         };
-        self.e_scale = 0.5 * v_plate * v_plate + s.grains.diameter_max;
-        self.window = if driven {
+        self.state.e_scale = 0.5 * v_plate * v_plate + s.grains.diameter_max;
+        self.state.window = if driven {
             (der.period / 8.0 / s.solver.dt).round().max(1.0) as u64
         } else {
             (0.5 / s.settle_dt()).round().max(1.0) as u64
         };
-        self.since = 0;
-        self.ke_ref = 0.0;
-        self.settling = !driven;
-        self.peaks = Overlaps::default();
+        self.state.since = 0;
+        self.state.ke_ref = 0.0;
+        self.state.settling = !driven;
+        self.state.peaks = Overlaps::default();
     }
 
     /// What a checkpoint keeps of the watchdog (the rest is rebuilt from the scenario).
     pub fn state(&self) -> WatchdogState {
-        WatchdogState {
-            peaks: self.peaks,
-            e_scale: self.e_scale,
-            ke_ref: self.ke_ref,
-            window: self.window,
-            since: self.since,
-            settling: self.settling,
-        }
+        self.state.clone()
     }
 
     /// Goes on from a checkpoint's state.
     pub fn restore(&mut self, s: &WatchdogState) {
-        self.peaks = s.peaks;
-        self.e_scale = s.e_scale;
-        self.ke_ref = s.ke_ref;
-        self.window = s.window;
-        self.since = s.since;
-        self.settling = s.settling;
+        self.state = s.clone();
     }
 
     /// Takes `ke_per_grain` (the state now, e.g. after velocities were set by hand) as the
     /// kinetic energy reference of the current window.
     pub fn set_reference(&mut self, ke_per_grain: f64) {
-        self.ke_ref = ke_per_grain;
-        self.since = 0;
+        self.state.ke_ref = ke_per_grain;
+        self.state.since = 0;
     }
 
     /// Checks the state after a step.
     pub fn check(&mut self, grains: &[GrainState], step: u64, t: f64) -> Result<(), SimError> {
-        let settling = self.settling;
+        let settling = self.state.settling;
         let mut ke_sum = 0.0;
         let mut ke_max = (0.0f64, 0usize);
         self.centres.clear();
@@ -457,7 +445,7 @@ impl Watchdog {
         }
         let n = grains.len().max(1) as f64;
         let ke = ke_sum / n;
-        let reference = self.ke_ref.max(self.e_scale);
+        let reference = self.state.ke_ref.max(self.state.e_scale);
         if ke > KE_JUMP * reference || ke_max.0 > GRAIN_KE_JUMP * reference {
             return Err(SimError::EnergyJump {
                 step,
@@ -469,17 +457,17 @@ impl Watchdog {
                 reference,
             });
         }
-        self.since += 1;
-        if self.since >= self.window {
-            self.since = 0;
-            self.ke_ref = ke;
+        self.state.since += 1;
+        if self.state.since >= self.state.window {
+            self.state.since = 0;
+            self.state.ke_ref = ke;
         }
         let mut o = self.meter.measure(&self.centres, &self.radii);
         for p in [&mut o.grain_grain, &mut o.grain_plate] {
             p.grain = self.owner.get(p.grain).copied().unwrap_or(p.grain);
             p.other = p.other.map(|j| self.owner.get(j).copied().unwrap_or(j));
         }
-        self.peaks = self.peaks.max(o);
+        self.state.peaks = self.state.peaks.max(o);
         for p in [o.grain_grain, o.grain_plate] {
             if p.overlap > self.overlap_limit {
                 return Err(SimError::DeepOverlap {
