@@ -342,12 +342,11 @@ fn drive(
             let by_wall = c.every_wall.is_some_and(|e| last_checkpoint.elapsed() >= e);
             let by_time = next_t.is_some_and(|n| sim.t >= n - dt / 2.0);
             if interrupted || stop.is_some() || by_wall || by_time {
-                st.run_wall_before += run0.elapsed().as_secs_f64();
-                st.wall_before += wall0.elapsed().as_secs_f64();
-                let written = write_checkpoint(sim, source_ron, &mut outputs, &st, &c.path, opts);
-                st.run_wall_before -= run0.elapsed().as_secs_f64();
-                st.wall_before -= wall0.elapsed().as_secs_f64();
-                let w = written?;
+                // The wall times so far, over all chunks, go with the state.
+                let mut saved = st.clone();
+                saved.run_wall_before += run0.elapsed().as_secs_f64();
+                saved.wall_before += wall0.elapsed().as_secs_f64();
+                let w = write_checkpoint(sim, source_ron, &mut outputs, &saved, &c.path, opts)?;
                 progress.note(format!(
                     "checkpoint at t/T {:.3} (step {}): {} ({:.1} MB, {:.1} MB uncompressed, {:.0} B per grain, {:.2} s)",
                     sim.t / der.period,
