@@ -87,6 +87,83 @@ fn bench_scale_caches_the_settled_heap_and_writes_its_tables() {
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("settled heap from"), "{err}");
     assert!(!err.contains("settling 300 grains"), "{err}");
+    // --set changes the driven run only: the same cached heap, driven at another step.
+    let set_table = dir.join("set.md");
+    let (code, out, err) = bench(&[
+        "--grains",
+        "300",
+        "--periods",
+        "0.25",
+        "--cache",
+        cache.to_str().unwrap(),
+        "--table",
+        set_table.to_str().unwrap(),
+        "--set",
+        "settle.dt=0.01",
+        "--set",
+        "solver.dt=0.02",
+        "--set",
+        "solver.soft_ccd=0.05",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("settled heap from"), "{err}");
+    assert!(err.contains("(dt 0.02, 4 substeps"), "{err}");
+    assert!(out.contains("--set solver.soft_ccd=0.05"), "{out}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("set.json")).unwrap()).unwrap();
+    assert_eq!(json["rows"][0]["dt"].as_f64(), Some(0.02));
+    // A bad override: exit 2, nothing run.
+    let (code, _, err) = bench(&[
+        "--grains",
+        "300",
+        "--cache",
+        cache.to_str().unwrap(),
+        "--table",
+        dir.join("bad.md").to_str().unwrap(),
+        "--set",
+        "solver.substeps=0",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("solver.substeps"), "{err}");
+    assert!(!dir.join("bad.md").exists());
+    // An unknown lever: exit 2, naming the levers there are.
+    let (code, _, err) = bench(&[
+        "--levers",
+        "--lever",
+        "no such lever",
+        "--grains",
+        "300",
+        "--cache",
+        cache.to_str().unwrap(),
+        "--table",
+        dir.join("bad_levers.md").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("no such lever") && err.contains("reference (dt 0.01)"),
+        "{err}"
+    );
+    // One lever (and the reference it is measured against), from the same cached heap.
+    let one = dir.join("one_lever.md");
+    let (code, out, err) = bench(&[
+        "--levers",
+        "--lever",
+        "dt 0.02, prediction 0.05",
+        "--grains",
+        "300",
+        "--periods",
+        "0.25",
+        "--cache",
+        cache.to_str().unwrap(),
+        "--table",
+        one.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("reference (dt 0.01)") && out.contains("dt 0.02, prediction 0.05"),
+        "{out}"
+    );
+    assert!(!out.contains("| noise floor"), "{out}");
     // The levers, from the same cached heap.
     let levers = dir.join("levers.md");
     let (code, out, err) = bench(&[

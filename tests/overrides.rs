@@ -59,6 +59,10 @@ fn bad_overrides_name_the_field_the_value_and_the_range() {
             "contacts.grain_plate.e_n=1.5",
             "field `contacts.grain_plate.e_n`: value 1.5 is out of range; allowed: [0, 1]",
         ),
+        (
+            "solver.stabilization_iterations=9",
+            "field `solver.stabilization_iterations`: value 9 is out of range; allowed: [0, 8]",
+        ),
     ] {
         let e = set(&[arg]).expect_err(arg);
         assert!(e.starts_with(&format!("--set {arg}: ")), "{arg}: {e}");

@@ -62,6 +62,7 @@ pub fn integration_parameters(s: &Scenario) -> IntegrationParameters {
         ..Default::default()
     };
     p.num_solver_iterations = v.substeps as usize;
+    p.num_internal_stabilization_iterations = v.stabilization_iterations as usize;
     p.contact_softness.natural_frequency *= v.contact_stiffness as Real;
     p.static_contact_softness.natural_frequency *= v.contact_stiffness as Real;
     p.normalized_allowed_linear_error = v.allowed_overlap as Real;

@@ -216,6 +216,9 @@ pub fn preparation_hash(s: &Scenario) -> String {
         if s.solver.hook_pairs == base.hook_pairs {
             m.remove("hook_pairs");
         }
+        if s.solver.stabilization_iterations == base.stabilization_iterations {
+            m.remove("stabilization_iterations");
+        }
     }
     let key = serde_json::json!({
         "heap_format": VERSION,

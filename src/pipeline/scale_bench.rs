@@ -176,14 +176,17 @@ pub fn timed_run(
 }
 
 /// Measures one size: settles (or reads) its heap, drives it, fills a row.
+/// `settled_with` is the scenario the heap is settled (and cached) with: the base as written,
+/// so that `--set` overrides of the driven run share one settled heap.
 pub fn measure(
     base: &Scenario,
+    settled_with: &Scenario,
     n: u64,
     cache: &Path,
     mut log: impl FnMut(&str),
 ) -> Result<ScaleRow, String> {
     let s = sized(base, n);
-    let (heap, settle_wall, path) = cached_settled_heap(&s, cache, &mut log)?;
+    let (heap, settle_wall, path) = cached_settled_heap(&sized(settled_with, n), cache, &mut log)?;
     let mut run_s = s.clone();
     run_s.start = Start::HeapFile(path.display().to_string());
     let mut sim = super::start::from_heap(&run_s, &heap);
@@ -455,6 +458,52 @@ pub fn levers() -> Vec<super::settings_bench::Setting> {
                 s.solver.soft_ccd = 0.15;
             },
         ),
+        plain(
+            "dt 0.02, soft CCD 0.05",
+            "solver.dt = 0.02, solver.soft_ccd = 0.05 d, prediction 0.02 d (speculative contacts from max(0.02, dt |v_rel|) d: only moving pairs get more)",
+            |s| {
+                s.solver.dt = 0.02;
+                s.solver.prediction_distance = 0.02;
+                s.solver.soft_ccd = 0.05;
+            },
+        ),
+        Setting {
+            against: Some("dt 0.02, soft CCD 0.05"),
+            perturbed: true,
+            ..plain(
+                "noise floor (dt 0.02, soft CCD 0.05)",
+                "dt 0.02, soft CCD 0.05 again from the heap with velocities perturbed by 1e-4 sqrt(g d); errors against that setting",
+                |s| {
+                    s.solver.dt = 0.02;
+                    s.solver.prediction_distance = 0.02;
+                    s.solver.soft_ccd = 0.05;
+                },
+            )
+        },
+        plain(
+            "dt 0.03, 6 substeps, soft CCD 0.1",
+            "solver.dt = 0.03, solver.substeps = 6, solver.soft_ccd = 0.1 d, prediction 0.02 d",
+            |s| {
+                s.solver.dt = 0.03;
+                s.solver.substeps = 6;
+                s.solver.prediction_distance = 0.02;
+                s.solver.soft_ccd = 0.1;
+            },
+        ),
+        Setting {
+            against: Some("dt 0.03, 6 substeps, soft CCD 0.1"),
+            perturbed: true,
+            ..plain(
+                "noise floor (dt 0.03, 6 substeps, soft CCD 0.1)",
+                "dt 0.03, 6 substeps, soft CCD 0.1 again from the heap with velocities perturbed by 1e-4 sqrt(g d); errors against that setting",
+                |s| {
+                    s.solver.dt = 0.03;
+                    s.solver.substeps = 6;
+                    s.solver.prediction_distance = 0.02;
+                    s.solver.soft_ccd = 0.1;
+                },
+            )
+        },
         plain(
             "dt 0.04, prediction 0.1, hook on plate pairs",
             "as dt 0.04, prediction 0.1, with solver.hook_pairs = Plate: grain/grain pairs by collider coefficients (no e_t, rapier's friction), recycled",

@@ -294,6 +294,10 @@ pub struct Solver {
     pub dt: f64,
     /// Solver substeps per step (rapier's `num_solver_iterations`).
     pub substeps: u32,
+    /// rapier's unbiased (stabilization) passes per substep (`num_internal_stabilization_iterations`,
+    /// default 1): they remove the velocity the overlap correction gave. 0 skips them (cheaper;
+    /// the correction's velocity stays in the grains: see docs/speed.md).
+    pub stabilization_iterations: u32,
     /// Contact natural frequency, as a multiple of rapier's default (stiffer = less overlap).
     pub contact_stiffness: f64,
     /// Allowed penetration before position correction, in d (rapier's
@@ -352,6 +356,7 @@ impl Default for Solver {
         Solver {
             dt: 0.01,
             substeps: 4,
+            stabilization_iterations: 1,
             contact_stiffness: 2.0,
             allowed_overlap: 0.001,
             prediction_distance: 0.02,

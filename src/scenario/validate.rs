@@ -130,6 +130,15 @@ pub(crate) fn validate(s: &Scenario) -> Result<(), Invalid> {
             format!("value {} is out of range; allowed: [1, 64]", v.substeps),
         )?;
     }
+    if v.stabilization_iterations > 8 {
+        bad(
+            "solver.stabilization_iterations",
+            format!(
+                "value {} is out of range; allowed: [0, 8]",
+                v.stabilization_iterations
+            ),
+        )?;
+    }
     range(
         "solver.contact_stiffness",
         v.contact_stiffness,
