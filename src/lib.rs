@@ -14,3 +14,4 @@ pub mod output;
 pub mod pipeline;
 pub mod plot;
 pub mod scenario;
+pub mod sweep;

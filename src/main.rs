@@ -244,7 +244,20 @@ enum Command {
         /// Where the table goes (JSON and plot beside it, same stem).
         #[arg(long, default_value = "validation/scale.md")]
         table: PathBuf,
+        /// Override a field of the base scenario for the driven runs, written as in the file
+        /// (repeatable; e.g. `--set solver.dt=0.04 --set settle.dt=0.01`). The settled heaps'
+        /// cache key does not depend on the driven run's solver, so a heap is shared.
+        #[arg(long = "set", value_name = "FIELD.PATH=VALUE")]
+        set: Vec<String>,
+        /// With --levers: only this lever (by its name in the table; repeatable). The reference
+        /// always runs, since the errors are measured against it.
+        #[arg(long)]
+        lever: Vec<String>,
     },
+    /// Many runs of one base scenario with fields varied (a sweep file; docs/sweeps.md): runs
+    /// them here --jobs at a time, or writes a Slurm job array (--slurm); `sweep collect DIR`
+    /// makes the sweep's table and figures.
+    Sweep(grainspread::sweep::SweepArgs),
     /// Speed against error of the droplet run: the settings (dt, substeps, hook mode, plate
     /// representation, y boundary) varied one at a time from the most accurate one, on one
     /// reduced heap; writes <table> (.md), .json and an error-against-cost plot (.svg, .png).
@@ -306,6 +319,9 @@ fn main() -> ExitCode {
             Ok((s, text)) => run_cmd(&s, &text, &cli.out, !cli.quiet, cli.force, &chunks),
             Err(code) => code,
         },
+        Some(Command::Sweep(args)) => {
+            grainspread::sweep::main(args, &cli.out, cli.quiet, cli.force)
+        }
         Some(Command::Resume { checkpoint, chunks }) => {
             resume_cmd(&checkpoint, !cli.quiet, &chunks)
         }
@@ -325,6 +341,8 @@ fn main() -> ExitCode {
             levers,
             threads,
             table,
+            set,
+            lever,
         }) => {
             if threads == Some(0) {
                 eprintln!("error: --threads 0: at least one thread");
@@ -337,6 +355,8 @@ fn main() -> ExitCode {
                         if levers {
                             bench_levers_cmd(
                                 &scenario,
+                                &set,
+                                &lever,
                                 grains,
                                 periods,
                                 cache,
@@ -344,7 +364,7 @@ fn main() -> ExitCode {
                             )
                         } else {
                             bench_scale_cmd(
-                                &scenario, grains, periods, cache, lammps, &peer, &table,
+                                &scenario, &set, grains, periods, cache, lammps, &peer, &table,
                             )
                         }
                     }),
@@ -355,9 +375,19 @@ fn main() -> ExitCode {
                 };
             }
             if levers {
-                bench_levers_cmd(&scenario, grains, periods, cache, &levers_table(table))
+                bench_levers_cmd(
+                    &scenario,
+                    &set,
+                    &lever,
+                    grains,
+                    periods,
+                    cache,
+                    &levers_table(table),
+                )
             } else {
-                bench_scale_cmd(&scenario, grains, periods, cache, lammps, &peer, &table)
+                bench_scale_cmd(
+                    &scenario, &set, grains, periods, cache, lammps, &peer, &table,
+                )
             }
         }
         Some(Command::BenchSettings {
@@ -1117,8 +1147,10 @@ fn prepare_at(
 }
 
 /// `grainspread bench-scale`: see the command's help.
+#[allow(clippy::too_many_arguments)]
 fn bench_scale_cmd(
     scenario: &Path,
+    set: &[String],
     grains: Vec<u64>,
     periods: Option<f64>,
     cache: Option<PathBuf>,
@@ -1127,7 +1159,12 @@ fn bench_scale_cmd(
     table: &Path,
 ) -> ExitCode {
     use grainspread::pipeline::scale_bench;
-    let mut base = match load(scenario) {
+    let mut base = match load_with(scenario, set) {
+        Ok((s, _)) => s,
+        Err(code) => return code,
+    };
+    // The heaps are settled with the base as written; --set changes the driven runs only.
+    let settled_with = match load(scenario) {
         Ok((s, _)) => s,
         Err(code) => return code,
     };
@@ -1163,7 +1200,7 @@ fn bench_scale_cmd(
     let wall0 = std::time::Instant::now();
     let mut rows = Vec::new();
     for &n in &sizes {
-        match scale_bench::measure(&base, n, &cache, |m| eprintln!("{m}")) {
+        match scale_bench::measure(&base, &settled_with, n, &cache, |m| eprintln!("{m}")) {
             Ok(r) => rows.push(r),
             Err(e) => {
                 eprintln!("error: {e}");
@@ -1198,6 +1235,9 @@ fn bench_scale_cmd(
     if lammps {
         command.push_str(" --lammps");
     }
+    for f in set {
+        command.push_str(&format!(" --set {f}"));
+    }
     let md = scale_bench::render(&base, &rows, &peer_md, wall, &command);
     let json = serde_json::json!({
         "base": scenario.display().to_string(), "command": command, "wall_s": wall,
@@ -1231,13 +1271,15 @@ fn default_scale_cache() -> PathBuf {
 /// 47,000), each for --periods periods (default 10) from the same settled heap.
 fn bench_levers_cmd(
     scenario: &Path,
+    set: &[String],
+    only: &[String],
     grains: Vec<u64>,
     periods: Option<f64>,
     cache: Option<PathBuf>,
     table: &Path,
 ) -> ExitCode {
     use grainspread::pipeline::{scale_bench, settings_bench};
-    let mut base = match load(scenario) {
+    let mut base = match load_with(scenario, set) {
         Ok((s, _)) => s,
         Err(code) => return code,
     };
@@ -1252,7 +1294,28 @@ fn bench_levers_cmd(
         Ok(s) => s,
         Err(code) => return code,
     };
-    let levers = scale_bench::levers();
+    let mut levers = scale_bench::levers();
+    if !only.is_empty() {
+        for o in only {
+            if !levers.iter().any(|l| l.name == o) {
+                let names: Vec<&str> = levers.iter().map(|l| l.name).collect();
+                eprintln!("error: --lever {o:?}: no such lever; the levers: {names:?}");
+                return ExitCode::from(2);
+            }
+        }
+        // The reference (first) always runs, and so does the setting a chosen noise floor is
+        // measured against: the errors are measured against them.
+        let against: Vec<&str> = levers
+            .iter()
+            .filter(|l| only.iter().any(|o| o == l.name))
+            .filter_map(|l| l.against)
+            .collect();
+        let mut k = 0;
+        levers.retain(|l| {
+            k += 1;
+            k == 1 || only.iter().any(|o| o == l.name) || against.contains(&l.name)
+        });
+    }
     for l in &levers {
         let mut t = s.clone();
         (l.apply)(&mut t);
@@ -1264,13 +1327,19 @@ fn bench_levers_cmd(
     }
     let wall0 = std::time::Instant::now();
     let cache = cache.unwrap_or_else(default_scale_cache);
-    let heap = match scale_bench::cached_settled_heap(&s, &cache, &mut |m| eprintln!("{m}")) {
-        Ok((h, _, _)) => h,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(1);
-        }
+    // The heap is settled with the base as written; --set changes the driven runs only.
+    let settled_with = match load(scenario).and_then(|(b, _)| sized_scenario(&b, n, scenario)) {
+        Ok(b) => b,
+        Err(code) => return code,
     };
+    let heap =
+        match scale_bench::cached_settled_heap(&settled_with, &cache, &mut |m| eprintln!("{m}")) {
+            Ok((h, _, _)) => h,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(1);
+            }
+        };
     let what = format!("Speed against error of the levers at scale ({n} grains)");
     print_sweep(settings_bench::sweep(
         &s,

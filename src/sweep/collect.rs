@@ -1,0 +1,408 @@
+//! `grainspread sweep collect DIR`: the sweep's table and figures from its finished points.
+//!
+//! Each point's measurements are its run's own analysis (`<name>.analysis/analysis.json`,
+//! written by `run`; analysed from `<name>.mcap` with `analyze` when it is missing); the fits
+//! across points (mu(I) and phi(I) per plate) are `analyze`'s (`pipeline::analyze::across_runs`).
+//! The study's exponents (`validation/reference/study.ron`, the lambda = 1 plate) stand beside
+//! the points at the study's Gamma. Writes into `DIR/collected/`: `sweep.md`, `sweep.csv`,
+//! `m_n_vs_gamma.svg/.png`, `m_n_vs_lambda.svg/.png`, and `across_runs.json`,
+//! `mu_of_I.svg/.png`, `phi_of_I.svg/.png`.
+
+use super::plan::{Manifest, SweepError};
+use super::runner::{state_of, State};
+use crate::analysis::analyzer::Report;
+use crate::analysis::fit::LineFit;
+use crate::output::atomic_file::AtomicFile;
+use crate::pipeline::analyze::{across_runs, analyze_log, PlateFits};
+use crate::pipeline::validate::{ExponentRow, Reference};
+use crate::plot::{Figure, Mark, Series};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The study's reference data, as `validate` uses it.
+const STUDY_RON: &str = include_str!("../../validation/reference/study.ron");
+
+/// The study's exponents on the lambda = 1 plate.
+pub fn study_exponents() -> Vec<ExponentRow> {
+    ron::from_str::<Reference>(STUDY_RON)
+        .map(|r| r.exponents_lambda_1)
+        .unwrap_or_default()
+}
+
+/// The study's (m, n) for a run at `gamma` on plate `lambda`, where the study has it (lambda = 1
+/// and Gamma within 0.015 of one of its nine values).
+pub fn study_at(rows: &[ExponentRow], gamma: f64, lambda: f64) -> Option<ExponentRow> {
+    rows.iter()
+        .find(|e| (e.gamma - gamma).abs() < 0.015 && (lambda - 1.0).abs() < 1e-9)
+        .copied()
+}
+
+/// One point's row.
+#[derive(Debug, Clone)]
+pub struct Row {
+    pub name: String,
+    pub values: Vec<String>,
+    /// The run's analysis; None when the point is not finished (`status` says why).
+    pub report: Option<Report>,
+    pub status: String,
+}
+
+/// What `collect` produced.
+#[derive(Debug)]
+pub struct Collected {
+    pub rows: Vec<Row>,
+    pub plates: Vec<PlateFits>,
+    pub markdown: String,
+    pub files: Vec<PathBuf>,
+}
+
+/// Reads the sweep folder `dir` (written by `grainspread sweep`) and writes `dir/collected/`.
+/// Err: not a sweep folder (bad input), or an output that cannot be written (the message says).
+pub fn collect(dir: &Path, say: impl Fn(&str)) -> Result<Collected, (u8, String)> {
+    let manifest_path = dir.join("sweep.json");
+    let bad = |m: String| {
+        (
+            2u8,
+            SweepError {
+                file: dir.display().to_string(),
+                line: 0,
+                col: 0,
+                message: m,
+            }
+            .to_string(),
+        )
+    };
+    let text = std::fs::read_to_string(&manifest_path).map_err(|e| {
+        bad(format!(
+            "not a sweep folder: cannot read {}: {e} (`grainspread sweep SWEEP.ron` writes it)",
+            manifest_path.display()
+        ))
+    })?;
+    let m: Manifest = serde_json::from_str(&text)
+        .map_err(|e| bad(format!("{}: {e}", manifest_path.display())))?;
+    let out = dir.join("collected");
+    let mut rows = Vec::new();
+    for p in &m.points {
+        let analysis = dir.join(format!("{}.analysis", p.name));
+        let json = analysis.join("analysis.json");
+        let state = state_of(dir, &p.name);
+        let (report, status) = match state {
+            State::Finished => match read_report(&json) {
+                Ok(r) => (Some(r), "finished".to_string()),
+                Err(_) if dir.join(format!("{}.mcap", p.name)).exists() => {
+                    say(&format!(
+                        "sweep collect: {}: analysing {}.mcap",
+                        p.name, p.name
+                    ));
+                    match analyze_log(&dir.join(format!("{}.mcap", p.name)), &analysis, |_| {}) {
+                        Ok((r, _)) => (Some(r), "finished (analysed now)".into()),
+                        Err(e) => (None, format!("no analysis: {e}")),
+                    }
+                }
+                Err(e) => (None, format!("no analysis: {e}")),
+            },
+            State::Failed(e) => (None, format!("failed: {e}")),
+            State::Checkpoint => (None, "not finished (has a checkpoint)".into()),
+            State::New => (None, "not run".into()),
+        };
+        rows.push(Row {
+            name: p.name.clone(),
+            values: p.values.clone(),
+            report,
+            status,
+        });
+    }
+    let reports: Vec<Report> = rows.iter().filter_map(|r| r.report.clone()).collect();
+    let io = |e: std::io::Error| (1u8, format!("cannot write {}: {e}", out.display()));
+    std::fs::create_dir_all(&out).map_err(io)?;
+    let (plates, mut files) = if reports.is_empty() {
+        (Vec::new(), Vec::new())
+    } else {
+        across_runs(&reports, &out).map_err(io)?
+    };
+    let study = study_exponents();
+    let csv = csv_table(&m, &rows, &study);
+    files.push(AtomicFile::write_all(&out.join("sweep.csv"), csv.as_bytes()).map_err(io)?);
+    files.extend(plot_m_n(&rows, &study, &out).map_err(io)?);
+    let markdown = markdown(&m, &rows, &plates, &study);
+    files.push(AtomicFile::write_all(&out.join("sweep.md"), markdown.as_bytes()).map_err(io)?);
+    Ok(Collected {
+        rows,
+        plates,
+        markdown,
+        files,
+    })
+}
+
+fn read_report(path: &Path) -> Result<Report, String> {
+    let t = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    serde_json::from_str(&t).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+fn num(v: Option<f64>) -> String {
+    v.map_or(String::new(), |v| format!("{v}"))
+}
+
+/// The CSV: one line per point; empty cells where a value could not be measured.
+fn csv_table(m: &Manifest, rows: &[Row], study: &[ExponentRow]) -> String {
+    let mut t = String::from("name,");
+    for a in &m.axes {
+        t.push_str(&csv_field(a));
+        t.push(',');
+    }
+    t.push_str(
+        "status,gamma,lambda,inertial_number,m,m_err,n,n_err,study_m,study_n,\
+         mu_plateau,mu_plateau_std,mu_second_regime,phi_plateau,phi_plateau_std,width_start,width_end\n",
+    );
+    for r in rows {
+        let mut line = vec![csv_field(&r.name)];
+        line.extend(r.values.iter().map(|v| csv_field(v)));
+        line.push(csv_field(&r.status));
+        if let Some(rep) = &r.report {
+            let sp = &rep.spreading;
+            let st = study_at(study, rep.gamma, rep.lambda);
+            line.extend([
+                format!("{}", rep.gamma),
+                format!("{}", rep.lambda),
+                format!("{}", rep.inertial_number),
+                num(sp.first.map(|f| f.exponent)),
+                num(sp.first.map(|f| f.exponent_err)),
+                num(sp.second.map(|f| f.exponent)),
+                num(sp.second.map(|f| f.exponent_err)),
+                num(st.map(|s| s.m)),
+                num(st.map(|s| s.n)),
+                num(rep.mu_plateau.map(|p| p.mean)),
+                num(rep.mu_plateau.map(|p| p.std)),
+                rep.mu_plateau
+                    .map_or(String::new(), |p| p.second_regime.to_string()),
+                num(rep.phi_plateau.map(|p| p.mean)),
+                num(rep.phi_plateau.map(|p| p.std)),
+                num(rep.first.map(|f| f.width)),
+                num(rep.last.map(|f| f.width)),
+            ]);
+        } else {
+            line.extend(std::iter::repeat_n(String::new(), 16));
+        }
+        t.push_str(&line.join(","));
+        t.push('\n');
+    }
+    t
+}
+
+fn pm(v: Option<(f64, f64)>) -> String {
+    v.map_or("-".into(), |(v, e)| format!("{v:.3} +/- {e:.3}"))
+}
+
+fn md(s: &str) -> String {
+    s.replace('|', "\\|")
+}
+
+fn markdown(m: &Manifest, rows: &[Row], plates: &[PlateFits], study: &[ExponentRow]) -> String {
+    let done = rows.iter().filter(|r| r.report.is_some()).count();
+    let mut t = format!(
+        "# Sweep `{}`\n\n{done} of {} points collected. Sweep file `{}`, base `{}`, {:?} of the axes {}.\n\n\
+         m and n: W(t) - W(t0) ~ (t - t0)^m in the first regime and ^n in the second (one-sigma \
+         errors of the fits); study: `validation/reference/study.ron` (lambda = 1 only). Plateaus: \
+         mean +/- standard deviation over the second regime (or the last window, marked *).\n\n",
+        m.name,
+        rows.len(),
+        m.sweep_file,
+        m.base,
+        m.combine,
+        m.axes.iter().map(|a| format!("`{a}`")).collect::<Vec<_>>().join(", ")
+    );
+    let _ = writeln!(
+        t,
+        "| point | {} | Gamma | lambda | m | study m | n | study n | mu plateau | phi plateau | status |",
+        m.axes.iter().map(|a| md(a)).collect::<Vec<_>>().join(" | ")
+    );
+    let _ = writeln!(
+        t,
+        "|---|{}---|---|---|---|---|---|---|---|---|---|",
+        "---|".repeat(m.axes.len())
+    );
+    for r in rows {
+        let vals = r
+            .values
+            .iter()
+            .map(|v| md(v))
+            .collect::<Vec<_>>()
+            .join(" | ");
+        match &r.report {
+            Some(rep) => {
+                let sp = &rep.spreading;
+                let st = study_at(study, rep.gamma, rep.lambda);
+                let plateau = |p: Option<crate::analysis::analyzer::Plateau>| {
+                    p.map_or("-".into(), |p| {
+                        format!(
+                            "{:.3} +/- {:.3}{}",
+                            p.mean,
+                            p.std,
+                            if p.second_regime { "" } else { " *" }
+                        )
+                    })
+                };
+                let _ = writeln!(
+                    t,
+                    "| {} | {vals} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                    r.name,
+                    rep.gamma,
+                    rep.lambda,
+                    pm(sp.first.map(|f| (f.exponent, f.exponent_err))),
+                    st.map_or("-".into(), |s| format!("{:.2}", s.m)),
+                    pm(sp.second.map(|f| (f.exponent, f.exponent_err))),
+                    st.map_or("-".into(), |s| format!("{:.2}", s.n)),
+                    plateau(rep.mu_plateau),
+                    plateau(rep.phi_plateau),
+                    md(&r.status)
+                );
+            }
+            None => {
+                let _ = writeln!(
+                    t,
+                    "| {} | {vals} | - | - | - | - | - | - | - | - | {} |",
+                    r.name,
+                    md(&r.status)
+                );
+            }
+        }
+    }
+    t.push_str(
+        "\n## mu(I) and phi(I) per plate\n\nmu = mu_0 + a I and phi = phi_0 - b I over the points on \
+         each plate (I = a w / sqrt(g d); a fit needs 3 points).\n\n\
+         | lambda | points | mu_0 | a | phi_0 | b |\n|---|---|---|---|---|---|\n",
+    );
+    for g in plates {
+        let f = |l: Option<LineFit>, neg: bool| {
+            l.map_or(("-".to_string(), "-".to_string()), |l| {
+                let s = if neg { -l.slope } else { l.slope };
+                (
+                    format!("{:.4} +/- {:.4}", l.intercept, l.intercept_err),
+                    format!("{s:.4} +/- {:.4}", l.slope_err),
+                )
+            })
+        };
+        let (mu0, a) = f(g.mu_of_i, false);
+        let (phi0, b) = f(g.phi_of_i, true);
+        let _ = writeln!(
+            t,
+            "| {} | {} | {mu0} | {a} | {phi0} | {b} |",
+            g.lambda,
+            g.runs.len()
+        );
+    }
+    t.push_str(
+        "\n## Figures\n\n![m and n against Gamma](m_n_vs_gamma.svg)\n\n\
+         ![m and n against lambda](m_n_vs_lambda.svg)\n\n![mu(I)](mu_of_I.svg)\n\n![phi(I)](phi_of_I.svg)\n\n\
+         Data: `sweep.csv`, `across_runs.json`.\n",
+    );
+    t
+}
+
+/// m and n with their error bars against Gamma (one colour pair per plate, the study's values
+/// dashed) and against lambda (one colour pair per Gamma).
+fn plot_m_n(rows: &[Row], study: &[ExponentRow], out: &Path) -> std::io::Result<Vec<PathBuf>> {
+    let reports: Vec<&Report> = rows.iter().filter_map(|r| r.report.as_ref()).collect();
+    let mut files = Vec::new();
+    for (stem, by_gamma) in [("m_n_vs_gamma", true), ("m_n_vs_lambda", false)] {
+        let mut fig = Figure {
+            title: if by_gamma {
+                "Spreading exponents against Gamma".into()
+            } else {
+                "Spreading exponents against the plate's bumpiness".into()
+            },
+            x_label: if by_gamma {
+                "Gamma = a w^2 / g".into()
+            } else {
+                "lambda (bump diameter / d; 0: smooth)".into()
+            },
+            y_label: "exponent m (first regime), n (second)".into(),
+            log_x: by_gamma,
+            ..Default::default()
+        };
+        // Groups: per plate (against Gamma) or per Gamma (against lambda).
+        let key = |r: &Report| {
+            if by_gamma {
+                r.lambda
+            } else {
+                (r.gamma * 100.0).round() / 100.0
+            }
+        };
+        let mut groups: Vec<f64> = reports.iter().map(|r| key(r)).collect();
+        groups.sort_by(f64::total_cmp);
+        groups.dedup();
+        for (c, g) in groups.iter().enumerate() {
+            let mut members: Vec<&&Report> = reports
+                .iter()
+                .filter(|r| (key(r) - g).abs() < 1e-9)
+                .collect();
+            let x = |r: &Report| if by_gamma { r.gamma } else { r.lambda };
+            members.sort_by(|a, b| x(a).total_cmp(&x(b)));
+            let label = if by_gamma {
+                format!("lambda = {g}")
+            } else {
+                format!("Gamma = {g:.2}")
+            };
+            for (which, colour) in [("m", 2 * c), ("n", 2 * c + 1)] {
+                let fit = |r: &Report| {
+                    if which == "m" {
+                        r.spreading.first
+                    } else {
+                        r.spreading.second
+                    }
+                };
+                let pts: Vec<(f64, f64)> = members
+                    .iter()
+                    .filter_map(|r| fit(r).map(|f| (x(r), f.exponent)))
+                    .collect();
+                fig.series.push(Series::new(
+                    format!("{which}, {label}"),
+                    pts,
+                    Mark::Points,
+                    colour,
+                ));
+                for r in &members {
+                    if let Some(f) = fit(r) {
+                        fig.series.push(Series::new(
+                            "",
+                            vec![
+                                (x(r), f.exponent - f.exponent_err),
+                                (x(r), f.exponent + f.exponent_err),
+                            ],
+                            Mark::Line,
+                            colour,
+                        ));
+                    }
+                }
+            }
+        }
+        if by_gamma && groups.iter().any(|l| (l - 1.0).abs() < 1e-9) && !study.is_empty() {
+            let c = groups
+                .iter()
+                .position(|l| (l - 1.0).abs() < 1e-9)
+                .unwrap_or(0);
+            for (which, colour) in [("m", 2 * c), ("n", 2 * c + 1)] {
+                let pts = study
+                    .iter()
+                    .map(|e| (e.gamma, if which == "m" { e.m } else { e.n }))
+                    .collect();
+                fig.series.push(Series::new(
+                    format!("study {which}, lambda = 1"),
+                    pts,
+                    Mark::Dashed,
+                    colour,
+                ));
+            }
+        }
+        files.extend(fig.save(out, stem)?);
+    }
+    Ok(files)
+}
