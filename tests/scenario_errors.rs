@@ -21,6 +21,22 @@ fn every_shipped_scenario_parses_and_round_trips() {
             assert_eq!(s, again, "{} does not round-trip", path.display());
         }
     }
+    // The validation tiers' and benchmarks' scenarios load as `run` and `validate` load them
+    // (every check, the preparation's pouring lattice under box.lz included).
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/validation");
+    let mut n = 0;
+    for tier in ["quick", "standard", "full", "settings", "scale"] {
+        for entry in std::fs::read_dir(format!("{root}/{tier}")).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "ron") {
+                if let Err(e) = grainspread::scenario::load_file(&path) {
+                    panic!("{} does not load: {e}", path.display());
+                }
+                n += 1;
+            }
+        }
+    }
+    assert!(n >= 27, "{n} scenarios in validation/");
     let s = parse_str(QUICK_RON, "quick").unwrap();
     assert_eq!(s.name, "quick");
     assert_eq!(s.contacts.grain_plate.e_n, 0.8);
