@@ -348,46 +348,33 @@ fn main() -> ExitCode {
                 eprintln!("error: --threads 0: at least one thread");
                 return ExitCode::from(2);
             }
-            if let Some(n) = threads {
+            let bench = move || {
+                if levers {
+                    bench_levers_cmd(
+                        &scenario,
+                        &set,
+                        &lever,
+                        grains,
+                        periods,
+                        cache,
+                        &levers_table(table),
+                    )
+                } else {
+                    bench_scale_cmd(
+                        &scenario, &set, grains, periods, cache, lammps, &peer, &table,
+                    )
+                }
+            };
+            match threads {
                 // The whole benchmark inside a pool of n threads (rapier uses the caller's pool).
-                return match rayon::ThreadPoolBuilder::new().num_threads(n).build() {
-                    Ok(pool) => pool.install(|| {
-                        if levers {
-                            bench_levers_cmd(
-                                &scenario,
-                                &set,
-                                &lever,
-                                grains,
-                                periods,
-                                cache,
-                                &levers_table(table),
-                            )
-                        } else {
-                            bench_scale_cmd(
-                                &scenario, &set, grains, periods, cache, lammps, &peer, &table,
-                            )
-                        }
-                    }),
+                Some(n) => match rayon::ThreadPoolBuilder::new().num_threads(n).build() {
+                    Ok(pool) => pool.install(bench),
                     Err(e) => {
                         eprintln!("error: --threads {n}: {e}");
                         ExitCode::from(1)
                     }
-                };
-            }
-            if levers {
-                bench_levers_cmd(
-                    &scenario,
-                    &set,
-                    &lever,
-                    grains,
-                    periods,
-                    cache,
-                    &levers_table(table),
-                )
-            } else {
-                bench_scale_cmd(
-                    &scenario, &set, grains, periods, cache, lammps, &peer, &table,
-                )
+                },
+                None => bench(),
             }
         }
         Some(Command::BenchSettings {

@@ -6,19 +6,9 @@
 mod common;
 use grainspread::sweep::plan::{self, Combine};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
-/// A 150-grain scenario of half a period: a couple of seconds per run.
-const TINY: &str = r#"(
-    name: "tiny",
-    grains: (heap: Count(150)),
-    box: (lx: 100.0, ly: 4.0, lz: 30.0),
-    plate: Bumpy(lambda: 1.0),
-    drive: (amplitude: 1.0, gamma: 1.10),
-    duration_periods: 0.5,
-    output: (frame_every_eighths: 2, scene_every_frames: 2),
-)
-"#;
+use common::TINY;
 
 fn setup(name: &str) -> PathBuf {
     let d = common::temp_dir(&format!("sweep-{name}"));
@@ -33,18 +23,9 @@ fn write(dir: &Path, file: &str, text: &str) -> PathBuf {
 }
 
 fn sweep(dir: &Path, args: &[&str]) -> (i32, String, String) {
-    let o: Output = Command::new(env!("CARGO_BIN_EXE_grainspread"))
-        .current_dir(dir)
-        .args(["--quiet", "--out", "out", "sweep"])
-        .args(args)
-        .env("RAYON_NUM_THREADS", "1")
-        .output()
-        .unwrap();
-    (
-        o.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&o.stdout).to_string(),
-        String::from_utf8_lossy(&o.stderr).to_string(),
-    )
+    let mut all = vec!["--quiet", "--out", "out", "sweep"];
+    all.extend_from_slice(args);
+    common::grainspread_in(dir, &all)
 }
 
 #[test]

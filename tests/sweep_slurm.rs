@@ -14,18 +14,6 @@ use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-/// 150 grains; the points' durations set by the sweep.
-const BASE: &str = r#"(
-    name: "tiny",
-    grains: (heap: Count(150)),
-    box: (lx: 100.0, ly: 4.0, lz: 30.0),
-    plate: Bumpy(lambda: 1.0),
-    drive: (amplitude: 1.0, gamma: 1.10),
-    duration_periods: 0.5,
-    output: (frame_every_eighths: 2, scene_every_frames: 2),
-)
-"#;
-
 /// Three short points (about 3 s each with the settling) and a long one (about 16 s), which an
 /// 8 s `--max-wall` stops at least once.
 const SWEEP: &str = r#"(
@@ -40,21 +28,10 @@ const SWEEP: &str = r#"(
 "#;
 
 fn grainspread(dir: &Path, args: &[&str]) -> (i32, String) {
-    let o = Command::new(env!("CARGO_BIN_EXE_grainspread"))
-        .current_dir(dir)
-        .arg("--quiet")
-        .args(args)
-        .env("RAYON_NUM_THREADS", "1")
-        .output()
-        .unwrap();
-    (
-        o.status.code().unwrap_or(-1),
-        format!(
-            "{}{}",
-            String::from_utf8_lossy(&o.stdout),
-            String::from_utf8_lossy(&o.stderr)
-        ),
-    )
+    let mut all = vec!["--quiet"];
+    all.extend_from_slice(args);
+    let (code, out, err) = common::grainspread_in(dir, &all);
+    (code, format!("{out}{err}"))
 }
 
 /// The numbers after "array job " and "collection job " in the submission's report.
@@ -84,7 +61,7 @@ fn queued(jobs: &str) -> String {
 #[ignore = "needs a running Slurm: CI starts one (scripts/slurm/one-node.sh) and runs it with --ignored"]
 fn a_sweep_on_slurm_requeues_a_stopped_task_and_collects_what_a_local_sweep_does() {
     let dir = common::temp_dir("sweep_slurm");
-    std::fs::write(dir.join("base.ron"), BASE).unwrap();
+    std::fs::write(dir.join("base.ron"), common::TINY).unwrap();
     std::fs::write(dir.join("slurm.ron"), SWEEP).unwrap();
 
     // Here: two points at a time, then the collection.

@@ -413,7 +413,22 @@ pub fn levers() -> Vec<super::settings_bench::Setting> {
         own_heap: false,
         against: None,
     };
-    vec![
+    // A lever and its noise floor: the same setting from the perturbed heap, against the lever.
+    let with_floor = |name, floor, what, apply: fn(&mut Scenario)| {
+        [
+            plain(name, what, apply),
+            Setting {
+                against: Some(name),
+                perturbed: true,
+                ..plain(
+                    floor,
+                    "the setting above again from the heap with velocities perturbed by 1e-4 sqrt(g d); errors against that setting",
+                    apply,
+                )
+            },
+        ]
+    };
+    let mut v = vec![
         plain(
             "reference (dt 0.01)",
             "the base scenario's solver (dt 0.01, 4 substeps, prediction 0.02 d, Full hook on all pairs)",
@@ -430,88 +445,53 @@ pub fn levers() -> Vec<super::settings_bench::Setting> {
                 s.solver.prediction_distance = 0.05;
             },
         ),
-        plain(
-            "dt 0.04, prediction 0.1",
-            "solver.dt = 0.04, solver.prediction_distance = 0.1 d (speculative contacts from 0.1 d: a pair closing at 2 a w is caught a step ahead)",
-            |s| {
-                s.solver.dt = 0.04;
-                s.solver.prediction_distance = 0.1;
-            },
-        ),
-        Setting {
-            against: Some("dt 0.04, prediction 0.1"),
-            perturbed: true,
-            ..plain(
-                "noise floor (dt 0.04, prediction 0.1)",
-                "dt 0.04, prediction 0.1 again from the heap with velocities perturbed by 1e-4 sqrt(g d); errors against that setting",
-                |s| {
-                    s.solver.dt = 0.04;
-                    s.solver.prediction_distance = 0.1;
-                },
-            )
+    ];
+    v.extend(with_floor(
+        "dt 0.04, prediction 0.1",
+        "noise floor (dt 0.04, prediction 0.1)",
+        "solver.dt = 0.04, solver.prediction_distance = 0.1 d (speculative contacts from 0.1 d: a pair closing at 2 a w is caught a step ahead)",
+        |s| {
+            s.solver.dt = 0.04;
+            s.solver.prediction_distance = 0.1;
         },
-        plain(
-            "dt 0.04, soft CCD 0.15",
-            "solver.dt = 0.04, solver.soft_ccd = 0.15 d (rapier's soft CCD: speculative contacts from max(0.02, dt |v_rel|) d, for moving pairs only)",
-            |s| {
-                s.solver.dt = 0.04;
-                s.solver.soft_ccd = 0.15;
-            },
-        ),
-        plain(
-            "dt 0.02, soft CCD 0.05",
-            "solver.dt = 0.02, solver.soft_ccd = 0.05 d, prediction 0.02 d (speculative contacts from max(0.02, dt |v_rel|) d: only moving pairs get more)",
-            |s| {
-                s.solver.dt = 0.02;
-                s.solver.prediction_distance = 0.02;
-                s.solver.soft_ccd = 0.05;
-            },
-        ),
-        Setting {
-            against: Some("dt 0.02, soft CCD 0.05"),
-            perturbed: true,
-            ..plain(
-                "noise floor (dt 0.02, soft CCD 0.05)",
-                "dt 0.02, soft CCD 0.05 again from the heap with velocities perturbed by 1e-4 sqrt(g d); errors against that setting",
-                |s| {
-                    s.solver.dt = 0.02;
-                    s.solver.prediction_distance = 0.02;
-                    s.solver.soft_ccd = 0.05;
-                },
-            )
+    ));
+    v.push(plain(
+        "dt 0.04, soft CCD 0.15",
+        "solver.dt = 0.04, solver.soft_ccd = 0.15 d (rapier's soft CCD: speculative contacts from max(0.02, dt |v_rel|) d, for moving pairs only)",
+        |s| {
+            s.solver.dt = 0.04;
+            s.solver.soft_ccd = 0.15;
         },
-        plain(
-            "dt 0.03, 6 substeps, soft CCD 0.1",
-            "solver.dt = 0.03, solver.substeps = 6, solver.soft_ccd = 0.1 d, prediction 0.02 d",
-            |s| {
-                s.solver.dt = 0.03;
-                s.solver.substeps = 6;
-                s.solver.prediction_distance = 0.02;
-                s.solver.soft_ccd = 0.1;
-            },
-        ),
-        Setting {
-            against: Some("dt 0.03, 6 substeps, soft CCD 0.1"),
-            perturbed: true,
-            ..plain(
-                "noise floor (dt 0.03, 6 substeps, soft CCD 0.1)",
-                "dt 0.03, 6 substeps, soft CCD 0.1 again from the heap with velocities perturbed by 1e-4 sqrt(g d); errors against that setting",
-                |s| {
-                    s.solver.dt = 0.03;
-                    s.solver.substeps = 6;
-                    s.solver.prediction_distance = 0.02;
-                    s.solver.soft_ccd = 0.1;
-                },
-            )
+    ));
+    v.extend(with_floor(
+        "dt 0.02, soft CCD 0.05",
+        "noise floor (dt 0.02, soft CCD 0.05)",
+        "solver.dt = 0.02, solver.soft_ccd = 0.05 d, prediction 0.02 d (speculative contacts from max(0.02, dt |v_rel|) d: only moving pairs get more)",
+        |s| {
+            s.solver.dt = 0.02;
+            s.solver.prediction_distance = 0.02;
+            s.solver.soft_ccd = 0.05;
         },
-        plain(
-            "dt 0.04, prediction 0.1, hook on plate pairs",
-            "as dt 0.04, prediction 0.1, with solver.hook_pairs = Plate: grain/grain pairs by collider coefficients (no e_t, rapier's friction), recycled",
-            |s| {
-                s.solver.dt = 0.04;
-                s.solver.prediction_distance = 0.1;
-                s.solver.hook_pairs = HookPairs::Plate;
-            },
-        ),
-    ]
+    ));
+    v.extend(with_floor(
+        "dt 0.03, 6 substeps, soft CCD 0.1",
+        "noise floor (dt 0.03, 6 substeps, soft CCD 0.1)",
+        "solver.dt = 0.03, solver.substeps = 6, solver.soft_ccd = 0.1 d, prediction 0.02 d",
+        |s| {
+            s.solver.dt = 0.03;
+            s.solver.substeps = 6;
+            s.solver.prediction_distance = 0.02;
+            s.solver.soft_ccd = 0.1;
+        },
+    ));
+    v.push(plain(
+        "dt 0.04, prediction 0.1, hook on plate pairs",
+        "as dt 0.04, prediction 0.1, with solver.hook_pairs = Plate: grain/grain pairs by collider coefficients (no e_t, rapier's friction), recycled",
+        |s| {
+            s.solver.dt = 0.04;
+            s.solver.prediction_distance = 0.1;
+            s.solver.hook_pairs = HookPairs::Plate;
+        },
+    ));
+    v
 }

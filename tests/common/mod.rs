@@ -100,3 +100,30 @@ pub fn run_cli_forced(s: &Scenario, dir: &std::path::Path, file: &str) -> std::p
         .output()
         .unwrap()
 }
+
+/// A 150-grain scenario of half a period: a couple of seconds per run (the sweeps' base).
+pub const TINY: &str = r#"(
+    name: "tiny",
+    grains: (heap: Count(150)),
+    box: (lx: 100.0, ly: 4.0, lz: 30.0),
+    plate: Bumpy(lambda: 1.0),
+    drive: (amplitude: 1.0, gamma: 1.10),
+    duration_periods: 0.5,
+    output: (frame_every_eighths: 2, scene_every_frames: 2),
+)
+"#;
+
+/// `grainspread ARGS` in `dir` on one thread: exit code, stdout, stderr.
+pub fn grainspread_in(dir: &std::path::Path, args: &[&str]) -> (i32, String, String) {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_grainspread"))
+        .current_dir(dir)
+        .args(args)
+        .env("RAYON_NUM_THREADS", "1")
+        .output()
+        .unwrap();
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stdout).to_string(),
+        String::from_utf8_lossy(&o.stderr).to_string(),
+    )
+}
