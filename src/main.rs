@@ -763,20 +763,6 @@ fn recover_cmd(input: &Path, output: Option<PathBuf>, force: bool) -> ExitCode {
     }
 }
 
-/// The flags a run stops on: Ctrl-C (`interrupt`: finish the files, checkpoint, exit 130) and
-/// SIGTERM / SIGUSR1 (`stop`: checkpoint, exit 75).
-fn run_signals() -> (Arc<AtomicBool>, Arc<AtomicBool>) {
-    let interrupt = Arc::new(AtomicBool::new(false));
-    let stop = Arc::new(AtomicBool::new(false));
-    use signal_hook::consts::{SIGINT, SIGTERM, SIGUSR1};
-    for (sig, flag) in [(SIGINT, &interrupt), (SIGTERM, &stop), (SIGUSR1, &stop)] {
-        if let Err(e) = signal_hook::flag::register(sig, flag.clone()) {
-            eprintln!("warning: signal {sig} will not stop the run cleanly: {e}");
-        }
-    }
-    (interrupt, stop)
-}
-
 /// The checkpointing of a run from the command line's flags; the error is bad input.
 fn checkpointing(
     chunks: &Chunks,
@@ -906,7 +892,7 @@ fn run_options(
     progress: bool,
     started: std::time::Instant,
 ) -> Result<RunOptions, ExitCode> {
-    let (interrupt, stop) = run_signals();
+    let (interrupt, stop) = grainspread::pipeline::checkpoint::stop_signals("run");
     let ckpt = checkpointing(chunks, path.to_path_buf(), out.to_path_buf(), stop, started)
         .map_err(|e| {
             eprintln!("error: {e}");
@@ -1031,7 +1017,7 @@ fn prepare_at(
     let ck_path = from
         .as_ref()
         .map_or_else(|| prep_checkpoint_path(path), |c| c.path.clone());
-    let (interrupt, stop) = run_signals();
+    let (interrupt, stop) = grainspread::pipeline::checkpoint::stop_signals("run");
     let ckpt = match checkpointing(chunks, ck_path.clone(), path.to_path_buf(), stop, started) {
         Ok(c) => c,
         Err(e) => {

@@ -282,3 +282,17 @@ pub fn open(
     }
     Ok((c, found))
 }
+
+/// The flags a run (or a sweep: `what`) stops on: Ctrl-C (`interrupt`: finish the files,
+/// checkpoint, exit 130) and SIGTERM / SIGUSR1 (`stop`: checkpoint, exit 75).
+pub fn stop_signals(what: &str) -> (Arc<AtomicBool>, Arc<AtomicBool>) {
+    let interrupt = Arc::new(AtomicBool::new(false));
+    let stop = Arc::new(AtomicBool::new(false));
+    use signal_hook::consts::{SIGINT, SIGTERM, SIGUSR1};
+    for (sig, flag) in [(SIGINT, &interrupt), (SIGTERM, &stop), (SIGUSR1, &stop)] {
+        if let Err(e) = signal_hook::flag::register(sig, flag.clone()) {
+            eprintln!("warning: signal {sig} will not stop the {what} cleanly: {e}");
+        }
+    }
+    (interrupt, stop)
+}

@@ -11,8 +11,6 @@ pub mod slurm;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
 
 /// `grainspread sweep`'s arguments.
 #[derive(clap::Args, Debug)]
@@ -188,7 +186,7 @@ pub fn main(args: SweepArgs, out: &Path, quiet: bool, force: bool) -> ExitCode {
     if let Some(o) = slurm_opts {
         return slurm_cmd(&plan, &dir, &o, args.dry_run);
     }
-    let (interrupt, stop) = signals();
+    let (interrupt, stop) = crate::pipeline::checkpoint::stop_signals("sweep");
     let jobs = args
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
@@ -240,19 +238,6 @@ pub fn main(args: SweepArgs, out: &Path, quiet: bool, force: bool) -> ExitCode {
         _ => {}
     }
     ExitCode::from(code)
-}
-
-/// Ctrl-C (`interrupt`) and SIGTERM / SIGUSR1 (`stop`), as `run` has them.
-fn signals() -> (Arc<AtomicBool>, Arc<AtomicBool>) {
-    let interrupt = Arc::new(AtomicBool::new(false));
-    let stop = Arc::new(AtomicBool::new(false));
-    use signal_hook::consts::{SIGINT, SIGTERM, SIGUSR1};
-    for (sig, flag) in [(SIGINT, &interrupt), (SIGTERM, &stop), (SIGUSR1, &stop)] {
-        if let Err(e) = signal_hook::flag::register(sig, flag.clone()) {
-            eprintln!("warning: signal {sig} will not stop the sweep cleanly: {e}");
-        }
-    }
-    (interrupt, stop)
 }
 
 fn slurm_cmd(plan: &plan::Plan, dir: &Path, o: &slurm::SlurmOptions, dry_run: bool) -> ExitCode {
