@@ -48,8 +48,13 @@ CONF
     exit 1
     ;;
 stop)
+    # By their pid files, else by name (Slurm 22.05 here did not always write the pid files).
     for p in slurmd slurmctld; do
-        [ -f "$dir/$p.pid" ] && kill "$(cat "$dir/$p.pid")" 2>/dev/null || true
+        if [ -f "$dir/$p.pid" ]; then
+            kill "$(cat "$dir/$p.pid")" 2>/dev/null || true
+        else
+            pkill -x "$p" 2>/dev/null || true
+        fi
     done
     ;;
 *)
