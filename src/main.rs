@@ -40,6 +40,10 @@ struct Chunks {
     /// and exit with code 75; running the same command again goes on.
     #[arg(long, value_name = "DURATION")]
     max_wall: Option<String>,
+    /// Stop after this many steps of this process (like LAMMPS' `run N`), write a checkpoint
+    /// and exit with code 75: chunk ends that do not depend on the machine's speed.
+    #[arg(long, value_name = "STEPS")]
+    max_steps: Option<u64>,
     /// Write a checkpoint every this many minutes of wall time (0: only at stops and at the
     /// scenario's `output.checkpoint_every_periods`).
     #[arg(long, default_value_t = 10.0, value_name = "MINUTES")]
@@ -57,6 +61,7 @@ impl Default for Chunks {
     fn default() -> Chunks {
         Chunks {
             max_wall: None,
+            max_steps: None,
             checkpoint_every_minutes: 10.0,
             restart: false,
             allow_other_build: false,
@@ -775,6 +780,9 @@ fn checkpointing(
         Some(t) => Some(checkpoint::parse_duration(t).map_err(|e| format!("--max-wall: {e}"))?),
         None => None,
     };
+    if chunks.max_steps == Some(0) {
+        return Err("--max-steps: value 0 is out of range; allowed: 1 or more".to_string());
+    }
     let m = chunks.checkpoint_every_minutes;
     if !(m.is_finite() && m >= 0.0) {
         return Err(format!(
@@ -793,6 +801,7 @@ fn checkpointing(
         output,
         every_wall,
         max_wall,
+        max_steps: chunks.max_steps,
         started,
         stop,
         resume_command,

@@ -312,6 +312,36 @@ fn stopped_twice_in_a_row_by_max_wall_equals_the_run_never_stopped() {
 }
 
 #[test]
+fn stopped_every_250_steps_by_max_steps_stops_at_those_steps_and_equals_the_run_never_stopped() {
+    let dir = common::temp_dir("ck-steps");
+    let sc = scenario_file(&dir, None);
+    let k = 250u64;
+    let mut stops = 0u64;
+    loop {
+        let o = run(&sc, &dir, &["--max-steps", "250"]);
+        match o.status.code() {
+            Some(75) => {
+                stops += 1;
+                let t = text(&o);
+                assert!(t.contains(&format!("(step {})", k * stops)), "{t}");
+                assert!(t.contains("the step limit (--max-steps 250)"), "{t}");
+            }
+            Some(0) => break,
+            _ => panic!("{}", text(&o)),
+        }
+        assert!(stops < 100, "no progress");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("ck.summary.json")).unwrap())
+            .unwrap();
+    let steps = summary["steps"].as_u64().unwrap();
+    // A stop after every 250 steps but the last chunk's.
+    assert_eq!(stops, (steps - 1) / k, "{steps} steps");
+    assert!(stops >= 2, "{steps} steps");
+    assert_same_as_reference(&dir);
+}
+
+#[test]
 fn checkpointing_often_changes_no_output() {
     let dir = common::temp_dir("ck-often");
     let sc = scenario_file(&dir, None);
@@ -475,6 +505,10 @@ fn bad_limits_are_refused_before_anything_runs() {
         (
             vec!["--max-wall", "0s"],
             "--max-wall: `0s` is not a duration",
+        ),
+        (
+            vec!["--max-steps", "0"],
+            "--max-steps: value 0 is out of range",
         ),
         (
             vec!["--checkpoint-every-minutes=-1"],

@@ -233,6 +233,7 @@ fn every_bad_sweep_is_refused_with_exit_2_naming_file_field_and_value() {
         (&["ok.ron", "--dry-run"][..], "--dry-run goes with --slurm"),
         (&["ok.ron", "--jobs", "0"][..], "--jobs 0"),
         (&["ok.ron", "--max-wall", "soon"][..], "--max-wall"),
+        (&["ok.ron", "--max-steps", "0"][..], "--max-steps: value 0"),
         (
             &["ok.ron", "--slurm", "--dry-run", "--time", "4m"][..],
             "more than 300 s",

@@ -1,6 +1,7 @@
 //! `grainspread sweep --slurm` on a real Slurm (issue 17, item 4): a sweep of four small points
 //! submitted as a job array with a collection job after it, one point stopped by its own
-//! `--max-wall` (exit 75), requeued by its job script (`scontrol requeue`) and finished through
+//! `--max-steps` (exit 75; a step count, not a wall time, so that the stop does not depend on
+//! the machine's speed), requeued by its job script (`scontrol requeue`) and finished through
 //! resume; the collected table and every point's time series are then byte for byte those of
 //! the same sweep run here.
 //!
@@ -14,8 +15,8 @@ use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-/// Three short points (about 3 s each with the settling) and a long one (about 16 s), which an
-/// 8 s `--max-wall` stops at least once.
+/// Three short points (399 steps each after the settling) and a long one (7,996 steps), which
+/// `--max-steps 5000` stops once.
 const SWEEP: &str = r#"(
     base: "base.ron",
     name: "slurm",
@@ -73,7 +74,7 @@ fn a_sweep_on_slurm_requeues_a_stopped_task_and_collects_what_a_local_sweep_does
     let (code, out) = grainspread(&dir, &["sweep", "collect", "local/slurm"]);
     assert_eq!(code, 0, "{out}");
 
-    // On Slurm: every chunk stops itself after 8 s of wall time.
+    // On Slurm: every chunk stops itself after 5,000 steps.
     let (code, out) = grainspread(
         &dir,
         &[
@@ -82,8 +83,8 @@ fn a_sweep_on_slurm_requeues_a_stopped_task_and_collects_what_a_local_sweep_does
             "sweep",
             "slurm.ron",
             "--slurm",
-            "--max-wall",
-            "8s",
+            "--max-steps",
+            "5000",
             "--mem",
             "1G",
             "--time",
@@ -127,13 +128,18 @@ fn a_sweep_on_slurm_requeues_a_stopped_task_and_collects_what_a_local_sweep_does
         cluster.join("collected/sweep.csv").is_file(),
         "no collected table; the logs:\n{all}"
     );
-    // A task was stopped by its own --max-wall, requeued itself and went on from its checkpoint.
+    // The long point's task was stopped by its own --max-steps, requeued itself and went on
+    // from its checkpoint; the short ones were not stopped.
     let stopped: Vec<&String> = logs
         .iter()
         .filter(|l| l.contains("grainspread run exited 75"))
         .collect();
-    assert!(!stopped.is_empty(), "no task was stopped: {all}");
+    assert_eq!(stopped.len(), 1, "not one task stopped: {all}");
     for l in &stopped {
+        assert!(
+            l.contains("step limit (--max-steps 5000)"),
+            "not by the step limit: {l}"
+        );
         assert!(l.contains("(restart 1)"), "not requeued: {l}");
         assert!(l.contains("resuming"), "not resumed: {l}");
         assert!(l.contains("grainspread run exited 0"), "not finished: {l}");

@@ -60,6 +60,9 @@ pub struct Checkpointing {
     pub every_wall: Option<Duration>,
     /// Stop at the next step after this wall time since `started` (`--max-wall`).
     pub max_wall: Option<Duration>,
+    /// Stop after this many steps in this chunk (`--max-steps`): chunk ends that do not depend
+    /// on the machine's speed.
+    pub max_steps: Option<u64>,
     pub started: Instant,
     /// Set by SIGTERM and SIGUSR1: stop at the next step (checkpoint, exit 75).
     pub stop: Arc<AtomicBool>,
@@ -68,10 +71,14 @@ pub struct Checkpointing {
 }
 
 impl Checkpointing {
-    /// Why the run must stop now to be resumed later, if it must.
-    pub fn stop_reason(&self) -> Option<String> {
+    /// Why the run must stop now to be resumed later, if it must, after `chunk_steps` steps
+    /// taken since this process started or resumed it.
+    pub fn stop_reason(&self, chunk_steps: u64) -> Option<String> {
         if self.stop.load(Ordering::Relaxed) {
             return Some("a signal (SIGTERM or SIGUSR1)".to_string());
+        }
+        if let Some(n) = self.max_steps.filter(|&n| chunk_steps >= n) {
+            return Some(format!("the step limit (--max-steps {n})"));
         }
         match self.max_wall {
             Some(m) if self.started.elapsed() >= m => Some(format!(

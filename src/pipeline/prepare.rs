@@ -242,6 +242,8 @@ struct Prep<'a> {
     every: u64,
     last_checkpoint: Instant,
     wall0: Instant,
+    /// Steps taken by this process (for `--max-steps`).
+    chunk_steps: u64,
 }
 
 /// Where the preparation is: what a checkpoint holds besides the simulation.
@@ -295,7 +297,8 @@ impl Prep<'_> {
             return Ok(());
         };
         let interrupted = self.opts.interrupt.load(Ordering::Relaxed);
-        let stop = c.stop_reason();
+        let stop = c.stop_reason(self.chunk_steps);
+        self.chunk_steps += 1;
         let by_wall = c
             .every_wall
             .is_some_and(|e| self.last_checkpoint.elapsed() >= e);
@@ -674,6 +677,7 @@ fn protocol(
         every,
         last_checkpoint: Instant::now(),
         wall0,
+        chunk_steps: 0,
     };
     let result = (|| {
         // The stages done before a checkpoint are skipped.

@@ -338,7 +338,7 @@ fn drive(
         // Between two steps: the one place a run checkpoints and stops.
         let interrupted = opts.interrupt.load(Ordering::Relaxed);
         if let Some(c) = &opts.checkpoints {
-            let stop = c.stop_reason();
+            let stop = c.stop_reason(sim.steps - steps0);
             let by_wall = c.every_wall.is_some_and(|e| last_checkpoint.elapsed() >= e);
             let by_time = next_t.is_some_and(|n| sim.t >= n - dt / 2.0);
             if interrupted || stop.is_some() || by_wall || by_time {

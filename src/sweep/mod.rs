@@ -36,6 +36,10 @@ pub struct SweepArgs {
     /// chunk of every task stops so (exit 75) and the task requeues itself.
     #[arg(long, value_name = "DURATION")]
     pub max_wall: Option<String>,
+    /// Stop every point after this many steps of this call (checkpoint, exit 75), like
+    /// --max-wall but at the same step on any machine. With --slurm: every chunk of every task.
+    #[arg(long, value_name = "STEPS")]
+    pub max_steps: Option<u64>,
     /// A checkpoint of each running point every this many minutes (0: only when stopping).
     #[arg(long, default_value_t = 10.0, value_name = "MINUTES")]
     pub checkpoint_every_minutes: f64,
@@ -108,6 +112,9 @@ pub fn main(args: SweepArgs, out: &Path, quiet: bool, force: bool) -> ExitCode {
         },
         None => None,
     };
+    if args.max_steps == Some(0) {
+        return bad("--max-steps: value 0 is out of range; allowed: 1 or more");
+    }
     let m = args.checkpoint_every_minutes;
     if !(m.is_finite() && m >= 0.0) {
         return bad(format!(
@@ -151,6 +158,7 @@ pub fn main(args: SweepArgs, out: &Path, quiet: bool, force: bool) -> ExitCode {
             mem: args.mem.clone(),
             cpus_per_task: args.cpus_per_task,
             max_wall: args.max_wall.clone(),
+            max_steps: args.max_steps,
         })
     } else {
         None
@@ -201,6 +209,7 @@ pub fn main(args: SweepArgs, out: &Path, quiet: bool, force: bool) -> ExitCode {
         restart: args.restart,
         allow_other_build: args.allow_other_build,
         max_wall,
+        max_steps: args.max_steps,
         checkpoint_every: (m > 0.0).then(|| std::time::Duration::from_secs_f64(m * 60.0)),
         stop,
         interrupt,

@@ -60,6 +60,8 @@ pub struct RunnerOptions {
     /// Stop every point at the next step after this wall time since the sweep started (each
     /// writes its checkpoint); points not started by then are left for the next call.
     pub max_wall: Option<Duration>,
+    /// Stop every point after this many steps of this call (each writes its checkpoint).
+    pub max_steps: Option<u64>,
     /// A checkpoint every this much wall time per point.
     pub checkpoint_every: Option<Duration>,
     /// Set by SIGTERM / SIGUSR1: stop every point with a checkpoint.
@@ -355,6 +357,7 @@ fn run_point(
             output: dir.to_path_buf(),
             every_wall: opts.checkpoint_every,
             max_wall: opts.max_wall,
+            max_steps: opts.max_steps,
             started,
             stop: opts.stop.clone(),
             resume_command: opts.resume_command.clone(),

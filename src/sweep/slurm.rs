@@ -37,6 +37,8 @@ pub struct SlurmOptions {
     /// `--max-wall` as given (e.g. `2h`): each chunk also stops itself after this wall time
     /// (checkpoint, exit 75, requeued), besides Slurm's USR1 before `--time`.
     pub max_wall: Option<String>,
+    /// `--max-steps`: each chunk also stops itself after this many steps.
+    pub max_steps: Option<u64>,
 }
 
 /// The default time per task when no measured cost can be read: 2 hours (runs longer than a
@@ -264,7 +266,7 @@ if [ -n "$heap" ] && [ "$heap" != "-" ] && [ ! -f "$heap" ]; then
         exit 75
     fi
     if [ ! -f "$heap" ]; then
-        chunk prepare "$scenario" --out "$dir" --quiet{max_wall}
+        chunk prepare "$scenario" --out "$dir" --quiet{limits}
         if [ "$rc" -ne 0 ]; then
             [ "$rc" -eq 75 ] && requeue
             exit "$rc"
@@ -272,7 +274,7 @@ if [ -n "$heap" ] && [ "$heap" != "-" ] && [ ! -f "$heap" ]; then
     fi
     flock -u 9
 fi
-chunk run "$scenario" --out "$dir" --quiet{max_wall}
+chunk run "$scenario" --out "$dir" --quiet{limits}
 [ "$rc" -eq 75 ] && requeue
 exit "$rc"
 "#,
@@ -282,10 +284,12 @@ exit "$rc"
         time = o.time,
         mem = o.mem,
         cpus = o.cpus_per_task,
-        max_wall = o.max_wall.as_ref().map_or(String::new(), |m| format!(
+        limits = o.max_wall.as_ref().map_or(String::new(), |m| format!(
             " --max-wall {}",
             quote(Path::new(m))
-        )),
+        )) + &o
+            .max_steps
+            .map_or(String::new(), |n| format!(" --max-steps {n}")),
         logs = sl.join("logs").display(),
         dir = quote(&dir),
     );
