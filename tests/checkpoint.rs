@@ -351,11 +351,12 @@ fn checkpointing_often_changes_no_output() {
     assert_same_as_reference(&dir);
 }
 
-/// A folder with a run of `ck` stopped by --max-wall (its checkpoint and finished outputs).
+/// A folder with a run of `ck` stopped by --max-steps (its checkpoint and finished outputs; by
+/// steps, so that it stops on a machine of any speed).
 fn stopped_run(name: &str) -> (PathBuf, PathBuf) {
     let dir = common::temp_dir(name);
     let sc = scenario_file(&dir, None);
-    let o = run(&sc, &dir, &["--max-wall", "0.5s"]);
+    let o = run(&sc, &dir, &["--max-steps", "100"]);
     assert_eq!(o.status.code(), Some(75), "{}", text(&o));
     (dir, sc)
 }
@@ -557,7 +558,8 @@ fn a_preparation_stopped_in_chunks_gives_the_heap_of_one_never_stopped() {
     let mut stops = 0;
     let mut stages = std::collections::BTreeSet::new();
     loop {
-        let o = prepare(&chunked, &["--max-wall", "1s"]);
+        // By steps: chunks that end at the same steps on any machine (stages counted together).
+        let o = prepare(&chunked, &["--max-steps", "300"]);
         match o.status.code() {
             Some(75) => {
                 stops += 1;
