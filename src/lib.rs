@@ -15,3 +15,4 @@ pub mod pipeline;
 pub mod plot;
 pub mod scenario;
 pub mod sweep;
+pub mod validation;

@@ -127,7 +127,8 @@ enum Command {
     /// (validation/reference/study.ron); table on stdout, report in <out>/validation-<tier>/.
     /// Exit code 0 only if every check passes.
     Validate {
-        /// quick (CI), standard or full.
+        /// quick (CI), standard, full, or peer (the peer's heap driven as the peer drove it,
+        /// H and W by its rule against its run: validation/peer/).
         #[arg(long, default_value = "quick")]
         tier: String,
         /// The validation folder.

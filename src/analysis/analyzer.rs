@@ -5,6 +5,7 @@
 //! analyze` from an MCAP log (`output::mcap_reader`): one code path for both.
 
 use super::basal_friction::{mu_of, mu_plate_of, BasalForce};
+use super::centre_rule;
 use super::packing::packing_fraction;
 use super::profile::{Profile, ProfileGrid};
 use super::shape::{self, Shape};
@@ -26,6 +27,11 @@ pub struct Row {
     pub width: f64,
     /// Centre of the droplet's span, in d.
     pub centre: f64,
+    /// H and W by the peer's grain-centre rule (`centre_rule`), in d.
+    #[serde(default)]
+    pub height_centre: f64,
+    #[serde(default)]
+    pub width_centre: f64,
     /// Packing fraction phi (planar cuts).
     pub phi: Option<f64>,
     /// +1 parabolic, -1 triangular (see `shape`).
@@ -74,6 +80,9 @@ pub struct Report {
     pub first: Option<Row>,
     pub last: Option<Row>,
     pub spreading: Spreading,
+    /// The same fits to W by the peer's grain-centre rule (`centre_rule`).
+    #[serde(default)]
+    pub spreading_centre: Option<Spreading>,
     /// Shape at the frame nearest 3 T and at the last frame.
     pub shape_at_3t: Option<(f64, Shape)>,
     pub shape_last: Option<(f64, Shape)>,
@@ -118,6 +127,9 @@ pub struct Analyzer {
     ly: f64,
     periodic: bool,
     grid: ProfileGrid,
+    /// The plate spheres' centre height for the centre rule, in d (a smooth plate: its surface
+    /// minus 0.5, as if spheres of diameter 1 stood on it).
+    z0_centre: f64,
     pub rows: Vec<Row>,
     pub profiles: Vec<Profile>,
     pub fields: Vec<VelocityField>,
@@ -128,6 +140,11 @@ impl Analyzer {
     pub fn new(s: &Scenario, bumps: &[Sphere]) -> Analyzer {
         let derived = Derived::of(s);
         let grid = ProfileGrid::for_plate(s, derived.r_max, bumps);
+        let z0_centre = if bumps.is_empty() {
+            grid.floor.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - 0.5
+        } else {
+            bumps.iter().map(|b| b.centre[2]).sum::<f64>() / bumps.len() as f64
+        };
         Analyzer {
             name: s.name.clone(),
             options: s.analysis.clone(),
@@ -139,6 +156,7 @@ impl Analyzer {
             ly: s.domain.ly,
             periodic: s.domain.y_boundary == crate::scenario::YBoundary::Periodic,
             grid,
+            z0_centre,
             derived,
             rows: Vec::new(),
             profiles: Vec::new(),
@@ -180,12 +198,18 @@ impl Analyzer {
             self.periodic,
         );
         let (ke_trans, ke_rot) = f.kinetic_energy_split();
+        let centre_bins =
+            centre_rule::profile(&f.positions, self.z0_centre, 2.0 * self.derived.r_max);
+        let (height_centre, width_centre) =
+            centre_rule::height_width(&centre_bins).unwrap_or((0.0, 0.0));
         let mut row = Row {
             t: f.t,
             t_over_period,
             height: profile.height,
             width: profile.width,
             centre: profile.centre,
+            height_centre,
+            width_centre,
             phi,
             shape_index: shp.map(|s| s.shape_index),
             parabola_rms: shp.map(|s| s.parabola_rms),
@@ -335,6 +359,7 @@ impl Analyzer {
     pub fn report(&self) -> Report {
         let t: Vec<f64> = self.rows.iter().map(|r| r.t_over_period).collect();
         let w: Vec<f64> = self.rows.iter().map(|r| r.width).collect();
+        let wc: Vec<f64> = self.rows.iter().map(|r| r.width_centre).collect();
         let shape_at = |k: Option<usize>| {
             k.and_then(|k| shape::shape(&self.profiles[k]).map(|s| (self.rows[k].t_over_period, s)))
         };
@@ -350,6 +375,7 @@ impl Analyzer {
             first: self.rows.first().copied(),
             last: self.rows.last().copied(),
             spreading: spreading_of_run(&t, &w, self.regimes()),
+            spreading_centre: Some(spreading_of_run(&t, &wc, self.regimes())),
             shape_at_3t: shape_at(self.nearest(3.0)),
             shape_last: shape_at(self.rows.len().checked_sub(1)),
             mu_plateau: self.plateau(|r| r.mu),

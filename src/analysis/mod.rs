@@ -3,6 +3,7 @@
 
 pub mod analyzer;
 pub mod basal_friction;
+pub mod centre_rule;
 pub mod fit;
 pub mod packing;
 pub mod profile;

@@ -18,13 +18,13 @@ fn opt(v: Option<f64>) -> String {
 pub fn series_csv(a: &Analyzer) -> String {
     let mut s = String::from(
         "t,t_over_T,H,W,centre,phi,shape_index,parabola_rms,ke_trans,ke_rot,ke_period_mean,\
-         basal_fx,basal_abs_fx,basal_fz,mu,above_abs_fx,above_fz,mu_plate\n",
+         basal_fx,basal_abs_fx,basal_fz,mu,above_abs_fx,above_fz,mu_plate,H_centre,W_centre\n",
     );
     for r in &a.rows {
         let b = r.basal;
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.t,
             r.t_over_period,
             r.height,
@@ -43,6 +43,8 @@ pub fn series_csv(a: &Analyzer) -> String {
             opt(b.and_then(|b| b.above).map(|a| a.abs_fx)),
             opt(b.and_then(|b| b.above).map(|a| a.fz)),
             opt(r.mu_plate),
+            r.height_centre,
+            r.width_centre,
         );
     }
     s

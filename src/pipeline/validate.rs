@@ -477,6 +477,9 @@ pub fn validate(
     jobs: usize,
     mut log: impl FnMut(&str) + Send,
 ) -> Result<Validation, String> {
+    if tier == "peer" {
+        return crate::validation::peer::validate(root, out, progress, reuse, log);
+    }
     let t0 = std::time::Instant::now();
     let reference = load_reference(&root.join("reference/study.ron"))?;
     let tol = reference

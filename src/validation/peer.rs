@@ -1,0 +1,374 @@
+//! `grainspread validate --tier peer` (issue 16, item 1): the peer's own settled heap
+//! (`validation/peer/quarter/settled-quarter.data.gz`, 11,958 grains, LAMMPS) driven 20 periods at
+//! Gamma 1.10 (a = 1, w = 1.05, as the peer's `in.vibrate`) with our defaults, and H and W by the
+//! peer's grain-centre rule (`analysis::centre_rule`) on our frames against the peer's
+//! `gamma1.10-HW.csv`, period by period.
+//!
+//! Period means: the samples with k <= t/T < k + 1, k = 0 .. 19 (ours every T/8, the peer's
+//! every 0.5 time units, 12 a period). The W gain from 5 T to 18 T is the mean of period 18
+//! (18 <= t/T < 19) minus that of period 5. Goals (issue 16): the period means within 3 % on
+//! average over the 20 periods, and the W gain within 10 %; the largest single-period
+//! difference is reported beside them (the rule's W moves by whole bins when one grain moves).
+
+use crate::output::atomic_file::AtomicFile;
+use crate::pipeline::run::{run, RunOptions};
+use crate::pipeline::validate::{Check, Validation};
+use crate::plot::{Figure, Mark, Series};
+use crate::scenario;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Periods compared (the peer's run).
+pub const PERIODS: usize = 20;
+/// Goal for the mean relative difference of the period means of W and H.
+pub const MEAN_GOAL: f64 = 0.03;
+/// Goal for the relative difference of the W gain from 5 T to 18 T.
+pub const GAIN_GOAL: f64 = 0.10;
+/// The periods whose means give the W gain.
+pub const GAIN_FROM: usize = 5;
+pub const GAIN_TO: usize = 18;
+
+/// H and W against t/T.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct HwSeries {
+    pub t_over_period: Vec<f64>,
+    pub height: Vec<f64>,
+    pub width: Vec<f64>,
+}
+
+impl HwSeries {
+    /// Reads columns `t_over_T`, `h_col` and `w_col` of a CSV file.
+    pub fn read(path: &Path, h_col: &str, w_col: &str) -> Result<HwSeries, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut lines = text.lines();
+        let head: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+        let col = |name: &str| {
+            head.iter()
+                .position(|h| *h == name)
+                .ok_or(format!("{}: no column `{name}`", path.display()))
+        };
+        let (ct, ch, cw) = (col("t_over_T")?, col(h_col)?, col(w_col)?);
+        let mut s = HwSeries::default();
+        for (i, l) in lines.enumerate() {
+            let c: Vec<&str> = l.split(',').collect();
+            let get = |k: usize| {
+                c.get(k)
+                    .and_then(|v| v.trim().parse::<f64>().ok())
+                    .ok_or(format!(
+                        "{}:{}: column {} is not a number",
+                        path.display(),
+                        i + 2,
+                        head[k]
+                    ))
+            };
+            s.t_over_period.push(get(ct)?);
+            s.height.push(get(ch)?);
+            s.width.push(get(cw)?);
+        }
+        Ok(s)
+    }
+
+    /// Means of `v` over the samples with k <= t/T < k + 1, k = 0 .. periods - 1 (None where a
+    /// period has no sample).
+    pub fn period_means(&self, v: &[f64], periods: usize) -> Vec<Option<f64>> {
+        (0..periods)
+            .map(|k| {
+                let (lo, hi) = (k as f64 - 1e-9, (k + 1) as f64 - 1e-9);
+                let x: Vec<f64> = self
+                    .t_over_period
+                    .iter()
+                    .zip(v)
+                    .filter(|(t, _)| **t >= lo && **t < hi)
+                    .map(|(_, v)| *v)
+                    .collect();
+                (!x.is_empty()).then(|| x.iter().sum::<f64>() / x.len() as f64)
+            })
+            .collect()
+    }
+}
+
+/// One quantity (H or W) compared period by period.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Compared {
+    pub ours: Vec<Option<f64>>,
+    pub peer: Vec<Option<f64>>,
+    /// (ours - peer) / peer per period.
+    pub relative: Vec<Option<f64>>,
+    /// Mean and largest |relative| over the periods both have.
+    pub mean_abs: f64,
+    pub max_abs: f64,
+}
+
+pub fn compare(ours: Vec<Option<f64>>, peer: Vec<Option<f64>>) -> Compared {
+    let relative: Vec<Option<f64>> = ours
+        .iter()
+        .zip(&peer)
+        .map(|(o, p)| match (o, p) {
+            (Some(o), Some(p)) if *p != 0.0 => Some((o - p) / p),
+            _ => None,
+        })
+        .collect();
+    let abs: Vec<f64> = relative.iter().flatten().map(|r| r.abs()).collect();
+    Compared {
+        mean_abs: if abs.is_empty() {
+            f64::NAN
+        } else {
+            abs.iter().sum::<f64>() / abs.len() as f64
+        },
+        max_abs: abs.iter().cloned().fold(f64::NAN, f64::max),
+        ours,
+        peer,
+        relative,
+    }
+}
+
+/// The W gain from period `GAIN_FROM` to period `GAIN_TO` of period means.
+pub fn gain(w: &[Option<f64>]) -> Option<f64> {
+    Some((*w.get(GAIN_TO)?)? - (*w.get(GAIN_FROM)?)?)
+}
+
+fn pct(v: f64) -> String {
+    format!("{:+.1} %", 100.0 * v)
+}
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or("-".into(), |v| format!("{v:.digits$}"))
+}
+
+/// Where the tier's files are, under the `validation/` folder `root`.
+pub struct PeerFiles {
+    pub scenario: PathBuf,
+    pub peer_hw: PathBuf,
+}
+
+impl PeerFiles {
+    pub fn under(root: &Path) -> PeerFiles {
+        PeerFiles {
+            scenario: root.join("peer/quarter_gamma_1.10.ron"),
+            peer_hw: root.join("peer/quarter/gamma1.10-HW.csv"),
+        }
+    }
+}
+
+/// Runs the tier (or with `reuse`, analyses the existing log in `out` again) and compares.
+pub fn validate(
+    root: &Path,
+    out: &Path,
+    progress: bool,
+    reuse: bool,
+    mut log: impl FnMut(&str),
+) -> Result<Validation, String> {
+    let t0 = std::time::Instant::now();
+    let files = PeerFiles::under(root);
+    let (s, text) = scenario::load_file(&files.scenario).map_err(|e| e.to_string())?;
+    let peer = HwSeries::read(&files.peer_hw, "H", "W")?;
+    let mcap = out.join(format!("{}.mcap", s.name));
+    let adir = out.join(format!("{}.analysis", s.name));
+    let mut written: Vec<PathBuf> = Vec::new();
+    if reuse && mcap.exists() {
+        log(&format!(
+            "validate peer: analysing the existing {}",
+            mcap.display()
+        ));
+        let (_, f) = crate::pipeline::analyze::analyze_log(&mcap, &adir, |_| {})
+            .map_err(|e| e.to_string())?;
+        written.extend(f);
+    } else {
+        log(&format!(
+            "validate peer: {} from {} ({} periods)",
+            s.name,
+            files.scenario.display(),
+            s.duration_periods
+        ));
+        let opts = RunOptions {
+            out_dir: out.to_path_buf(),
+            progress,
+            interrupt: Default::default(),
+            checkpoints: None,
+        };
+        let summary = run(&s, &text, &opts).map_err(|e| e.to_string())?;
+        written.extend(summary.files.iter().map(PathBuf::from));
+    }
+    let series = adir.join("series.csv");
+    let centre = HwSeries::read(&series, "H_centre", "W_centre")?;
+    let own = HwSeries::read(&series, "H", "W")?;
+    let w = compare(
+        centre.period_means(&centre.width, PERIODS),
+        peer.period_means(&peer.width, PERIODS),
+    );
+    let h = compare(
+        centre.period_means(&centre.height, PERIODS),
+        peer.period_means(&peer.height, PERIODS),
+    );
+    let own_w = own.period_means(&own.width, PERIODS);
+    let own_h = own.period_means(&own.height, PERIODS);
+    let (g_ours, g_peer, g_own) = (gain(&w.ours), gain(&w.peer), gain(&own_w));
+    let g_rel = match (g_ours, g_peer) {
+        (Some(o), Some(p)) if p != 0.0 => Some((o - p) / p),
+        _ => None,
+    };
+    let checks = vec![
+        Check {
+            finding: "W period means, centre rule: mean |difference| over 20 periods".into(),
+            study: "peer".into(),
+            grainspread: format!(
+                "{:.1} % (largest {:.1} %)",
+                100.0 * w.mean_abs,
+                100.0 * w.max_abs
+            ),
+            tolerance: format!("<= {:.0} %", 100.0 * MEAN_GOAL),
+            pass: w.mean_abs <= MEAN_GOAL,
+        },
+        Check {
+            finding: "H period means, centre rule: mean |difference| over 20 periods".into(),
+            study: "peer".into(),
+            grainspread: format!(
+                "{:.1} % (largest {:.1} %)",
+                100.0 * h.mean_abs,
+                100.0 * h.max_abs
+            ),
+            tolerance: format!("<= {:.0} %", 100.0 * MEAN_GOAL),
+            pass: h.mean_abs <= MEAN_GOAL,
+        },
+        Check {
+            finding: format!("W gain from {GAIN_FROM} T to {GAIN_TO} T (period means)"),
+            study: format!("peer {} d", opt(g_peer, 1)),
+            grainspread: format!("{} d ({})", opt(g_ours, 1), g_rel.map_or("-".into(), pct)),
+            tolerance: format!("within {:.0} %", 100.0 * GAIN_GOAL),
+            pass: g_rel.is_some_and(|r| r.abs() <= GAIN_GOAL),
+        },
+    ];
+    let mut table = String::from(
+        "| finding | peer | grainspread | tolerance | result |\n|---|---|---|---|---|\n",
+    );
+    for c in &checks {
+        let _ = writeln!(
+            table,
+            "| {} | {} | {} | {} | {} |",
+            c.finding,
+            c.study,
+            c.grainspread,
+            c.tolerance,
+            if c.pass { "pass" } else { "FAIL" }
+        );
+    }
+    let mut per = String::from(
+        "| period | W ours | W peer | dW | H ours | H peer | dH | W own rule | H own rule |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
+    );
+    let mut csv = String::from("period,W_ours,W_peer,dW_rel,H_ours,H_peer,dH_rel,W_own,H_own\n");
+    for k in 0..PERIODS {
+        let _ = writeln!(
+            per,
+            "| {k} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            opt(w.ours[k], 2),
+            opt(w.peer[k], 2),
+            w.relative[k].map_or("-".into(), pct),
+            opt(h.ours[k], 2),
+            opt(h.peer[k], 2),
+            h.relative[k].map_or("-".into(), pct),
+            opt(own_w[k], 2),
+            opt(own_h[k], 2),
+        );
+        let c = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
+        let _ = writeln!(
+            csv,
+            "{k},{},{},{},{},{},{},{},{}",
+            c(w.ours[k]),
+            c(w.peer[k]),
+            c(w.relative[k]),
+            c(h.ours[k]),
+            c(h.peer[k]),
+            c(h.relative[k]),
+            c(own_w[k]),
+            c(own_h[k]),
+        );
+    }
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let points = |s: &HwSeries, v: &[f64]| -> Vec<(f64, f64)> {
+        s.t_over_period
+            .iter()
+            .cloned()
+            .zip(v.iter().cloned())
+            .collect()
+    };
+    let means = |v: &[Option<f64>]| -> Vec<(f64, f64)> {
+        v.iter()
+            .enumerate()
+            .filter_map(|(k, m)| m.map(|m| (k as f64 + 0.5, m)))
+            .collect()
+    };
+    for (stem, what, ours, theirs, pm_ours, pm_peer) in [
+        (
+            "peer_width",
+            "contact width W",
+            points(&centre, &centre.width),
+            points(&peer, &peer.width),
+            means(&w.ours),
+            means(&w.peer),
+        ),
+        (
+            "peer_height",
+            "height H",
+            points(&centre, &centre.height),
+            points(&peer, &peer.height),
+            means(&h.ours),
+            means(&h.peer),
+        ),
+    ] {
+        let fig = Figure {
+            title: format!("{what} by the peer's centre rule: grainspread and LAMMPS"),
+            x_label: "t / T".into(),
+            y_label: format!("{what} (d)"),
+            series: vec![
+                Series::new("grainspread", ours, Mark::Line, 0),
+                Series::new("LAMMPS (peer)", theirs, Mark::Line, 1),
+                Series::new("grainspread, period means", pm_ours, Mark::Points, 0),
+                Series::new("LAMMPS, period means", pm_peer, Mark::Points, 1),
+            ],
+            ..Default::default()
+        };
+        written.extend(
+            fig.save(out, stem)
+                .map_err(|e| format!("{}: {e}", out.display()))?,
+        );
+    }
+    let wall_s = t0.elapsed().as_secs_f64();
+    let passed = checks.iter().filter(|c| c.pass).count();
+    let md = format!(
+        "# grainspread against the peer (LAMMPS) on the peer's heap\n\n\
+         {passed} of {} checks pass; wall time {wall_s:.0} s on this machine. Scenario: \
+         `{}`; peer: `{}` (its README: `validation/peer/quarter/README.md`). H and W by the \
+         peer's grain-centre rule (`src/analysis/centre_rule.rs`) on our T/8 frames; period k \
+         holds the samples with k <= t/T < k + 1; the W gain is the mean of period {GAIN_TO} \
+         minus that of period {GAIN_FROM}. Our own rule (grain tops, span around the highest \
+         bin) is in the last two columns, for comparison: its W gain is {} d.\n\n{table}\n\
+         ## Period means\n\n{per}\n![W](peer_width.svg)\n\n![H](peer_height.svg)\n\n\
+         Data: `peer.csv`; our series: `{}.analysis/series.csv` (`H_centre`, `W_centre`).\n",
+        checks.len(),
+        files.scenario.display(),
+        files.peer_hw.display(),
+        opt(g_own, 1),
+        s.name,
+    );
+    let put = |name: &str, text: &str| {
+        AtomicFile::write_all(&out.join(name), text.as_bytes())
+            .map_err(|e| format!("{}: {e}", out.join(name).display()))
+    };
+    written.push(put("validation.md", &md)?);
+    written.push(put("peer.csv", &csv)?);
+    let json = serde_json::to_string_pretty(&serde_json::json!({
+        "tier": "peer", "wall_s": wall_s, "checks": checks, "passed": passed,
+        "w_mean_abs": w.mean_abs, "w_max_abs": w.max_abs,
+        "h_mean_abs": h.mean_abs, "h_max_abs": h.max_abs,
+        "w_gain_ours": g_ours, "w_gain_peer": g_peer, "w_gain_own_rule": g_own,
+    }))
+    .map_err(|e| e.to_string())?;
+    written.push(put("validation.json", &json)?);
+    Ok(Validation {
+        checks,
+        table,
+        files: written,
+        wall_s,
+    })
+}
