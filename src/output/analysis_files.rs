@@ -204,6 +204,18 @@ pub fn plots(a: &Analyzer, rep: &Report, dir: &Path) -> io::Result<Vec<PathBuf>>
         series: vec![
             Series::new("H", series_of(a, |r| Some(r.height)), Mark::Line, 0),
             Series::new("W", series_of(a, |r| Some(r.width)), Mark::Line, 1),
+            Series::new(
+                "H, peer's centre rule",
+                series_of(a, |r| Some(r.height_centre)),
+                Mark::Dashed,
+                0,
+            ),
+            Series::new(
+                "W, peer's centre rule",
+                series_of(a, |r| Some(r.width_centre)),
+                Mark::Dashed,
+                1,
+            ),
         ],
         ..Default::default()
     };
