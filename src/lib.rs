@@ -3,9 +3,11 @@
 //!
 //! Layers, after rapier's own: `scenario` (what to simulate) -> `geometry` (where things are) ->
 //! `dynamics` (rapier bodies, drive, hooks) -> `pipeline` (the step loop) -> `output` (observers)
-//! with `analysis` (measurements) used by both.
+//! with `analysis` (measurements) used by both. On top of the step loop: `bench` (the benchmark
+//! programs) and `validation` (the validation tiers and studies), both driving `pipeline`.
 
 pub mod analysis;
+pub mod bench;
 pub mod contact_reference;
 pub mod dynamics;
 pub mod geometry;

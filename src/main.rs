@@ -1,10 +1,10 @@
 //! The `grainspread` command: a thin binary over the library.
 
 use clap::{Parser, Subcommand};
+use grainspread::bench::plate_bench;
 use grainspread::io::checkpoint_file::Checkpoint;
 use grainspread::output::atomic_file::AtomicFile;
 use grainspread::output::summary::RunSummary;
-use grainspread::pipeline::bench;
 use grainspread::pipeline::checkpoint::{self, Checkpointing};
 use grainspread::pipeline::run::{run, RunError, RunOptions};
 use grainspread::scenario::{self, Derived, Scenario, ScenarioError};
@@ -333,7 +333,7 @@ fn main() -> ExitCode {
         }
         Some(Command::Recover { input, output }) => recover_cmd(&input, output, cli.force),
         Some(Command::Stability { table }) => {
-            let report = grainspread::pipeline::stability::report(|m| eprintln!("{m}"));
+            let report = grainspread::validation::stability::report(|m| eprintln!("{m}"));
             print!("{report}");
             write_table(&table, &report)
         }
@@ -399,7 +399,7 @@ fn main() -> ExitCode {
                 }
                 s.duration_periods = p;
             }
-            print_sweep(grainspread::pipeline::settings_bench::bench_settings(
+            print_sweep(grainspread::bench::settings_bench::bench_settings(
                 &s,
                 &table,
                 |m| eprintln!("{m}"),
@@ -430,7 +430,7 @@ fn main() -> ExitCode {
                 return ExitCode::from(2);
             }
             let report =
-                grainspread::pipeline::analysis_bench::bench_analysis(grains, log_frames, |m| {
+                grainspread::bench::analysis_bench::bench_analysis(grains, log_frames, |m| {
                     eprintln!("{m}")
                 });
             print!("{report}");
@@ -443,7 +443,7 @@ fn main() -> ExitCode {
             jobs,
         }) => {
             let dir = cli.out.join(format!("validation-{tier}"));
-            match grainspread::pipeline::validate::validate(
+            match grainspread::validation::validate::validate(
                 &root,
                 &tier,
                 &dir,
@@ -478,7 +478,7 @@ fn main() -> ExitCode {
             steps,
             table,
         }) => {
-            use grainspread::pipeline::contact_bench::{bench_contacts, ContactBenchOptions};
+            use grainspread::bench::contact_bench::{bench_contacts, ContactBenchOptions};
             if grains == 0 || steps == 0 {
                 eprintln!("error: --grains and --steps must be > 0");
                 return ExitCode::from(2);
@@ -546,7 +546,9 @@ fn main() -> ExitCode {
                 eprintln!("error: --periods {periods}: must be > 0");
                 return ExitCode::from(2);
             }
-            let report = bench::bench(&s, periods, &bench::plate_variants(), |m| eprintln!("{m}"));
+            let report = plate_bench::bench(&s, periods, &plate_bench::plate_variants(), |m| {
+                eprintln!("{m}")
+            });
             print!("{report}");
             write_table(&table, &report)
         }
@@ -564,10 +566,9 @@ fn main() -> ExitCode {
                 eprintln!("error: --periods {periods} --grains {grains}: both must be > 0");
                 return ExitCode::from(2);
             }
-            let b =
-                grainspread::pipeline::periodic_bench::bench_periodic(&s, grains, periods, |m| {
-                    eprintln!("{m}")
-                });
+            let b = grainspread::bench::periodic_bench::bench_periodic(&s, grains, periods, |m| {
+                eprintln!("{m}")
+            });
             print!("{}\n{}", b.cost, b.comparison);
             let code = write_table(&table, &b.cost);
             if code != ExitCode::SUCCESS {
@@ -581,7 +582,7 @@ fn main() -> ExitCode {
             if code != ExitCode::SUCCESS {
                 return code;
             }
-            match grainspread::pipeline::periodic_bench::plot(&b.runs, dir, "periodic_vs_walls") {
+            match grainspread::bench::periodic_bench::plot(&b.runs, dir, "periodic_vs_walls") {
                 Ok(files) => {
                     for f in files {
                         eprintln!("wrote {}", f.display());
@@ -1141,7 +1142,7 @@ fn bench_scale_cmd(
     peer: &Path,
     table: &Path,
 ) -> ExitCode {
-    use grainspread::pipeline::scale_bench;
+    use grainspread::bench::scale_bench;
     let mut base = match load_with(scenario, set) {
         Ok((s, _)) => s,
         Err(code) => return code,
@@ -1169,7 +1170,7 @@ fn bench_scale_cmd(
         }
     }
     let peer_setup = if lammps {
-        match grainspread::pipeline::peer_bench::Peer::find(peer) {
+        match grainspread::bench::peer_bench::Peer::find(peer) {
             Ok(p) => Some(p),
             Err(e) => {
                 eprintln!("error: --lammps: {e}");
@@ -1261,7 +1262,7 @@ fn bench_levers_cmd(
     cache: Option<PathBuf>,
     table: &Path,
 ) -> ExitCode {
-    use grainspread::pipeline::{scale_bench, settings_bench};
+    use grainspread::bench::{scale_bench, settings_bench};
     let mut base = match load_with(scenario, set) {
         Ok((s, _)) => s,
         Err(code) => return code,
@@ -1336,7 +1337,7 @@ fn bench_levers_cmd(
 }
 
 /// Prints a speed-against-error sweep's table and files (exit 0), or its error (exit 1).
-fn print_sweep(res: Result<grainspread::pipeline::settings_bench::Sweep, String>) -> ExitCode {
+fn print_sweep(res: Result<grainspread::bench::settings_bench::Sweep, String>) -> ExitCode {
     match res {
         Ok(sweep) => {
             print!("{}", sweep.markdown);
@@ -1364,7 +1365,7 @@ fn levers_table(table: PathBuf) -> PathBuf {
 /// bench-scale's base scenario with `n` grains, or exit code 2 with the reason (`--grains 0`, a
 /// heap that does not fit the box, ...).
 fn sized_scenario(base: &Scenario, n: u64, file: &Path) -> Result<Scenario, ExitCode> {
-    use grainspread::pipeline::scale_bench;
+    use grainspread::bench::scale_bench;
     if n == 0 {
         eprintln!("error: --grains 0: a heap needs at least one grain");
         return Err(ExitCode::from(2));

@@ -1,13 +1,13 @@
 //! Rapier with the contact hook against the soft-sphere reference, one collision at a time
-//! (`grainspread::pipeline::contact_fidelity`): outgoing tangential contact velocity across the
+//! (`grainspread::validation::contact_fidelity`): outgoing tangential contact velocity across the
 //! impact-angle sweep at the default setting, the sliding-friction fix, and that the measuring
 //! stick sees the difference between hook modes. Every case is replayed at four arrival phases
 //! within a step and the worst is kept.
 
-use grainspread::pipeline::contact_fidelity::{
+use grainspread::scenario::{parse_str, HookMode, Scenario, QUICK_RON};
+use grainspread::validation::contact_fidelity::{
     cases, rapier_at, rapier_worst, reference, v_t_tolerance, Case, PairKind, Setting, LEADS,
 };
-use grainspread::scenario::{parse_str, HookMode, Scenario, QUICK_RON};
 
 fn base() -> Scenario {
     parse_str(QUICK_RON, "quick.ron").unwrap()

@@ -429,7 +429,7 @@ fn settled_heap_has_no_seam() {
 /// velocity and spin within 1 % (of the impact speed for v_t and r w), at every arrival phase.
 #[test]
 fn plate_collisions_in_the_seam_band_match_mid_box() {
-    use grainspread::pipeline::contact_fidelity::{
+    use grainspread::validation::contact_fidelity::{
         rapier_at_place, Case, PairKind, Place, Setting, LEADS, MID_BOX,
     };
     let base =

@@ -154,8 +154,8 @@ fn without_the_hook_rapier_does_not_bounce() {
     assert!(v[0].z.abs() < 0.05, "vz = {}", v[0].z);
 }
 
-use grainspread::pipeline::contact_fidelity::{cases, rapier_at, reference, Setting, LEADS};
 use grainspread::scenario::HookMode;
+use grainspread::validation::contact_fidelity::{cases, rapier_at, reference, Setting, LEADS};
 
 #[test]
 fn head_on_e_n_within_1_percent_for_every_pair_kind_and_hook_mode() {

@@ -1,8 +1,8 @@
 //! Hard cases, small and fast (the documented sizes: `grainspread stability`,
 //! validation/stability.md). Overlap bound: OVERLAP_BOUND = 0.05 d.
 
-use grainspread::pipeline::stability::*;
 use grainspread::scenario::Plate;
+use grainspread::validation::stability::*;
 
 #[test]
 fn shaking_hard_at_gamma_6_32_keeps_grains_above_the_plate_and_energy_bounded() {
@@ -110,7 +110,7 @@ fn a_heap_at_the_time_step_limit_stays_below_the_overlap_bound() {
 #[test]
 #[ignore]
 fn a_heap_twice_the_study_height_is_stable_at_rest() {
-    use grainspread::pipeline::stability::{
+    use grainspread::validation::stability::{
         pile_logged, twice_study_heap, OVERLAP_BOUND, STUDY_HEIGHT,
     };
     let mut s = twice_study_heap(3.0);

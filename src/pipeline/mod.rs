@@ -1,24 +1,16 @@
-//! The step loop: settling, the driven run, and the observers that watch it.
+//! The step loop: settling, preparation, the driven run, checkpoints, and the observers that watch
+//! it (watchdog, overlaps, step times), with `analyze` over a run's log. The benchmark programs
+//! that drive it live in `bench`, the validation studies in `validation`.
 
-pub mod analysis_bench;
 pub mod analyze;
-pub mod bench;
 pub mod checkpoint;
-pub mod contact_bench;
-pub mod contact_fidelity;
 pub mod frame;
 pub mod jobs;
 pub mod overlap;
-pub mod peer_bench;
-pub mod periodic_bench;
 pub mod prepare;
 pub mod process_stats;
 pub mod run;
-pub mod scale_bench;
-pub mod settings_bench;
 pub mod simulation;
-pub mod stability;
 pub mod start;
 pub mod step_times;
-pub mod validate;
 pub mod watchdog;

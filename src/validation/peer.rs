@@ -12,9 +12,9 @@
 
 use crate::output::atomic_file::AtomicFile;
 use crate::pipeline::run::{run, RunOptions};
-use crate::pipeline::validate::{Check, Validation};
 use crate::plot::{Figure, Mark, Series};
 use crate::scenario;
+use crate::validation::validate::{Check, Validation};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 

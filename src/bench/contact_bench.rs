@@ -4,16 +4,16 @@
 //! against cost. A benchmark and validation table, not a test (the CI tests check the default
 //! setting: tests/contact_fidelity.rs, tests/restitution.rs).
 
-use super::contact_fidelity::{
-    cases, rapier_at, reference, v_t_tolerance, Case, Outcome, Setting, LEADS,
-};
-use super::simulation::Simulation;
 use crate::contact_reference::{walton_v_t_out, SoftLaw};
 use crate::dynamics::scene::Scene;
 use crate::geometry::Sphere;
 use crate::output::progress::Progress;
+use crate::pipeline::simulation::Simulation;
 use crate::plot::{Figure, Mark, Series};
 use crate::scenario::{self, Heap, HookMode, Scenario};
+use crate::validation::contact_fidelity::{
+    cases, rapier_at, reference, v_t_tolerance, Case, Outcome, Setting, LEADS,
+};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -90,11 +90,11 @@ struct Summary {
 
 fn law(s: &Scenario, c: &Case) -> SoftLaw {
     let l = match c.partner {
-        super::contact_fidelity::PairKind::Grain { .. } => s.contacts.grain_grain,
+        crate::validation::contact_fidelity::PairKind::Grain { .. } => s.contacts.grain_grain,
         _ => s.contacts.grain_plate,
     };
     SoftLaw {
-        k_n: super::contact_fidelity::STUDY_K_N,
+        k_n: crate::validation::contact_fidelity::STUDY_K_N,
         e_n: l.e_n,
         e_t: l.e_t,
         mu_p: l.mu_p,

@@ -1,9 +1,9 @@
 //! `grainspread bench`: one scenario run under each approximation of the plate and the contact
 //! law, cost and outcome side by side, as a generated Markdown table.
 
-use super::run::{run_with, RunOptions};
-use super::simulation::Simulation;
 use crate::output::summary::RunSummary;
+use crate::pipeline::run::{run_with, RunOptions};
+use crate::pipeline::simulation::Simulation;
 use crate::scenario::{DriveMethod, Scenario};
 use std::fmt::Write;
 
@@ -62,7 +62,7 @@ pub fn bench(
         let _ = std::fs::create_dir_all(&opts.out_dir);
         let summary = match run_with(&mut Simulation::new(&s), "", vec![], &opts) {
             Ok(summary) => summary,
-            Err(super::run::RunError::Sim { summary, .. }) => *summary,
+            Err(crate::pipeline::run::RunError::Sim { summary, .. }) => *summary,
             Err(e) => {
                 log(&format!("bench: {} failed: {e}", v.name));
                 continue;

@@ -191,8 +191,9 @@ impl Peer {
                 s.drive.gamma = Some(gamma);
                 s.drive.omega = None;
                 s.start = Start::LammpsData(data.display().to_string());
-                let (mut sim, _) = super::start::simulation(&s, &work, &Default::default())
-                    .map_err(|e| e.to_string())?;
+                let (mut sim, _) =
+                    crate::pipeline::start::simulation(&s, &work, &Default::default())
+                        .map_err(|e| e.to_string())?;
                 let s2 = sim.scenario.clone();
                 let d2 = Derived::of(&s2);
                 log(&format!(

@@ -2,13 +2,13 @@
 //! live (per frame, with and without a velocity-field window open) and from a log (read, decode,
 //! analyse, per frame, projected to a whole 960-frame log). A benchmark, not a test.
 
-use super::analyze::analyze_log;
 use crate::analysis::analyzer::Analyzer;
 use crate::analysis::basal_friction::BasalForce;
 use crate::analysis::profile::ProfileGrid;
 use crate::geometry::{grain_mass, heap, plate};
 use crate::output::mcap_recorder::McapRecorder;
 use crate::output::{Output, RunInfo, Sample};
+use crate::pipeline::analyze::analyze_log;
 use crate::pipeline::frame::Frame;
 use crate::scenario::{self, Derived, Heap, Scenario};
 use rand::{Rng, SeedableRng};

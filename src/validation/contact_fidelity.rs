@@ -8,10 +8,10 @@
 //! e_n = (outgoing relative normal velocity) / v_n and the outgoing relative contact-point
 //! tangential velocity along x (-e_t ratio v_n when the contact sticks).
 
-use super::simulation::Simulation;
 use crate::contact_reference::{self, Ball, Partner, SoftLaw};
 use crate::dynamics::scene::Scene;
 use crate::geometry::{plate, Sphere};
+use crate::pipeline::simulation::Simulation;
 use crate::scenario::{ContactLaw, HookMode, Plate, Scenario};
 use ::nalgebra::Vector3;
 use rapier3d::prelude::*;

@@ -3,10 +3,10 @@
 //! (finding, study, grainspread, tolerance, pass/fail), a Markdown report and JSON. A check that
 //! cannot be evaluated fails.
 
-use super::run::{run, RunOptions};
 use crate::analysis::analyzer::Report;
 use crate::analysis::spreading::{interpolate, period_means};
 use crate::output::atomic_file::AtomicFile;
+use crate::pipeline::run::{run, RunOptions};
 use crate::scenario::{self, Scenario};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -436,7 +436,7 @@ fn shared_start(
                 "validate: settling the heap once for the runs that share it -> {}",
                 p.display()
             ));
-            let heap = super::settings_bench::settled_heap(s)?;
+            let heap = crate::bench::settings_bench::settled_heap(s)?;
             std::fs::create_dir_all(out.join("heaps"))
                 .map_err(|e| format!("{}: {e}", p.display()))?;
             files.push(
@@ -528,7 +528,7 @@ pub fn validate(
         tasks
     };
     let tasks: Vec<Task> = if jobs > 1 {
-        super::jobs::on_one_thread(decide)
+        crate::pipeline::jobs::on_one_thread(decide)
     } else {
         decide()
     };
@@ -541,7 +541,7 @@ pub fn validate(
     };
     // Side by side, each run's progress bar would overwrite the others': one line per run instead.
     let progress = progress && jobs <= 1;
-    let results = super::jobs::run_each(n, jobs, |k| {
+    let results = crate::pipeline::jobs::run_each(n, jobs, |k| {
         let (s, text) = (&scenarios[k].0, &scenarios[k].1);
         let t_run = std::time::Instant::now();
         let result = match &tasks[k] {
@@ -552,9 +552,13 @@ pub fn validate(
                     s.name,
                     mcap.display()
                 ));
-                super::analyze::analyze_log(mcap, &out.join(format!("{}.analysis", s.name)), |_| {})
-                    .map(|(_, files)| files)
-                    .map_err(|e| e.to_string())
+                crate::pipeline::analyze::analyze_log(
+                    mcap,
+                    &out.join(format!("{}.analysis", s.name)),
+                    |_| {},
+                )
+                .map(|(_, files)| files)
+                .map_err(|e| e.to_string())
             }
             Task::Failed(e) => Err(e.clone()),
             Task::Run(started, files) => {

@@ -5,9 +5,9 @@
 //! excluded). The droplet's W(t), H(t) and phi(t) (the study's definitions, src/analysis) of
 //! both runs are written as a second table and one figure.
 
-use super::process_stats::process_cpu_s;
-use super::simulation::Simulation;
 use crate::analysis::analyzer::{Analyzer, Row};
+use crate::pipeline::process_stats::process_cpu_s;
+use crate::pipeline::simulation::Simulation;
 use crate::plot::{Figure, Mark, Series};
 use crate::scenario::{Heap, Scenario, YBoundary};
 use std::fmt::Write;

@@ -3,11 +3,11 @@
 //! with bounds, and `grainspread stability` runs the documented sizes and writes
 //! `validation/stability.md`.
 
-use super::overlap::Overlaps;
-use super::simulation::{SimError, Simulation};
 use crate::dynamics::scene::Scene;
 use crate::dynamics::ColliderKind;
 use crate::geometry::Sphere;
+use crate::pipeline::overlap::Overlaps;
+use crate::pipeline::simulation::{SimError, Simulation};
 use crate::scenario::{self, Domain, Heap, Plate, Scenario};
 use rand::{Rng, SeedableRng};
 use rapier3d::prelude::*;
