@@ -1,0 +1,49 @@
+//! `grainspread validate` and `grainspread stability`: a validation tier against the study, and
+//! the hard cases.
+
+use super::write_table;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// `grainspread validate`: the tier's runs against the study, the table on stdout, the report in
+/// `out/validation-<tier>/`; exit code 0 only if every check passes.
+pub fn validate_cmd(
+    tier: String,
+    root: PathBuf,
+    reuse: bool,
+    jobs: usize,
+    out: &Path,
+    progress: bool,
+) -> ExitCode {
+    let dir = out.join(format!("validation-{tier}"));
+    match crate::validation::validate::validate(&root, &tier, &dir, progress, reuse, jobs, |m| {
+        eprintln!("{m}")
+    }) {
+        Ok(v) => {
+            print!("{}", v.table);
+            let passed = v.checks.iter().filter(|c| c.pass).count();
+            println!(
+                "{passed} of {} checks pass; {:.0} s; report {}",
+                v.checks.len(),
+                v.wall_s,
+                dir.join("validation.md").display()
+            );
+            if passed == v.checks.len() {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(1)
+            }
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// `grainspread stability`: the hard cases' table, printed and written to `table`.
+pub fn stability_cmd(table: PathBuf) -> ExitCode {
+    let report = crate::validation::stability::report(|m| eprintln!("{m}"));
+    print!("{report}");
+    write_table(&table, &report)
+}
