@@ -10,6 +10,8 @@
 //! average over the 20 periods, and the W gain within 10 %; the largest single-period
 //! difference is reported beside them (the rule's W moves by whole bins when one grain moves).
 
+use crate::analysis::fit::PowerLaw;
+use crate::analysis::spreading::{spreading_of_run, Regimes};
 use crate::output::atomic_file::AtomicFile;
 use crate::pipeline::run::{run, RunOptions};
 use crate::plot::{Figure, Mark, Series};
@@ -207,6 +209,19 @@ pub fn validate(
         (Some(o), Some(p)) if p != 0.0 => Some((o - p) / p),
         _ => None,
     };
+    // The first regime's exponent m, fitted as the analysis fits it (20 periods: no second).
+    let regimes = Regimes {
+        t0_periods: s.analysis.t0_periods,
+        break_periods: s.analysis.break_periods,
+        min_periods: s.analysis.min_periods,
+    };
+    let m_of = |h: &HwSeries| spreading_of_run(&h.t_over_period, &h.width, regimes).first;
+    let (m_ours, m_peer, m_own) = (m_of(&centre), m_of(&peer), m_of(&own));
+    let m_text = |m: &Option<PowerLaw>| {
+        m.as_ref().map_or("-".into(), |m| {
+            format!("{:.3} +/- {:.3}", m.exponent, m.exponent_err)
+        })
+    };
     let checks = vec![
         Check {
             finding: "W period means, centre rule: mean |difference| over 20 periods".into(),
@@ -343,12 +358,19 @@ pub fn validate(
          holds the samples with k <= t/T < k + 1; the W gain is the mean of period {GAIN_TO} \
          minus that of period {GAIN_FROM}. Our own rule (grain tops, span around the highest \
          bin) is in the last two columns, for comparison: its W gain is {} d.\n\n{table}\n\
+         The first regime's exponent m (W - W(t0) ~ (t - t0)^m, t0 = {} T, fitted on period \
+         means as the analysis does; 20 periods hold no second regime): ours {} by the centre \
+         rule, the peer's {} by the same rule and fit, ours {} by our own rule.\n\n\
          ## Period means\n\n{per}\n![W](peer_width.svg)\n\n![H](peer_height.svg)\n\n\
          Data: `peer.csv`; our series: `{}.analysis/series.csv` (`H_centre`, `W_centre`).\n",
         checks.len(),
         files.scenario.display(),
         files.peer_hw.display(),
         opt(g_own, 1),
+        s.analysis.t0_periods,
+        m_text(&m_ours),
+        m_text(&m_peer),
+        m_text(&m_own),
         s.name,
     );
     let put = |name: &str, text: &str| {
@@ -362,6 +384,7 @@ pub fn validate(
         "w_mean_abs": w.mean_abs, "w_max_abs": w.max_abs,
         "h_mean_abs": h.mean_abs, "h_max_abs": h.max_abs,
         "w_gain_ours": g_ours, "w_gain_peer": g_peer, "w_gain_own_rule": g_own,
+        "m_ours": m_ours, "m_peer": m_peer, "m_own_rule": m_own,
     }))
     .map_err(|e| e.to_string())?;
     written.push(put("validation.json", &json)?);
