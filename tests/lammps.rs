@@ -242,6 +242,8 @@ fn a_run_starts_from_a_lammps_file_and_its_mcap_exports_to_dumps_an_independent_
         assert_eq!(a.radius as f32, (g.diameter / 2.0) as f32);
     }
     assert_eq!(f0.bounds[0], [-20.0, 20.0]);
+    // y is periodic: `pp`, so that OVITO and LAMMPS wrap it (x and z shrink-wrapped).
+    assert_eq!(f0.flags, "mm pp mm");
     python_check(&dump0, &expected_json(f0), &dir);
 
     // `grainspread export LOG.mcap --out DIR`: one dump per frame, equal to the run's own dumps.

@@ -58,7 +58,8 @@ pub fn export(input: &Path, out_dir: &Path) -> Result<Vec<PathBuf>, ExportError>
     let stem = name.strip_suffix(".data").unwrap_or(&name).to_string();
     let frame = DumpFrame {
         timestep: 0,
-        flags: "mm ff mm".into(),
+        // Our data files, like the peer's (`boundary m p m`), are periodic in y.
+        flags: crate::io::lammps_dump::box_flags(true).into(),
         bounds: data.bounds,
         atoms: data
             .atoms

@@ -5,7 +5,7 @@
 //! <step>
 //! ITEM: NUMBER OF ATOMS
 //! <N>
-//! ITEM: BOX BOUNDS mm ff mm
+//! ITEM: BOX BOUNDS mm pp mm        (mm ff mm with walls in y)
 //! <xlo> <xhi>
 //! <ylo> <yhi>
 //! <zlo> <zhi>
@@ -191,6 +191,16 @@ pub fn parse(text: &str) -> Result<Vec<DumpFrame>, String> {
     Ok(frames)
 }
 
+/// The `BOX BOUNDS` flags of our box: x and z free (`mm`, shrink-wrapped with a minimum), y
+/// periodic (`pp`, so that OVITO and LAMMPS wrap it) or between walls (`ff`).
+pub fn box_flags(periodic_y: bool) -> &'static str {
+    if periodic_y {
+        "mm pp mm"
+    } else {
+        "mm ff mm"
+    }
+}
+
 /// Grains (f32, lab frame) and plate spheres (plate frame, shifted by `plate_x`, moving at
 /// `plate_v`) as one dump frame in the box x in [-lx/2, lx/2], y in [0, ly], z fitted
 /// (at least [-1, lz]). Grains get ids 1..=N and type 1, plate spheres N+1.. and type 2.
@@ -227,7 +237,7 @@ pub fn frame_of(
     }
     let mut f = DumpFrame {
         timestep,
-        flags: "mm ff mm".to_string(),
+        flags: box_flags(domain.y_boundary == crate::scenario::YBoundary::Periodic).to_string(),
         bounds: [[0.0; 2]; 3],
         atoms,
     };
