@@ -16,7 +16,7 @@ use crate::output::atomic_file::AtomicFile;
 use crate::pipeline::run::{run, RunOptions};
 use crate::plot::{Figure, Mark, Series};
 use crate::scenario;
-use crate::validation::validate::{Check, Validation};
+use crate::validation::validate::{checks_table, Check, Validation};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -253,20 +253,7 @@ pub fn validate(
             pass: g_rel.is_some_and(|r| r.abs() <= GAIN_GOAL),
         },
     ];
-    let mut table = String::from(
-        "| finding | peer | grainspread | tolerance | result |\n|---|---|---|---|---|\n",
-    );
-    for c in &checks {
-        let _ = writeln!(
-            table,
-            "| {} | {} | {} | {} | {} |",
-            c.finding,
-            c.study,
-            c.grainspread,
-            c.tolerance,
-            if c.pass { "pass" } else { "FAIL" }
-        );
-    }
+    let table = checks_table(&checks, "peer");
     let mut per = String::from(
         "| period | W ours | W peer | dW | H ours | H peer | dH | W own rule | H own rule |\n\
          |---|---|---|---|---|---|---|---|---|\n",

@@ -52,6 +52,25 @@ pub struct Check {
     pub pass: bool,
 }
 
+/// The checks as a Markdown table; `against` heads the column of the values held against.
+pub fn checks_table(checks: &[Check], against: &str) -> String {
+    let mut table = format!(
+        "| finding | {against} | grainspread | tolerance | result |\n|---|---|---|---|---|\n"
+    );
+    for c in checks {
+        let _ = writeln!(
+            table,
+            "| {} | {} | {} | {} | {} |",
+            c.finding,
+            c.study,
+            c.grainspread,
+            c.tolerance,
+            if c.pass { "pass" } else { "FAIL" }
+        );
+    }
+    table
+}
+
 fn check(
     finding: String,
     study: &str,
@@ -625,20 +644,7 @@ pub fn validate(
     }
     checks.extend(across_checks(&runs));
     let wall_s = t0.elapsed().as_secs_f64();
-    let mut table = String::from(
-        "| finding | study | grainspread | tolerance | result |\n|---|---|---|---|---|\n",
-    );
-    for c in &checks {
-        let _ = writeln!(
-            table,
-            "| {} | {} | {} | {} | {} |",
-            c.finding,
-            c.study,
-            c.grainspread,
-            c.tolerance,
-            if c.pass { "pass" } else { "FAIL" }
-        );
-    }
+    let table = checks_table(&checks, "study");
     let passed = checks.iter().filter(|c| c.pass).count();
     let mut md = format!(
         "# grainspread validation, tier `{tier}`\n\n{passed} of {} checks pass; wall time {wall_s:.0} s \
