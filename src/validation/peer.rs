@@ -222,29 +222,22 @@ pub fn validate(
             format!("{:.3} +/- {:.3}", m.exponent, m.exponent_err)
         })
     };
+    let means_check = |what: &str, c: &Compared| Check {
+        finding: format!(
+            "{what} period means, centre rule: mean |difference| over {PERIODS} periods"
+        ),
+        study: "peer".into(),
+        grainspread: format!(
+            "{:.1} % (largest {:.1} %)",
+            100.0 * c.mean_abs,
+            100.0 * c.max_abs
+        ),
+        tolerance: format!("<= {:.0} %", 100.0 * MEAN_GOAL),
+        pass: c.mean_abs <= MEAN_GOAL,
+    };
     let checks = vec![
-        Check {
-            finding: "W period means, centre rule: mean |difference| over 20 periods".into(),
-            study: "peer".into(),
-            grainspread: format!(
-                "{:.1} % (largest {:.1} %)",
-                100.0 * w.mean_abs,
-                100.0 * w.max_abs
-            ),
-            tolerance: format!("<= {:.0} %", 100.0 * MEAN_GOAL),
-            pass: w.mean_abs <= MEAN_GOAL,
-        },
-        Check {
-            finding: "H period means, centre rule: mean |difference| over 20 periods".into(),
-            study: "peer".into(),
-            grainspread: format!(
-                "{:.1} % (largest {:.1} %)",
-                100.0 * h.mean_abs,
-                100.0 * h.max_abs
-            ),
-            tolerance: format!("<= {:.0} %", 100.0 * MEAN_GOAL),
-            pass: h.mean_abs <= MEAN_GOAL,
-        },
+        means_check("W", &w),
+        means_check("H", &h),
         Check {
             finding: format!("W gain from {GAIN_FROM} T to {GAIN_TO} T (period means)"),
             study: format!("peer {} d", opt(g_peer, 1)),
