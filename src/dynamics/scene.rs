@@ -65,6 +65,8 @@ pub fn integration_parameters(s: &Scenario) -> IntegrationParameters {
     p.num_internal_stabilization_iterations = v.stabilization_iterations as usize;
     p.contact_softness.natural_frequency *= v.contact_stiffness as Real;
     p.static_contact_softness.natural_frequency *= v.contact_stiffness as Real;
+    p.contact_softness.damping_ratio = v.contact_damping as Real;
+    p.static_contact_softness.damping_ratio = v.contact_damping as Real;
     p.normalized_allowed_linear_error = v.allowed_overlap as Real;
     p.normalized_prediction_distance = v.prediction_distance as Real;
     // Only the periodic ghosts' joints exist; warm-started like the contacts.

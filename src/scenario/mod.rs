@@ -300,6 +300,11 @@ pub struct Solver {
     pub stabilization_iterations: u32,
     /// Contact natural frequency, as a multiple of rapier's default (stiffer = less overlap).
     pub contact_stiffness: f64,
+    /// Damping ratio zeta of rapier's soft contact (its `contact_softness.damping_ratio`, default
+    /// 10, rapier's). The overlap correction acts at the rate omega / (h omega + 2 zeta) per unit
+    /// overlap (h the substep): a lower zeta corrects the overlap that a deep heap's load leaves
+    /// each substep faster (see docs/speed.md).
+    pub contact_damping: f64,
     /// Allowed penetration before position correction, in d (rapier's
     /// `normalized_allowed_linear_error`).
     pub allowed_overlap: f64,
@@ -358,6 +363,7 @@ impl Default for Solver {
             substeps: 4,
             stabilization_iterations: 1,
             contact_stiffness: 2.0,
+            contact_damping: 10.0,
             allowed_overlap: 0.001,
             prediction_distance: 0.02,
             soft_ccd: 0.0,

@@ -146,6 +146,13 @@ pub(crate) fn validate(s: &Scenario) -> Result<(), Invalid> {
         true,
         100.0,
     )?;
+    range(
+        "solver.contact_damping",
+        v.contact_damping,
+        0.0,
+        true,
+        100.0,
+    )?;
     range("solver.allowed_overlap", v.allowed_overlap, 0.0, false, 0.1)?;
     range("solver.soft_ccd", v.soft_ccd, 0.0, false, 1.0)?;
     range(
