@@ -71,6 +71,16 @@ fn every_out_of_range_parameter_is_named_with_its_value_and_line() {
             "solver.contact_stiffness",
         ),
         (
+            "contact_stiffness: 2.0",
+            "contact_stiffness: 2.0, contact_damping: -1.0",
+            "solver.contact_damping",
+        ),
+        (
+            "contact_stiffness: 2.0",
+            "contact_stiffness: 2.0, pgs_iterations: 0",
+            "solver.pgs_iterations",
+        ),
+        (
             "allowed_overlap: 0.001",
             "allowed_overlap: 0.5",
             "solver.allowed_overlap",

@@ -10,6 +10,7 @@
 
 use crate::io::heap_file::{self, HeapFile};
 use crate::output::atomic_file::AtomicFile;
+use crate::pipeline::overlap::OverlapCounts;
 use crate::pipeline::process_stats::{peak_mem_mib, process_cpu_s, reset_peak_mem};
 use crate::pipeline::run::{run_with, standard_outputs, RunOptions};
 use crate::pipeline::simulation::Simulation;
@@ -62,6 +63,11 @@ pub struct ScaleRow {
     /// The same after the first period (the start-up transient left out), in d.
     pub steady_overlap_grain: f64,
     pub steady_overlap_plate: f64,
+    /// Where the deepest grain/grain overlap after the first period was: its height above the
+    /// plate, in d.
+    pub steady_overlap_grain_z: f64,
+    /// The grain/grain overlaps' distribution after the first period (pair-steps).
+    pub steady_overlap_counts: OverlapCounts,
     /// Settling: simulated time and wall time when it ran now (None: from the cache).
     pub settle_time: f64,
     pub settle_wall_s: Option<f64>,
@@ -242,6 +248,8 @@ pub fn measure(
         max_overlap_plate: summary.max_overlap.grain_plate.overlap,
         steady_overlap_grain: summary.max_overlap_after_first_period.grain_grain.overlap,
         steady_overlap_plate: summary.max_overlap_after_first_period.grain_plate.overlap,
+        steady_overlap_grain_z: summary.max_overlap_after_first_period.grain_grain.z,
+        steady_overlap_counts: summary.max_overlap_after_first_period.counts,
         settle_time,
         settle_wall_s: settle_wall,
         heap: path.display().to_string(),
@@ -250,7 +258,35 @@ pub fn measure(
         "{}: {:.2} us per grain-step (wall), {:.2} s per time unit, {:.1} h per 120 periods",
         s.name, row.us_per_grain_step_wall, row.wall_per_time_unit, row.projected_120_periods_h
     ));
+    let steady = &summary.max_overlap_after_first_period;
+    log(&format!(
+        "{}: deepest overlaps after T: grain/grain {:.4} d at height {:.1} d, grain/plate {:.4} d at {:.1} d (heap height {:.1} d)",
+        s.name,
+        steady.grain_grain.overlap,
+        steady.grain_grain.z,
+        steady.grain_plate.overlap,
+        steady.grain_plate.z,
+        row.height
+    ));
+    let c = &steady.counts;
+    let share = |n: u64| 100.0 * n as f64 / c.touching.max(1) as f64;
+    log(&format!(
+        "{}: grain/grain overlaps after T: {} touching pair-steps; above 0.002/0.005/0.01/0.02/0.05 d: {:.4}/{:.4}/{:.5}/{:.6}/{:.6} %",
+        s.name,
+        c.touching,
+        share(c.above[0]),
+        share(c.above[1]),
+        share(c.above[2]),
+        share(c.above[3]),
+        share(c.above[4])
+    ));
     Ok(row)
+}
+
+/// The shares of touching grain/grain pair-steps deeper than 0.005 d and 0.01 d, in per cent.
+pub fn overlap_shares(c: &OverlapCounts) -> String {
+    let share = |n: u64| 100.0 * n as f64 / c.touching.max(1) as f64;
+    format!("{:.3} %, {:.4} %", share(c.above[1]), share(c.above[2]))
 }
 
 /// The Markdown table of the rows (and of the peer comparison, if any).
@@ -273,13 +309,13 @@ pub fn render(base: &Scenario, rows: &[ScaleRow], peer: &str, wall: f64, command
         std::thread::available_parallelism().map_or(1, |n| n.get()),
     );
     md.push_str(
-        "| grains | W x H (d) | dt | substeps | threads | steps | us/grain-step (wall) | us/grain-step (CPU) | steps/s | wall s / time unit | wall s / period | 120 periods (h) | peak MiB | max overlap g/g, g/p (d) | after T: g/g, g/p (d) |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| grains | W x H (d) | dt | substeps | threads | steps | us/grain-step (wall) | us/grain-step (CPU) | steps/s | wall s / time unit | wall s / period | 120 periods (h) | peak MiB | max overlap g/g, g/p (d) | after T: g/g, g/p (d) | after T: g/g pairs > 0.005, > 0.01 d |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         let _ = writeln!(
             md,
-            "| {} | {:.1} x {:.1} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} | {:.2} | {:.0} | {:.4}, {:.4} | {:.4}, {:.4} |",
+            "| {} | {:.1} x {:.1} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} | {:.2} | {:.0} | {:.4}, {:.4} | {:.4}, {:.4} | {} |",
             r.grains,
             r.width,
             r.height,
@@ -297,7 +333,8 @@ pub fn render(base: &Scenario, rows: &[ScaleRow], peer: &str, wall: f64, command
             r.max_overlap_grain,
             r.max_overlap_plate,
             r.steady_overlap_grain,
-            r.steady_overlap_plate
+            r.steady_overlap_plate,
+            overlap_shares(&r.steady_overlap_counts)
         );
     }
     md.push_str(

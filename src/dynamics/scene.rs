@@ -63,6 +63,7 @@ pub fn integration_parameters(s: &Scenario) -> IntegrationParameters {
     };
     p.num_solver_iterations = v.substeps as usize;
     p.num_internal_stabilization_iterations = v.stabilization_iterations as usize;
+    p.num_internal_pgs_iterations = v.pgs_iterations as usize;
     p.contact_softness.natural_frequency *= v.contact_stiffness as Real;
     p.static_contact_softness.natural_frequency *= v.contact_stiffness as Real;
     p.contact_softness.damping_ratio = v.contact_damping as Real;

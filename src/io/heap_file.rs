@@ -219,6 +219,9 @@ pub fn preparation_hash(s: &Scenario) -> String {
         if s.solver.stabilization_iterations == base.stabilization_iterations {
             m.remove("stabilization_iterations");
         }
+        if s.solver.pgs_iterations == base.pgs_iterations {
+            m.remove("pgs_iterations");
+        }
         if s.solver.contact_damping == base.contact_damping {
             m.remove("contact_damping");
         }

@@ -17,15 +17,20 @@ pub struct Peak {
     pub grain: usize,
     /// The other grain, for grain/grain overlaps.
     pub other: Option<usize>,
+    /// Height of the contact above the plate: the grain's centre (grain/plate), the mean of
+    /// the two centres (grain/grain); plate frame, in d.
+    #[serde(default)]
+    pub z: f64,
 }
 
 impl Peak {
-    fn take(&mut self, overlap: f64, grain: usize, other: Option<usize>) {
+    fn take(&mut self, overlap: f64, grain: usize, other: Option<usize>, z: f64) {
         if overlap > self.overlap {
             *self = Peak {
                 overlap,
                 grain,
                 other,
+                z,
             };
         }
     }
@@ -40,19 +45,58 @@ impl Peak {
     }
 }
 
-/// Deepest grain/grain and grain/plate overlaps at one instant.
+/// Overlap thresholds of [`OverlapCounts::above`], in d.
+pub const OVERLAP_LEVELS: [f64; 5] = [0.002, 0.005, 0.01, 0.02, 0.05];
+
+/// How many grain/grain pairs overlapped, and how deeply, summed over the measurements (pair
+/// instants): the distribution behind the deepest overlap.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, Default)]
+pub struct OverlapCounts {
+    /// Pairs with delta > 0.
+    pub touching: u64,
+    /// Pairs with delta above each of [`OVERLAP_LEVELS`].
+    pub above: [u64; 5],
+}
+
+impl OverlapCounts {
+    fn add(&mut self, o: f64) {
+        if o > 0.0 {
+            self.touching += 1;
+            for (n, &l) in self.above.iter_mut().zip(&OVERLAP_LEVELS) {
+                *n += (o > l) as u64;
+            }
+        }
+    }
+
+    fn sum(self, o: OverlapCounts) -> OverlapCounts {
+        let mut above = self.above;
+        for (a, b) in above.iter_mut().zip(o.above) {
+            *a += b;
+        }
+        OverlapCounts {
+            touching: self.touching + o.touching,
+            above,
+        }
+    }
+}
+
+/// Deepest grain/grain and grain/plate overlaps at one instant (or over several: see `max`).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, Default)]
 pub struct Overlaps {
     pub grain_grain: Peak,
     pub grain_plate: Peak,
+    /// The grain/grain overlaps' distribution.
+    #[serde(default)]
+    pub counts: OverlapCounts,
 }
 
 impl Overlaps {
-    /// Elementwise deepest.
+    /// Elementwise deepest; the counts add up.
     pub fn max(self, o: Overlaps) -> Overlaps {
         Overlaps {
             grain_grain: self.grain_grain.max(o.grain_grain),
             grain_plate: self.grain_plate.max(o.grain_plate),
+            counts: self.counts.sum(o.counts),
         }
     }
 }
@@ -147,7 +191,7 @@ impl OverlapMeter {
     pub fn measure(&mut self, centres: &[[f64; 3]], radii: &[f64]) -> Overlaps {
         let mut out = Overlaps::default();
         self.grain_plate(centres, radii, &mut out.grain_plate);
-        self.grain_grain(centres, radii, &mut out.grain_grain);
+        self.grain_grain(centres, radii, &mut out.grain_grain, &mut out.counts);
         out
     }
 
@@ -155,7 +199,7 @@ impl OverlapMeter {
         let p = &self.plate;
         let (cell, lo, dims) = (self.bump_cell, self.bump_origin, self.bump_dims);
         for (i, (c, &r)) in centres.iter().zip(radii).enumerate() {
-            peak.take(r - (c[2] - p.slab_top), i, None);
+            peak.take(r - (c[2] - p.slab_top), i, None, c[2]);
             if p.bumps.is_empty() || c[2] > cell + r {
                 continue;
             }
@@ -169,14 +213,20 @@ impl OverlapMeter {
                     {
                         let b = &p.bumps[b as usize];
                         let d = dist(c, &b.centre);
-                        peak.take(r + b.radius - d, i, None);
+                        peak.take(r + b.radius - d, i, None, c[2]);
                     }
                 }
             }
         }
     }
 
-    fn grain_grain(&mut self, centres: &[[f64; 3]], radii: &[f64], peak: &mut Peak) {
+    fn grain_grain(
+        &mut self,
+        centres: &[[f64; 3]],
+        radii: &[f64],
+        peak: &mut Peak,
+        counts: &mut OverlapCounts,
+    ) {
         let n = centres.len();
         if n < 2 {
             return;
@@ -268,6 +318,7 @@ impl OverlapMeter {
                         let ga = self.sorted[a];
                         for b in a + 1..e {
                             let o = overlap4(&ga, &self.sorted[b]);
+                            counts.add(o);
                             if o > best.0 {
                                 best = (o, a, b);
                             }
@@ -285,6 +336,7 @@ impl OverlapMeter {
                             let kk = flat([q[0] as usize, q[1] as usize, q[2] as usize]);
                             for b in self.start[kk] as usize..self.start[kk + 1] as usize {
                                 let o = overlap4(&ga, &self.sorted[b]);
+                                counts.add(o);
                                 if o > best.0 {
                                     best = (o, a, b);
                                 }
@@ -300,6 +352,7 @@ impl OverlapMeter {
                 overlap: best.0,
                 grain: i.min(j),
                 other: Some(i.max(j)),
+                z: 0.5 * (centres[i][2] + centres[j][2]),
             };
         }
     }

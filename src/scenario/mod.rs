@@ -298,6 +298,10 @@ pub struct Solver {
     /// default 1): they remove the velocity the overlap correction gave. 0 skips them (cheaper;
     /// the correction's velocity stays in the grains: see docs/speed.md).
     pub stabilization_iterations: u32,
+    /// rapier's biased Gauss-Seidel passes per substep (`num_internal_pgs_iterations`, default 1):
+    /// more passes carry an impulse further through a chain of touching grains within one
+    /// substep, cheaper than a substep (no position update, no constraint rebuild).
+    pub pgs_iterations: u32,
     /// Contact natural frequency, as a multiple of rapier's default (stiffer = less overlap).
     pub contact_stiffness: f64,
     /// Damping ratio zeta of rapier's soft contact (its `contact_softness.damping_ratio`, default
@@ -362,6 +366,7 @@ impl Default for Solver {
             dt: 0.01,
             substeps: 4,
             stabilization_iterations: 1,
+            pgs_iterations: 1,
             contact_stiffness: 2.0,
             contact_damping: 10.0,
             allowed_overlap: 0.001,

@@ -139,6 +139,15 @@ pub(crate) fn validate(s: &Scenario) -> Result<(), Invalid> {
             ),
         )?;
     }
+    if v.pgs_iterations == 0 || v.pgs_iterations > 16 {
+        bad(
+            "solver.pgs_iterations",
+            format!(
+                "value {} is out of range; allowed: [1, 16]",
+                v.pgs_iterations
+            ),
+        )?;
+    }
     range(
         "solver.contact_stiffness",
         v.contact_stiffness,
