@@ -3,7 +3,6 @@
 use super::checkpoint::{Checkpointing, LoopState, RunState, RunStateRef};
 use super::simulation::{SimError, Simulation};
 use crate::analysis::basal_friction::AboveCut;
-use crate::analysis::profile::ProfileGrid;
 use crate::io::checkpoint_file::{self, Header};
 use crate::output::analysis_output::AnalysisOutput;
 use crate::output::atomic_file::AtomicFile;
@@ -65,10 +64,8 @@ fn io_err(path: &Path) -> impl FnOnce(io::Error) -> RunError + '_ {
     }
 }
 
-/// The profile grid of a simulation (see `ProfileGrid::for_plate`).
-pub fn profile_grid(sim: &Simulation) -> ProfileGrid {
-    ProfileGrid::for_plate(&sim.scenario, sim.derived.r_max, &sim.scene.bumps)
-}
+/// Kept here for the benches that name it so.
+pub use super::simulation::profile_grid;
 
 /// The standard observers: MCAP log and time series, in `out_dir`.
 pub fn standard_outputs(s: &Scenario, out_dir: &Path) -> Vec<Box<dyn Output>> {

@@ -1,7 +1,8 @@
 //! Where a run's grains come from at t = 0 (`start` in the scenario): generated and quickly
 //! settled, a prepared heap (cached), a heap file, or a LAMMPS data file.
 
-use super::prepare::{prepare, KeSample, PrepError, PrepOptions};
+use super::prepare::protocol::prepare;
+use super::prepare::{KeSample, PrepError, PrepOptions};
 use super::simulation::Simulation;
 use crate::dynamics::scene::Scene;
 use crate::io::heap_file::{self, HeapError, HeapFile};
@@ -76,7 +77,7 @@ pub fn prepare_to_file_from(
         std::fs::create_dir_all(dir).map_err(io)?;
     }
     let (heap, log) = match from {
-        Some(c) => crate::pipeline::prepare::resume(s, c, opts)?,
+        Some(c) => crate::pipeline::prepare::protocol::resume(s, c, opts)?,
         None => prepare(s, opts)?,
     };
     let mut files = vec![AtomicFile::write_all(path, heap.to_json().as_bytes()).map_err(io)?];

@@ -1,234 +1,22 @@
-//! The study's preparation protocol (droplet-study.md, "Preparing the droplet"), as stages:
-//! pour (pluviation from a randomly diluted simple cubic lattice between two walls) -> settle ->
-//! shake the whole box at Gamma 4.38 -> relax -> open the walls slowly, remove them once no
-//! grain touches them -> final relaxation until the kinetic energy per grain is small and steady.
-//! Parameters: the scenario's `preparation` section (src/scenario/preparation.rs).
-//!
-//! The heap settles on the scenario's own plate; the contacts are the scenario's throughout
-//! (the walls are frictionless, with grain/grain restitution). The shake is applied as the body
-//! force of the box frame (plate and walls fixed, grains feel -x_box''), with the box moving as
-//! x_box(t) = a (1 - cos w t), so that it starts and stops at rest.
+//! The protocol's stages (pour, shake, relax, open, final) and their step loop with checkpoints,
+//! from the start (`prepare`) or from a checkpoint (`resume`).
 
-use super::run::profile_grid;
-use super::simulation::{SimError, Simulation};
-use crate::analysis::profile::Profile;
+use super::measures::{core_packing_fraction, slopes, top_width};
+use super::report::{KeSample, PrepError, PrepOptions, PrepReport, StageReport, STAGES};
+use super::walls::{add_walls, pour_lattice, walled, WALL_HALF};
 use crate::dynamics::scene::Scene;
-use crate::dynamics::ColliderKind;
-use crate::geometry::Sphere;
 use crate::io::heap_file::{self, HeapFile};
 use crate::output::progress::Progress;
+use crate::pipeline::simulation::profile_grid;
+use crate::pipeline::simulation::Simulation;
 use crate::scenario::Scenario;
-use rand::{Rng, SeedableRng};
-use rand_pcg::Pcg64;
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::atomic::Ordering;
 use std::time::Instant;
 
-/// Bumped when the protocol's code changes what a heap looks like (it enters the cache hash).
-pub const PROTOCOL_CODE_VERSION: u32 = 1;
-
-/// Half thickness of the x walls, in d.
-const WALL_HALF: f64 = 2.5;
 /// Time between checks, KE samples and progress updates, in sqrt(d/g).
 const SAMPLE_EVERY: f64 = 0.1;
-
-/// The protocol's stages, in order.
-pub const STAGES: [&str; 5] = ["pour", "shake", "relax", "open", "final"];
-
-/// A stage's name read back from a checkpoint, as its `STAGES` entry.
-fn stage_of<E: serde::de::Error>(name: &str) -> Result<&'static str, E> {
-    STAGES
-        .iter()
-        .find(|s| **s == name)
-        .copied()
-        .ok_or_else(|| E::custom(format!("unknown preparation stage `{name}`")))
-}
-
-/// How to prepare.
-#[derive(Default)]
-pub struct PrepOptions {
-    pub progress: bool,
-    /// Set (by Ctrl-C) to stop; without checkpoints nothing is written then.
-    pub interrupt: Arc<AtomicBool>,
-    /// When to write checkpoints and stop to be resumed (None: never).
-    pub checkpoints: Option<super::checkpoint::Checkpointing>,
-}
-
-/// Why a preparation did not produce a heap.
-#[derive(Debug, thiserror::Error)]
-pub enum PrepError {
-    #[error("preparation stage `{stage}`: {error}")]
-    Sim {
-        stage: &'static str,
-        error: SimError,
-    },
-    /// Ctrl-C or SIGTERM: where it stopped. `t` is the preparation's time, `stage_t` the time
-    /// into the stage, both in sqrt(d/g); `periods` the shaking periods done (shake stage only).
-    #[error("preparation interrupted in stage `{stage}` at t = {t:.2} ({stage_t:.2} into the stage{}); no heap written, nothing replaced",
-        periods.map(|p| format!(", period {p:.2} of the shake")).unwrap_or_default())]
-    Interrupted {
-        stage: &'static str,
-        t: f64,
-        stage_t: f64,
-        periods: Option<f64>,
-    },
-    /// Stopped on a limit or a signal with a checkpoint written (exit code 75), or Ctrl-C
-    /// with a checkpoint (`interrupted`, exit code 130).
-    #[error("preparation stopped by {reason} in stage `{stage}` at t = {t:.2}; checkpoint {}; no heap written yet", checkpoint.display())]
-    Stopped {
-        stage: &'static str,
-        t: f64,
-        reason: String,
-        checkpoint: std::path::PathBuf,
-        interrupted: bool,
-    },
-    /// A checkpoint that cannot be written or read back.
-    #[error("{0}")]
-    Checkpoint(String),
-}
-
-/// One stage, as numbers.
-#[derive(Debug, Clone, Serialize)]
-pub struct StageReport {
-    pub name: &'static str,
-    /// Simulated time of the stage, in sqrt(d/g).
-    pub time: f64,
-    pub steps: u64,
-    /// Kinetic energy per grain at the end, in m g d.
-    pub ke_end: f64,
-    /// Relaxations: the criterion was met (false: relax_max_time ended it). Open: the walls
-    /// came free before reaching the box ends.
-    pub converged: bool,
-    pub wall_s: f64,
-}
-
-/// One sample of the kinetic-energy log.
-#[derive(Debug, Clone, Serialize)]
-pub struct KeSample {
-    /// Preparation time since the pour began, in sqrt(d/g).
-    pub t: f64,
-    pub stage: &'static str,
-    /// Kinetic energy per grain (translation + rotation, box frame), in m g d.
-    pub ke_per_grain: f64,
-    /// Position of the right wall's face, in d (NaN once removed).
-    pub wall_x: f64,
-}
-
-// Read back from checkpoints: the stage names as text, then as their `STAGES` entry.
-impl<'de> Deserialize<'de> for StageReport {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        #[derive(Deserialize)]
-        struct Raw {
-            name: String,
-            time: f64,
-            steps: u64,
-            ke_end: f64,
-            converged: bool,
-            wall_s: f64,
-        }
-        let r = Raw::deserialize(d)?;
-        Ok(StageReport {
-            name: stage_of(&r.name)?,
-            time: r.time,
-            steps: r.steps,
-            ke_end: r.ke_end,
-            converged: r.converged,
-            wall_s: r.wall_s,
-        })
-    }
-}
-
-impl<'de> Deserialize<'de> for KeSample {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        #[derive(Deserialize)]
-        struct Raw {
-            t: f64,
-            stage: String,
-            ke_per_grain: f64,
-            wall_x: f64,
-        }
-        let r = Raw::deserialize(d)?;
-        Ok(KeSample {
-            t: r.t,
-            stage: stage_of(&r.stage)?,
-            ke_per_grain: r.ke_per_grain,
-            wall_x: r.wall_x,
-        })
-    }
-}
-
-/// What the preparation measured on the final heap.
-#[derive(Debug, Clone, Serialize)]
-pub struct PrepReport {
-    pub protocol: String,
-    pub n_grains: usize,
-    pub n_plate_spheres: usize,
-    /// Initial wall gap, in d.
-    pub wall_gap: f64,
-    /// Height of the pouring lattice's top layer, in d.
-    pub lattice_top: f64,
-    /// Where the walls were removed (face position, |x|), in d.
-    pub walls_removed_at: f64,
-    pub stages: Vec<StageReport>,
-    /// Contact width W and height H of the final heap (the study's profile definitions), in d.
-    pub width: f64,
-    pub height: f64,
-    /// Width of the flat top: bins within 1 d of the maximum, in d.
-    pub top_width: f64,
-    /// Packing fraction of the core: grain volume with centres in |x| < W/4,
-    /// plate_top + 1 d < z < profile top - 1 d, over that box's volume.
-    pub packing_fraction: f64,
-    /// Angles of the two slip faces, degrees: straight-line fit of the profile where it is
-    /// between 20 % and 80 % of H.
-    pub slope_left_deg: f64,
-    pub slope_right_deg: f64,
-    pub wall_s: f64,
-    /// Peak resident memory of the process, in MiB (Linux VmHWM; 0 elsewhere).
-    pub peak_memory_mib: f64,
-}
-
-/// The pouring lattice: a simple cubic lattice of step `lattice_step` between the walls, filled
-/// layer by layer from the bottom, each site kept with probability `occupancy`, until `n` grains.
-/// Diameters uniform in [diameter_min, diameter_max]. Returns the grains and the top layer's height.
-pub fn pour_lattice(s: &Scenario, n: usize, gap: f64) -> (Vec<Sphere>, f64) {
-    let p = &s.preparation;
-    let der = crate::scenario::Derived::of(s);
-    let (dmin, dmax) = (s.grains.diameter_min, s.grains.diameter_max);
-    let margin = dmax / 2.0 + 0.01 * dmax;
-    let step = p.lattice_step;
-    let nx = (((gap - 2.0 * margin) / step).floor() as i64 + 1).max(1);
-    let ny = (((s.domain.ly - 2.0 * margin) / step).floor() as i64 + 1).max(1);
-    let x0 = -((nx - 1) as f64) * step / 2.0;
-    let y0 = s.domain.ly / 2.0 - ((ny - 1) as f64) * step / 2.0;
-    let z0 = der.plate_top + margin + 0.05 * dmax;
-    let mut rng = Pcg64::seed_from_u64(s.seed ^ 0x5eed_0f_9a11);
-    let mut out = Vec::with_capacity(n);
-    let mut k = 0i64;
-    let mut top = z0;
-    while out.len() < n {
-        let z = z0 + k as f64 * step;
-        for j in 0..ny {
-            for i in 0..nx {
-                if out.len() < n && rng.random_bool(p.occupancy) {
-                    let d = if dmax > dmin {
-                        rng.random_range(dmin..dmax)
-                    } else {
-                        dmin
-                    };
-                    out.push(Sphere {
-                        centre: [x0 + i as f64 * step, y0 + j as f64 * step, z],
-                        radius: d / 2.0,
-                    });
-                    top = z;
-                }
-            }
-        }
-        k += 1;
-    }
-    (out, top)
-}
 
 /// The preparation in progress: the simulation, the walls, the log.
 struct Prep<'a> {
@@ -273,14 +61,14 @@ struct PrepLoop {
 /// A preparation's checkpoint, written by reference.
 #[derive(Serialize)]
 struct PrepStateRef<'a> {
-    sim: super::simulation::SimStateRef<'a>,
+    sim: crate::pipeline::simulation::SimStateRef<'a>,
     st: &'a PrepLoop,
 }
 
 /// A preparation's checkpoint read back.
 #[derive(Deserialize)]
 struct PrepState {
-    sim: super::simulation::SimState,
+    sim: crate::pipeline::simulation::SimState,
     st: PrepLoop,
 }
 
@@ -354,7 +142,7 @@ impl Prep<'_> {
             scenario_name: original.name.clone(),
             scenario_ron: original.to_ron(),
             source_ron: String::new(),
-            build_id: super::checkpoint::build_id(),
+            build_id: crate::pipeline::checkpoint::build_id(),
             grainspread_version: env!("CARGO_PKG_VERSION").to_string(),
             steps: st.k,
             t: st.t,
@@ -570,56 +358,6 @@ impl Prep<'_> {
     }
 }
 
-/// Adds the two x walls (kinematic, faces at +/-gap/2) and y walls tall enough for the lattice.
-fn add_walls(sim: &mut Simulation, gap: f64, top: f64) -> [RigidBodyHandle; 2] {
-    let s = &sim.scenario;
-    let (ly, half_lx) = (s.domain.ly, s.domain.lx / 2.0);
-    let half_z = (top + 20.0) / 2.0;
-    let hooks = if s.solver.hooks {
-        ActiveHooks::MODIFY_SOLVER_CONTACTS
-    } else {
-        ActiveHooks::empty()
-    };
-    let w = &mut sim.scene.world;
-    let mut bodies = [RigidBodyHandle::invalid(); 2];
-    for (i, sign) in [-1.0f64, 1.0].into_iter().enumerate() {
-        let rb = RigidBodyBuilder::kinematic_position_based()
-            .translation(Vector::new(
-                (sign * (gap / 2.0 + WALL_HALF)) as Real,
-                0.0,
-                0.0,
-            ))
-            .build();
-        let h = w.bodies.insert(rb);
-        let c =
-            ColliderBuilder::cuboid(WALL_HALF as Real, (ly / 2.0 + 3.0) as Real, half_z as Real)
-                .translation(Vector::new(0.0, (ly / 2.0) as Real, (half_z - 3.0) as Real))
-                .user_data(ColliderKind::Wall as u128)
-                .active_hooks(hooks);
-        w.colliders.insert_with_parent(c.build(), h, &mut w.bodies);
-        bodies[i] = h;
-    }
-    // The scene's y walls reach z = 1.5 lz; the pour starts higher. Frictionless like them.
-    for y in [-WALL_HALF, ly + WALL_HALF] {
-        let c = ColliderBuilder::cuboid(half_lx as Real, WALL_HALF as Real, half_z as Real)
-            .translation(Vector::new(0.0, y as Real, half_z as Real))
-            .user_data(ColliderKind::Wall as u128);
-        w.colliders.insert(c.build());
-    }
-    bodies
-}
-
-/// The copy of `s` the protocol runs: its own frictionless y walls (the periodic y boundary is
-/// not combined with preparation yet), stepped at the settling step (`settle.dt`, else
-/// `solver.dt`).
-fn walled(s: &Scenario) -> Scenario {
-    let mut walled = s.clone();
-    walled.domain.y_boundary = crate::scenario::YBoundary::Walls;
-    walled.solver.dt = s.settle_dt();
-    walled.settle.dt = None;
-    walled
-}
-
 /// Runs the protocol on scenario `s`. Returns the heap (with its report) and the KE log.
 pub fn prepare(s: &Scenario, opts: &PrepOptions) -> Result<(HeapFile, Vec<KeSample>), PrepError> {
     let n = heap_file::scenario_grain_count(s);
@@ -723,7 +461,7 @@ fn protocol(
         slope_left_deg,
         slope_right_deg,
         wall_s: prep.st.wall_before + wall0.elapsed().as_secs_f64(),
-        peak_memory_mib: super::process_stats::peak_mem_mib(),
+        peak_memory_mib: crate::pipeline::process_stats::peak_mem_mib(),
     };
     let heap = sim.heap_file(
         s,
@@ -731,77 +469,4 @@ fn protocol(
         serde_json::to_value(&report).unwrap_or_default(),
     );
     Ok((heap, prep.st.log))
-}
-
-/// Width of the flat top: the bins within 1 d of the profile's maximum, in d.
-pub fn top_width(p: &Profile) -> f64 {
-    let max = p.z.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let (lo, hi) = p.span;
-    (lo..=hi).filter(|&i| p.z[i] > max - 1.0).count() as f64 * p.cell
-}
-
-/// Slip-face angles (left, right), degrees: least-squares line through the profile bins between
-/// 20 % and 80 % of H above the profile's minimum, on each side of the highest bin.
-pub fn slopes(p: &Profile) -> (f64, f64) {
-    let zmin = p.z.iter().cloned().fold(f64::INFINITY, f64::min);
-    let (lo, hi) = p.span;
-    if hi <= lo {
-        return (f64::NAN, f64::NAN);
-    }
-    let peak = (lo..=hi).fold(lo, |b, i| if p.z[i] > p.z[b] { i } else { b });
-    let fit = |range: Vec<usize>| {
-        let pts: Vec<(f64, f64)> = range
-            .into_iter()
-            .filter(|&i| {
-                let h = p.z[i] - zmin;
-                h > 0.2 * p.height && h < 0.8 * p.height
-            })
-            .map(|i| (p.x0 + (i as f64 + 0.5) * p.cell, p.z[i]))
-            .collect();
-        if pts.len() < 2 {
-            return f64::NAN;
-        }
-        let n = pts.len() as f64;
-        let mx = pts.iter().map(|q| q.0).sum::<f64>() / n;
-        let mz = pts.iter().map(|q| q.1).sum::<f64>() / n;
-        let sxz: f64 = pts.iter().map(|q| (q.0 - mx) * (q.1 - mz)).sum();
-        let sxx: f64 = pts.iter().map(|q| (q.0 - mx).powi(2)).sum();
-        (sxz / sxx).abs().atan().to_degrees()
-    };
-    (fit((lo..=peak).collect()), fit((peak..=hi).collect()))
-}
-
-/// Packing fraction of the heap's core: the volume of grains whose centres lie in
-/// |x - centre| < W/4, plate_top + 1 d < z < (lowest profile top over that x range) - 1 d,
-/// 0 < y < ly, over the volume of that box. NaN when the heap is too small for a core.
-pub fn core_packing_fraction(
-    positions: &[[f32; 3]],
-    radii: &[f32],
-    p: &Profile,
-    plate_top: f64,
-    ly: f64,
-) -> f64 {
-    let half = p.width / 4.0;
-    let (x_lo, x_hi) = (p.centre - half, p.centre + half);
-    let top = (0..p.z.len())
-        .filter(|&i| {
-            let x = p.x0 + (i as f64 + 0.5) * p.cell;
-            x > x_lo && x < x_hi
-        })
-        .map(|i| p.z[i])
-        .fold(f64::INFINITY, f64::min);
-    let (z_lo, z_hi) = (plate_top + 1.0, top - 1.0);
-    if !(z_hi > z_lo && x_hi > x_lo) {
-        return f64::NAN;
-    }
-    let vol: f64 = positions
-        .iter()
-        .zip(radii)
-        .filter(|(q, _)| {
-            let (x, z) = (q[0] as f64, q[2] as f64);
-            x > x_lo && x < x_hi && z > z_lo && z < z_hi
-        })
-        .map(|(_, &r)| 4.0 / 3.0 * std::f64::consts::PI * (r as f64).powi(3))
-        .sum();
-    vol / ((x_hi - x_lo) * (z_hi - z_lo) * ly)
 }

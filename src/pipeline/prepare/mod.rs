@@ -1,0 +1,27 @@
+//! The study's preparation protocol (droplet-study.md, "Preparing the droplet"), as stages:
+//! pour (pluviation from a randomly diluted simple cubic lattice between two walls) -> settle ->
+//! shake the whole box at Gamma 4.38 -> relax -> open the walls slowly, remove them once no
+//! grain touches them -> final relaxation until the kinetic energy per grain is small and steady.
+//! Parameters: the scenario's `preparation` section (src/scenario/preparation.rs).
+//!
+//! The heap settles on the scenario's own plate; the contacts are the scenario's throughout
+//! (the walls are frictionless, with grain/grain restitution). The shake is applied as the body
+//! force of the box frame (plate and walls fixed, grains feel -x_box''), with the box moving as
+//! x_box(t) = a (1 - cos w t), so that it starts and stops at rest.
+//!
+//! Files: `report` (options, errors and what a preparation reports), `walls` (the pouring lattice
+//! and the walled box), `protocol` (the stages and their step loop), `heap` (a simulation's grains
+//! as a heap file), `measures` (the heap's shape: flat top, slip faces, core packing).
+
+pub mod heap;
+pub mod measures;
+pub mod protocol;
+pub mod report;
+pub mod walls;
+
+pub use measures::{core_packing_fraction, slopes, top_width};
+pub use report::{KeSample, PrepError, PrepOptions, PrepReport, StageReport, STAGES};
+pub use walls::pour_lattice;
+
+/// Bumped when the protocol's code changes what a heap looks like (it enters the cache hash).
+pub const PROTOCOL_CODE_VERSION: u32 = 1;
