@@ -15,7 +15,7 @@ use crate::analysis::fit::LineFit;
 use crate::output::atomic_file::AtomicFile;
 use crate::pipeline::analyze::{across_runs, analyze_log, PlateFits};
 use crate::plot::{Figure, Mark, Series};
-use crate::validation::validate::{ExponentRow, Reference};
+use crate::validation::reference::{ExponentRow, Reference};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 

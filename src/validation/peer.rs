@@ -16,7 +16,8 @@ use crate::output::atomic_file::AtomicFile;
 use crate::pipeline::run::{run, RunOptions};
 use crate::plot::{Figure, Mark, Series};
 use crate::scenario;
-use crate::validation::validate::{checks_table, Check, Validation};
+use crate::validation::checks::{checks_table, Check, Validation};
+pub use crate::validation::series::HwSeries;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -29,65 +30,6 @@ pub const GAIN_GOAL: f64 = 0.10;
 /// The periods whose means give the W gain.
 pub const GAIN_FROM: usize = 5;
 pub const GAIN_TO: usize = 18;
-
-/// H and W against t/T.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct HwSeries {
-    pub t_over_period: Vec<f64>,
-    pub height: Vec<f64>,
-    pub width: Vec<f64>,
-}
-
-impl HwSeries {
-    /// Reads columns `t_over_T`, `h_col` and `w_col` of a CSV file.
-    pub fn read(path: &Path, h_col: &str, w_col: &str) -> Result<HwSeries, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let mut lines = text.lines();
-        let head: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-        let col = |name: &str| {
-            head.iter()
-                .position(|h| *h == name)
-                .ok_or(format!("{}: no column `{name}`", path.display()))
-        };
-        let (ct, ch, cw) = (col("t_over_T")?, col(h_col)?, col(w_col)?);
-        let mut s = HwSeries::default();
-        for (i, l) in lines.enumerate() {
-            let c: Vec<&str> = l.split(',').collect();
-            let get = |k: usize| {
-                c.get(k)
-                    .and_then(|v| v.trim().parse::<f64>().ok())
-                    .ok_or(format!(
-                        "{}:{}: column {} is not a number",
-                        path.display(),
-                        i + 2,
-                        head[k]
-                    ))
-            };
-            s.t_over_period.push(get(ct)?);
-            s.height.push(get(ch)?);
-            s.width.push(get(cw)?);
-        }
-        Ok(s)
-    }
-
-    /// Means of `v` over the samples with k <= t/T < k + 1, k = 0 .. periods - 1 (None where a
-    /// period has no sample).
-    pub fn period_means(&self, v: &[f64], periods: usize) -> Vec<Option<f64>> {
-        (0..periods)
-            .map(|k| {
-                let (lo, hi) = (k as f64 - 1e-9, (k + 1) as f64 - 1e-9);
-                let x: Vec<f64> = self
-                    .t_over_period
-                    .iter()
-                    .zip(v)
-                    .filter(|(t, _)| **t >= lo && **t < hi)
-                    .map(|(_, v)| *v)
-                    .collect();
-                (!x.is_empty()).then(|| x.iter().sum::<f64>() / x.len() as f64)
-            })
-            .collect()
-    }
-}
 
 /// One quantity (H or W) compared period by period.
 #[derive(Debug, Clone, PartialEq)]

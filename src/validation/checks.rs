@@ -1,0 +1,180 @@
+//! One check (a finding against grainspread's value), the checks of one run, their Markdown table,
+//! and what a validation produced.
+
+use super::reference::{Reference, Tolerances};
+use crate::analysis::analyzer::Report;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+/// One check: a finding of the study against what grainspread gives.
+#[derive(Debug, Clone, Serialize)]
+pub struct Check {
+    pub finding: String,
+    pub study: String,
+    pub grainspread: String,
+    pub tolerance: String,
+    pub pass: bool,
+}
+
+/// The checks as a Markdown table; `against` heads the column of the values held against.
+pub fn checks_table(checks: &[Check], against: &str) -> String {
+    let mut table = format!(
+        "| finding | {against} | grainspread | tolerance | result |\n|---|---|---|---|---|\n"
+    );
+    for c in checks {
+        let _ = writeln!(
+            table,
+            "| {} | {} | {} | {} | {} |",
+            c.finding,
+            c.study,
+            c.grainspread,
+            c.tolerance,
+            if c.pass { "pass" } else { "FAIL" }
+        );
+    }
+    table
+}
+
+pub(super) fn check(
+    finding: String,
+    study: &str,
+    value: Option<f64>,
+    tolerance: String,
+    ok: impl Fn(f64) -> bool,
+) -> Check {
+    Check {
+        finding,
+        study: study.to_string(),
+        grainspread: value.map_or("could not be measured".into(), |v| format!("{v:.3}")),
+        tolerance,
+        pass: value.is_some_and(ok),
+    }
+}
+
+/// The checks of one run.
+pub fn run_checks(r: &Report, reference: &Reference, tol: &Tolerances) -> Vec<Check> {
+    let name = format!("{} (Gamma {:.2}, lambda {})", r.name, r.gamma, r.lambda);
+    let (lo, hi) = tol.exponent_range;
+    let row = reference
+        .exponents_lambda_1
+        .iter()
+        .find(|e| (e.gamma - r.gamma).abs() < 0.015 && (r.lambda - 1.0).abs() < 1e-9);
+    let mut out = Vec::new();
+    let (w0, w1) = (r.first.map(|f| f.width), r.last.map(|f| f.width));
+    out.push(check(
+        format!("{name}: the droplet spreads, W(end)/W(0)"),
+        "W grows",
+        w0.zip(w1).map(|(a, b)| b / a),
+        format!(">= {}", tol.min_spreading),
+        |v| v >= tol.min_spreading,
+    ));
+    out.push(check(
+        format!("{name}: H falls, H(end)/H(0)"),
+        "H falls",
+        r.first.zip(r.last).map(|(a, b)| b.height / a.height),
+        "< 1".into(),
+        |v| v < 1.0,
+    ));
+    for (label, fit, study) in [
+        ("m (first regime)", r.spreading.first, row.map(|e| e.m)),
+        ("n (second regime)", r.spreading.second, row.map(|e| e.n)),
+    ] {
+        let v = fit.map(|f| f.exponent);
+        match (tol.exponent_tolerance, study) {
+            (Some(t), Some(s)) => out.push(check(
+                format!("{name}: exponent {label}"),
+                &format!("{s:.2}"),
+                v,
+                format!("+/- {t}"),
+                |v| (v - s).abs() <= t,
+            )),
+            _ => out.push(check(
+                format!("{name}: exponent {label}"),
+                &study.map_or("0.61-0.82 / 0.34-0.48".into(), |s| format!("{s:.2}")),
+                v,
+                format!("in [{lo}, {hi}]"),
+                |v| (lo..=hi).contains(&v),
+            )),
+        }
+    }
+    out.push(check(
+        format!("{name}: two regimes, (m - n) / sigma(m - n)"),
+        "m > n (superdiffusive, then subdiffusive)",
+        // A single regime gives m - n = 0 within the fits' errors: the difference must be
+        // resolved, not just positive.
+        r.spreading.first.zip(r.spreading.second).map(|(a, b)| {
+            (a.exponent - b.exponent) / (a.exponent_err.powi(2) + b.exponent_err.powi(2)).sqrt()
+        }),
+        "> 2".into(),
+        |v| v > 2.0,
+    ));
+    out.push(check(
+        format!("{name}: W^3 - W(t0)^3 not linear, |p - 1|"),
+        "not linear",
+        r.spreading.cube_exponent.map(|p| (p.exponent - 1.0).abs()),
+        "> 0.1".into(),
+        |v| v > 0.1,
+    ));
+    out.push(check(
+        format!("{name}: basal friction below mu_p, max mu above the cut plane for t >= t0 + 2 T"),
+        &format!("< {}", reference.mu_p),
+        r.mu_max_regimes,
+        format!("< {}", reference.mu_p),
+        |v| v < reference.mu_p,
+    ));
+    out.push(check(
+        format!(
+            "{name}: mu_plate, the plate's force on all grains (bottom layer's inertia included), \
+             max for t >= t0 + 2 T (reported)"
+        ),
+        "not measured",
+        r.mu_plate_max_regimes,
+        "reported".into(),
+        |_| true,
+    ));
+    // "Does not fall": where mu starts the regimes already at its plateau (large Gamma), the
+    // difference is noise, so it may be below 0 by up to twice the plateau's own scatter.
+    let scatter = r.mu_plateau.map_or(0.0, |p| 2.0 * p.std);
+    out.push(check(
+        format!("{name}: mu rises then plateaus, plateau - mu(t0 + 2 T)"),
+        "rises, then plateau",
+        r.mu_plateau
+            .zip(r.first_mu_regimes)
+            .map(|(p, f)| p.mean - f),
+        format!(">= -2 sd of the plateau (-{scatter:.3})"),
+        move |v| v >= -scatter,
+    ));
+    out.push(check(
+        format!("{name}: profile near a parabola at 3 T, shape index"),
+        "parabolic",
+        r.shape_at_3t.map(|s| s.1.shape_index),
+        format!(">= {}", tol.parabolic_index_at_3t),
+        |v| v >= tol.parabolic_index_at_3t,
+    ));
+    out.push(check(
+        format!("{name}: triangular later, index(end) - index(3 T)"),
+        "more triangular",
+        r.shape_last
+            .zip(r.shape_at_3t)
+            .map(|(a, b)| a.1.shape_index - b.1.shape_index),
+        "< 0".into(),
+        |v| v < 0.0,
+    ));
+    out.push(check(
+        format!("{name}: phi plateau, std of phi"),
+        "nearly constant",
+        r.phi_plateau.map(|p| p.std),
+        "< 0.02".into(),
+        |v| v < 0.02,
+    ));
+    out
+}
+
+/// What `validate` produced.
+pub struct Validation {
+    pub checks: Vec<Check>,
+    pub table: String,
+    pub files: Vec<PathBuf>,
+    pub wall_s: f64,
+}
