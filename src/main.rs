@@ -1,7 +1,8 @@
 //! The `grainspread` command: a thin binary over the library.
 
 use clap::{Parser, Subcommand};
-use grainspread::commands::run::{resume_cmd, run_cmd, Chunks};
+use grainspread::commands::chunks::Chunks;
+use grainspread::commands::run::{resume_cmd, run_cmd};
 use grainspread::commands::{analyze, bench, bench_scale, files, prepare, validate};
 use grainspread::commands::{load_with, quick, report_scenario_error};
 use grainspread::scenario;

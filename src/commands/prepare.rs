@@ -1,7 +1,7 @@
 //! `grainspread prepare`: the scenario's heap by the study's protocol, with its checkpoints (also
 //! the `resume` of a stopped preparation).
 
-use super::run::{checkpointing, Chunks};
+use super::chunks::{checkpointing, Chunks};
 use crate::io::checkpoint_file::Checkpoint;
 use crate::pipeline::checkpoint;
 use crate::scenario::Scenario;

@@ -1,104 +1,16 @@
 //! `grainspread run` and `grainspread resume`: a run with its checkpoints and limits, how it
 //! ended, and its exit code.
 
+use super::chunks::{checkpointing, Chunks};
 use super::prepare::prepare_at;
 use super::warn_dt;
 use crate::io::checkpoint_file::Checkpoint;
 use crate::output::summary::RunSummary;
-use crate::pipeline::checkpoint::{self, Checkpointing};
+use crate::pipeline::checkpoint::{self};
 use crate::pipeline::run::{run, RunError, RunOptions};
 use crate::scenario::Scenario;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::ExitCode;
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
-
-/// Checkpoints and limits of a run (docs/long-runs.md).
-#[derive(clap::Args, Clone)]
-pub struct Chunks {
-    /// Stop at the next step after this wall time (e.g. 2h30m, 45m, 90s), write a checkpoint
-    /// and exit with code 75; running the same command again goes on.
-    #[arg(long, value_name = "DURATION")]
-    pub max_wall: Option<String>,
-    /// Stop after this many steps of this process (like LAMMPS' `run N`), write a checkpoint
-    /// and exit with code 75: chunk ends that do not depend on the machine's speed.
-    #[arg(long, value_name = "STEPS")]
-    pub max_steps: Option<u64>,
-    /// Write a checkpoint every this many minutes of wall time (0: only at stops and at the
-    /// scenario's `output.checkpoint_every_periods`).
-    #[arg(long, default_value_t = 10.0, value_name = "MINUTES")]
-    pub checkpoint_every_minutes: f64,
-    /// Start over even if --out holds a checkpoint of this run (replaces its outputs).
-    #[arg(long)]
-    pub restart: bool,
-    /// Resume a checkpoint written by another build of grainspread (the resumed run is then
-    /// not promised to equal the uninterrupted one).
-    #[arg(long)]
-    pub allow_other_build: bool,
-}
-
-impl Default for Chunks {
-    fn default() -> Chunks {
-        Chunks {
-            max_wall: None,
-            max_steps: None,
-            checkpoint_every_minutes: 10.0,
-            restart: false,
-            allow_other_build: false,
-        }
-    }
-}
-
-/// The checkpointing of a run from the command line's flags; the error is bad input.
-pub fn checkpointing(
-    chunks: &Chunks,
-    path: PathBuf,
-    output: PathBuf,
-    stop: Arc<AtomicBool>,
-    started: std::time::Instant,
-) -> Result<Checkpointing, String> {
-    let max_wall = match &chunks.max_wall {
-        Some(t) => Some(checkpoint::parse_duration(t).map_err(|e| format!("--max-wall: {e}"))?),
-        None => None,
-    };
-    if chunks.max_steps == Some(0) {
-        return Err("--max-steps: value 0 is out of range; allowed: 1 or more".to_string());
-    }
-    let m = chunks.checkpoint_every_minutes;
-    if !(m.is_finite() && m >= 0.0) {
-        return Err(format!(
-            "--checkpoint-every-minutes: value {m} is out of range; allowed: [0, inf) (0: off)"
-        ));
-    }
-    let every_wall = (m > 0.0).then(|| std::time::Duration::from_secs_f64(m * 60.0));
-    // The same command line resumes (a requeued job runs it again), without --restart.
-    let resume_command = std::env::args()
-        .filter(|a| a != "--restart")
-        .map(|a| shell_quote(&a))
-        .collect::<Vec<_>>()
-        .join(" ");
-    Ok(Checkpointing {
-        path,
-        output,
-        every_wall,
-        max_wall,
-        max_steps: chunks.max_steps,
-        started,
-        stop,
-        resume_command,
-    })
-}
-
-pub fn shell_quote(a: &str) -> String {
-    if !a.is_empty()
-        && a.chars()
-            .all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c))
-    {
-        a.to_string()
-    } else {
-        format!("'{}'", a.replace('\'', "'\\''"))
-    }
-}
 
 pub fn run_cmd(
     s: &Scenario,

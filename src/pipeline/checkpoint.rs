@@ -126,6 +126,33 @@ pub fn parse_duration(text: &str) -> Result<Duration, String> {
     Ok(Duration::from_secs_f64(total))
 }
 
+/// The chunk limits of a command line, checked: `--max-wall` (a duration), `--max-steps` (1 or
+/// more) and `--checkpoint-every-minutes` (0 or more, 0: off), as the wall-time limit and the
+/// wall time between checkpoints; the error names the flag.
+pub fn chunk_limits(
+    max_wall: Option<&str>,
+    max_steps: Option<u64>,
+    every_minutes: f64,
+) -> Result<(Option<Duration>, Option<Duration>), String> {
+    let max_wall = match max_wall {
+        Some(t) => Some(parse_duration(t).map_err(|e| format!("--max-wall: {e}"))?),
+        None => None,
+    };
+    if max_steps == Some(0) {
+        return Err("--max-steps: value 0 is out of range; allowed: 1 or more".to_string());
+    }
+    let m = every_minutes;
+    if !(m.is_finite() && m >= 0.0) {
+        return Err(format!(
+            "--checkpoint-every-minutes: value {m} is out of range; allowed: [0, inf) (0: off)"
+        ));
+    }
+    Ok((
+        max_wall,
+        (m > 0.0).then(|| Duration::from_secs_f64(m * 60.0)),
+    ))
+}
+
 /// A duration as `2h30m0s`-like text.
 pub fn format_duration(d: Duration) -> String {
     let s = d.as_secs_f64();

@@ -105,22 +105,14 @@ pub fn main(args: SweepArgs, out: &Path, quiet: bool, force: bool) -> ExitCode {
     if args.cpus_per_task == 0 {
         return bad("--cpus-per-task 0: at least one");
     }
-    let max_wall = match &args.max_wall {
-        Some(t) => match crate::pipeline::checkpoint::parse_duration(t) {
-            Ok(d) => Some(d),
-            Err(e) => return bad(format!("--max-wall: {e}")),
-        },
-        None => None,
+    let (max_wall, checkpoint_every) = match crate::pipeline::checkpoint::chunk_limits(
+        args.max_wall.as_deref(),
+        args.max_steps,
+        args.checkpoint_every_minutes,
+    ) {
+        Ok(limits) => limits,
+        Err(e) => return bad(e),
     };
-    if args.max_steps == Some(0) {
-        return bad("--max-steps: value 0 is out of range; allowed: 1 or more");
-    }
-    let m = args.checkpoint_every_minutes;
-    if !(m.is_finite() && m >= 0.0) {
-        return bad(format!(
-            "--checkpoint-every-minutes: value {m} is out of range; allowed: [0, inf) (0: off)"
-        ));
-    }
     let parsed = match plan::read(file) {
         Ok(f) => f,
         Err(e) => return bad(e),
@@ -210,7 +202,7 @@ pub fn main(args: SweepArgs, out: &Path, quiet: bool, force: bool) -> ExitCode {
         allow_other_build: args.allow_other_build,
         max_wall,
         max_steps: args.max_steps,
-        checkpoint_every: (m > 0.0).then(|| std::time::Duration::from_secs_f64(m * 60.0)),
+        checkpoint_every,
         stop,
         interrupt,
         resume_command: resume_command.clone(),
