@@ -4,6 +4,7 @@
 //! `--levers` writes the speed-against-error table of its levers from that same heap.
 
 mod common;
+use std::path::Path;
 use std::process::Command;
 
 fn bench(args: &[&str]) -> (i32, String, String) {
@@ -19,22 +20,32 @@ fn bench(args: &[&str]) -> (i32, String, String) {
     )
 }
 
+/// bench-scale on 300 grains with its heap cached in `cache` and its table in `table`: `flags`
+/// first, then `--periods 0.25` where `periods`, and `sets` last.
+fn bench_300(
+    flags: &[&str],
+    periods: bool,
+    cache: &Path,
+    table: &Path,
+    sets: &[&str],
+) -> (i32, String, String) {
+    let (cache, table) = (cache.to_str().unwrap(), table.to_str().unwrap());
+    let mut args: Vec<&str> = flags.to_vec();
+    args.extend(["--grains", "300"]);
+    if periods {
+        args.extend(["--periods", "0.25"]);
+    }
+    args.extend(["--cache", cache, "--table", table]);
+    args.extend(sets);
+    bench(&args)
+}
+
 #[test]
 fn bench_scale_caches_the_settled_heap_and_writes_its_tables() {
     let dir = common::temp_dir("bench_scale");
     let cache = dir.join("cache");
     let table = dir.join("scale.md");
-    let args = [
-        "--grains",
-        "300",
-        "--periods",
-        "0.25",
-        "--cache",
-        cache.to_str().unwrap(),
-        "--table",
-        table.to_str().unwrap(),
-    ];
-    let (code, out, err) = bench(&args);
+    let (code, out, err) = bench_300(&[], true, &cache, &table, &[]);
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("settling 300 grains"), "{err}");
     let md = std::fs::read_to_string(&table).unwrap();
@@ -83,28 +94,21 @@ fn bench_scale_caches_the_settled_heap_and_writes_its_tables() {
     );
     assert!(dir.join("scale.svg").is_file() && dir.join("scale.png").is_file());
     // Again: from the cache.
-    let (code, _, err) = bench(&args);
+    let (code, _, err) = bench_300(&[], true, &cache, &table, &[]);
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("settled heap from"), "{err}");
     assert!(!err.contains("settling 300 grains"), "{err}");
     // --set changes the driven run only: the same cached heap, driven at another step.
     let set_table = dir.join("set.md");
-    let (code, out, err) = bench(&[
-        "--grains",
-        "300",
-        "--periods",
-        "0.25",
-        "--cache",
-        cache.to_str().unwrap(),
-        "--table",
-        set_table.to_str().unwrap(),
+    let sets = [
         "--set",
         "settle.dt=0.01",
         "--set",
         "solver.dt=0.02",
         "--set",
         "solver.soft_ccd=0.05",
-    ]);
+    ];
+    let (code, out, err) = bench_300(&[], true, &cache, &set_table, &sets);
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("settled heap from"), "{err}");
     assert!(err.contains("(dt 0.02, 4 substeps"), "{err}");
@@ -113,31 +117,14 @@ fn bench_scale_caches_the_settled_heap_and_writes_its_tables() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("set.json")).unwrap()).unwrap();
     assert_eq!(json["rows"][0]["dt"].as_f64(), Some(0.02));
     // A bad override: exit 2, nothing run.
-    let (code, _, err) = bench(&[
-        "--grains",
-        "300",
-        "--cache",
-        cache.to_str().unwrap(),
-        "--table",
-        dir.join("bad.md").to_str().unwrap(),
-        "--set",
-        "solver.substeps=0",
-    ]);
+    let bad = ["--set", "solver.substeps=0"];
+    let (code, _, err) = bench_300(&[], false, &cache, &dir.join("bad.md"), &bad);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("solver.substeps"), "{err}");
     assert!(!dir.join("bad.md").exists());
     // An unknown lever: exit 2, naming the levers there are.
-    let (code, _, err) = bench(&[
-        "--levers",
-        "--lever",
-        "no such lever",
-        "--grains",
-        "300",
-        "--cache",
-        cache.to_str().unwrap(),
-        "--table",
-        dir.join("bad_levers.md").to_str().unwrap(),
-    ]);
+    let flags = ["--levers", "--lever", "no such lever"];
+    let (code, _, err) = bench_300(&flags, false, &cache, &dir.join("bad_levers.md"), &[]);
     assert_eq!(code, 2, "{err}");
     assert!(
         err.contains("no such lever") && err.contains("reference (dt 0.01)"),
@@ -145,19 +132,8 @@ fn bench_scale_caches_the_settled_heap_and_writes_its_tables() {
     );
     // One lever (and the reference it is measured against), from the same cached heap.
     let one = dir.join("one_lever.md");
-    let (code, out, err) = bench(&[
-        "--levers",
-        "--lever",
-        "dt 0.02, prediction 0.05",
-        "--grains",
-        "300",
-        "--periods",
-        "0.25",
-        "--cache",
-        cache.to_str().unwrap(),
-        "--table",
-        one.to_str().unwrap(),
-    ]);
+    let flags = ["--levers", "--lever", "dt 0.02, prediction 0.05"];
+    let (code, out, err) = bench_300(&flags, true, &cache, &one, &[]);
     assert_eq!(code, 0, "{err}");
     assert!(
         out.contains("reference (dt 0.01)") && out.contains("dt 0.02, prediction 0.05"),
@@ -166,17 +142,7 @@ fn bench_scale_caches_the_settled_heap_and_writes_its_tables() {
     assert!(!out.contains("| noise floor"), "{out}");
     // The levers, from the same cached heap.
     let levers = dir.join("levers.md");
-    let (code, out, err) = bench(&[
-        "--levers",
-        "--grains",
-        "300",
-        "--periods",
-        "0.25",
-        "--cache",
-        cache.to_str().unwrap(),
-        "--table",
-        levers.to_str().unwrap(),
-    ]);
+    let (code, out, err) = bench_300(&["--levers"], true, &cache, &levers, &[]);
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("settled heap from"), "{err}");
     for name in [

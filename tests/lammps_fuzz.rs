@@ -32,20 +32,10 @@ fn check(text: &str) {
     }
 }
 
+text_fuzz_tests!(check, SMALL, 20_000, mutated_data_file_never_panics);
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 1000, ..ProptestConfig::default() })]
-
-    #[test]
-    fn arbitrary_text_never_panics(text in "\\PC{0,300}") {
-        check(&text);
-    }
-
-    #[test]
-    fn mutated_data_file_never_panics(
-        edits in proptest::collection::vec((0usize..20_000, 0usize..4, any::<char>()), 1..6)
-    ) {
-        check(&common::mutate(SMALL, &edits));
-    }
 
     #[test]
     fn random_numbers_in_the_header_and_atoms_never_panic(

@@ -4,7 +4,8 @@
 mod common;
 use grainspread::dynamics::scene::Scene;
 use grainspread::geometry::Sphere;
-use grainspread::pipeline::simulation::Simulation;
+use grainspread::pipeline::frame::Frame;
+use grainspread::pipeline::simulation::{SettleReport, Simulation};
 use grainspread::scenario::{Scenario, YBoundary};
 use rapier3d::prelude::*;
 
@@ -355,12 +356,28 @@ fn overlaps(
     out
 }
 
-#[test]
-fn settled_heap_has_no_seam() {
+/// The 1500-grain heap settled in a periodic box 80 d long (with seed `seed`, else the
+/// scenario's) and what the seam tests measure on it: the simulation, its settling report, the frame, L_y, the
+/// core's half width and height range, and the packing fractions of five slabs 2 d wide, the
+/// first centred on the seam y = 0.
+type Slabs = (
+    Simulation,
+    SettleReport,
+    Frame,
+    f64,
+    f64,
+    (f64, f64),
+    Vec<f64>,
+);
+
+fn settled_slabs(seed: Option<u64>) -> Slabs {
     let mut s = common::scenario(&[("heap: Count(3000)", "heap: Count(1500)")]);
     s.domain.lx = 80.0;
     s.domain.y_boundary = YBoundary::Periodic;
     s.settle.max_time = 25.0;
+    if let Some(seed) = seed {
+        s.seed = seed;
+    }
     let ly = s.domain.ly;
     let mut sim = Simulation::new(&s);
     let rep = sim.settle(|_, _| {}).expect("settles");
@@ -370,10 +387,15 @@ fn settled_heap_has_no_seam() {
         sim.derived.plate_top + 0.6,
         sim.derived.plate_top + 0.6 + 0.6 * sim.derived.heap_height,
     );
-    // Five slabs 2 d wide, the first centred on the seam y = 0.
     let phis: Vec<f64> = (0..5)
         .map(|k| slab_fraction(&f, ly, 2.0 * k as f64, 1.0, xw, zr))
         .collect();
+    (sim, rep, f, ly, xw, zr, phis)
+}
+
+#[test]
+fn settled_heap_has_no_seam() {
+    let (sim, rep, f, ly, xw, zr, phis) = settled_slabs(None);
     let ov = overlaps(&f, ly, xw, zr);
     let slab_of = |y: f64| (((y + 1.0) / 2.0).floor() as usize) % 5;
     let mut mean_ov = [0.0f64; 5];
@@ -521,23 +543,7 @@ fn watchdog_sees_overlaps_across_the_seam() {
 fn seam_density_over_seeds() {
     let mut diffs = Vec::new();
     for seed in 1..=6u64 {
-        let mut s = common::scenario(&[("heap: Count(3000)", "heap: Count(1500)")]);
-        s.domain.lx = 80.0;
-        s.domain.y_boundary = YBoundary::Periodic;
-        s.settle.max_time = 25.0;
-        s.seed = seed;
-        let ly = s.domain.ly;
-        let mut sim = Simulation::new(&s);
-        sim.settle(|_, _| {}).expect("settles");
-        let f = sim.frame();
-        let xw = sim.derived.heap_top_width / 2.0;
-        let zr = (
-            sim.derived.plate_top + 0.6,
-            sim.derived.plate_top + 0.6 + 0.6 * sim.derived.heap_height,
-        );
-        let phis: Vec<f64> = (0..5)
-            .map(|k| slab_fraction(&f, ly, 2.0 * k as f64, 1.0, xw, zr))
-            .collect();
+        let phis = settled_slabs(Some(seed)).6;
         let bulk = phis[1..].iter().sum::<f64>() / 4.0;
         let rank = 1 + phis[1..].iter().filter(|&&p| p > phis[0]).count();
         eprintln!(

@@ -21,20 +21,15 @@ fn check(text: &str) {
     }
 }
 
+text_fuzz_tests!(
+    check,
+    QUICK_RON,
+    10_000,
+    mutated_quick_scenario_never_panics
+);
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 1000, ..ProptestConfig::default() })]
-
-    #[test]
-    fn arbitrary_text_never_panics(text in "\\PC{0,300}") {
-        check(&text);
-    }
-
-    #[test]
-    fn mutated_quick_scenario_never_panics(
-        edits in proptest::collection::vec((0usize..10_000, 0usize..4, any::<char>()), 1..6)
-    ) {
-        check(&common::mutate(QUICK_RON, &edits));
-    }
 
     #[test]
     fn random_numbers_in_every_field_never_panic(values in proptest::collection::vec(common::fuzz_numbers(), 40)) {

@@ -44,6 +44,30 @@ pub fn temp_dir(name: &str) -> std::path::PathBuf {
     d
 }
 
+/// The fuzz tests the LAMMPS reader and the scenario parser share, each giving its input to
+/// `$check` (1000 cases each): `arbitrary_text_never_panics`, and `$mutated`, `$source` with one
+/// to five character edits (`mutate`) at offsets below `$span`.
+#[macro_export]
+macro_rules! text_fuzz_tests {
+    ($check:ident, $source:expr, $span:expr, $mutated:ident) => {
+        proptest! {
+            #![proptest_config(ProptestConfig { cases: 1000, ..ProptestConfig::default() })]
+
+            #[test]
+            fn arbitrary_text_never_panics(text in "\\PC{0,300}") {
+                $check(&text);
+            }
+
+            #[test]
+            fn $mutated(
+                edits in proptest::collection::vec((0usize..$span, 0usize..4, any::<char>()), 1..6)
+            ) {
+                $check(&$crate::common::mutate($source, &edits));
+            }
+        }
+    };
+}
+
 /// Character-level edits of `text` for fuzzing: (position, kind, char) with kind 0 delete,
 /// 1 insert, 2 replace, 3 truncate (positions wrap around the text's length).
 pub fn mutate(text: &str, edits: &[(usize, usize, char)]) -> String {
