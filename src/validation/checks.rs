@@ -3,9 +3,10 @@
 
 use super::reference::{Reference, Tolerances};
 use crate::analysis::analyzer::Report;
+use crate::output::atomic_file::AtomicFile;
 use serde::Serialize;
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// One check: a finding of the study against what grainspread gives.
 #[derive(Debug, Clone, Serialize)]
@@ -177,4 +178,32 @@ pub struct Validation {
     pub table: String,
     pub files: Vec<PathBuf>,
     pub wall_s: f64,
+}
+
+/// Writes `text` as the validation's file `name` in `out`; the error names the file.
+pub fn write_report(out: &Path, name: &str, text: &str) -> Result<PathBuf, String> {
+    AtomicFile::write_all(&out.join(name), text.as_bytes())
+        .map_err(|e| format!("{}: {e}", out.join(name).display()))
+}
+
+impl Validation {
+    /// What a validation produced: its JSON `json` written as `validation.json` in `out`, after
+    /// the files it wrote before (`files`).
+    pub fn with_json(
+        out: &Path,
+        json: &serde_json::Value,
+        checks: Vec<Check>,
+        table: String,
+        mut files: Vec<PathBuf>,
+        wall_s: f64,
+    ) -> Result<Validation, String> {
+        let text = serde_json::to_string_pretty(json).map_err(|e| e.to_string())?;
+        files.push(write_report(out, "validation.json", &text)?);
+        Ok(Validation {
+            checks,
+            table,
+            files,
+            wall_s,
+        })
+    }
 }

@@ -12,11 +12,10 @@
 
 use crate::analysis::fit::PowerLaw;
 use crate::analysis::spreading::{spreading_of_run, Regimes};
-use crate::output::atomic_file::AtomicFile;
 use crate::pipeline::run::{run, RunOptions};
 use crate::plot::{Figure, Mark, Series};
 use crate::scenario;
-use crate::validation::checks::{checks_table, Check, Validation};
+use crate::validation::checks::{checks_table, write_report, Check, Validation};
 pub use crate::validation::series::HwSeries;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -295,25 +294,14 @@ pub fn validate(
         m_text(&m_own),
         s.name,
     );
-    let put = |name: &str, text: &str| {
-        AtomicFile::write_all(&out.join(name), text.as_bytes())
-            .map_err(|e| format!("{}: {e}", out.join(name).display()))
-    };
-    written.push(put("validation.md", &md)?);
-    written.push(put("peer.csv", &csv)?);
-    let json = serde_json::to_string_pretty(&serde_json::json!({
+    written.push(write_report(out, "validation.md", &md)?);
+    written.push(write_report(out, "peer.csv", &csv)?);
+    let json = serde_json::json!({
         "tier": "peer", "wall_s": wall_s, "checks": checks, "passed": passed,
         "w_mean_abs": w.mean_abs, "w_max_abs": w.max_abs,
         "h_mean_abs": h.mean_abs, "h_max_abs": h.max_abs,
         "w_gain_ours": g_ours, "w_gain_peer": g_peer, "w_gain_own_rule": g_own,
         "m_ours": m_ours, "m_peer": m_peer, "m_own_rule": m_own,
-    }))
-    .map_err(|e| e.to_string())?;
-    written.push(put("validation.json", &json)?);
-    Ok(Validation {
-        checks,
-        table,
-        files: written,
-        wall_s,
-    })
+    });
+    Validation::with_json(out, &json, checks, table, written, wall_s)
 }

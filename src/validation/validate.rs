@@ -4,7 +4,7 @@
 //! cannot be evaluated fails.
 
 use super::across::across_checks;
-use super::checks::{checks_table, run_checks, Check, Validation};
+use super::checks::{checks_table, run_checks, write_report, Check, Validation};
 use super::reference::load_reference;
 /// Read here by the settings bench (`bench::settings_bench`); it lives in `series`.
 pub use super::series::RunSeries;
@@ -255,20 +255,9 @@ pub fn validate(
         md.push('\n');
     }
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
-    let put = |name: &str, text: &str| {
-        AtomicFile::write_all(&out.join(name), text.as_bytes())
-            .map_err(|e| format!("{}: {e}", out.join(name).display()))
-    };
-    written.push(put("validation.md", &md)?);
-    let json = serde_json::to_string_pretty(&serde_json::json!({
+    written.push(write_report(out, "validation.md", &md)?);
+    let json = serde_json::json!({
         "tier": tier, "wall_s": wall_s, "checks": checks, "passed": passed, "reused": reused,
-    }))
-    .map_err(|e| e.to_string())?;
-    written.push(put("validation.json", &json)?);
-    Ok(Validation {
-        checks,
-        table,
-        files: written,
-        wall_s,
-    })
+    });
+    Validation::with_json(out, &json, checks, table, written, wall_s)
 }
