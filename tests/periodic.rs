@@ -37,9 +37,9 @@ fn states(sim: &Simulation) -> Vec<State> {
         .collect()
 }
 
-/// Grains at z = 10 with given centres (y wrapped by the caller), radii, velocities and spins;
-/// steps `time` with no gravity.
-fn coast(s: &Scenario, grains: &[([f64; 3], f64, [f32; 3], [f32; 3])], time: f64) -> Vec<State> {
+/// A simulation of `s` with grains at the given centres and radii, moving with the given
+/// velocities and spins.
+fn launched(s: &Scenario, grains: &[([f64; 3], f64, [f32; 3], [f32; 3])]) -> Simulation {
     let spheres: Vec<Sphere> = grains
         .iter()
         .map(|(c, r, _, _)| Sphere {
@@ -53,6 +53,13 @@ fn coast(s: &Scenario, grains: &[([f64; 3], f64, [f32; 3], [f32; 3])], time: f64
         rb.set_linvel(Vector::new(v[0], v[1], v[2]), true);
         rb.set_angvel(Vector::new(w[0], w[1], w[2]), true);
     }
+    sim
+}
+
+/// Grains at z = 10 with given centres (y wrapped by the caller), radii, velocities and spins;
+/// steps `time` with no gravity.
+fn coast(s: &Scenario, grains: &[([f64; 3], f64, [f32; 3], [f32; 3])], time: f64) -> Vec<State> {
+    let mut sim = launched(s, grains);
     let steps = (time / s.solver.dt).round() as usize;
     for _ in 0..steps {
         sim.raw_step(Vector::ZERO, None);
@@ -240,19 +247,7 @@ fn cluster_run(shift: f64, mu: f64) -> ((f64, f64), f64, f64) {
             }
         }
     }
-    let spheres: Vec<Sphere> = grains
-        .iter()
-        .map(|(c, r, _, _)| Sphere {
-            centre: *c,
-            radius: *r,
-        })
-        .collect();
-    let mut sim = Simulation::from_scene(&s, Scene::with_grains(&s, &spheres));
-    for (g, (_, _, v, w)) in sim.scene.grains.clone().iter().zip(&grains) {
-        let rb = &mut sim.scene.world.bodies[g.body];
-        rb.set_linvel(Vector::new(v[0], v[1], v[2]), true);
-        rb.set_angvel(Vector::new(w[0], w[1], w[2]), true);
-    }
+    let mut sim = launched(&s, &grains);
     let (p0, l0, ps, ls) = momenta(&sim);
     let ke0 = sim.frame().kinetic_energy_per_grain();
     let mut worst = (0.0f64, 0.0f64);
