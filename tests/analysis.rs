@@ -16,6 +16,13 @@ use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use std::f64::consts::PI;
 
+/// The study's regimes: t0 = 5 T, the break at 16 T, fits over at least T/2.
+const REGIMES: Regimes = Regimes {
+    t0_periods: 5.0,
+    break_periods: 16.0,
+    min_periods: 0.5,
+};
+
 fn noisy(rng: &mut Pcg64, v: f64, rel: f64) -> f64 {
     v * (1.0 + rel * (2.0 * rng.random::<f64>() - 1.0))
 }
@@ -52,11 +59,7 @@ fn two_joined_power_laws_give_both_exponents_and_the_break() {
             w0 + noisy(&mut rng, dw, 0.02)
         })
         .collect();
-    let r = Regimes {
-        t0_periods: 5.0,
-        break_periods: 16.0,
-        min_periods: 0.5,
-    };
+    let r = REGIMES;
     let s = spreading(&t, &w, r);
     let (first, second, auto) = (s.first.unwrap(), s.second.unwrap(), s.automatic.unwrap());
     assert!((s.w0 - w0).abs() < 1e-9);
@@ -79,11 +82,7 @@ fn the_w_cubed_law_is_recognised_when_it_holds() {
         .iter()
         .map(|&t| (50f64.powi(3) + 2.0e4 * (t - 5.0).max(0.0)).cbrt())
         .collect();
-    let r = Regimes {
-        t0_periods: 5.0,
-        break_periods: 16.0,
-        min_periods: 0.5,
-    };
+    let r = REGIMES;
     let s = spreading(&t, &w, r);
     let p = s.cube_exponent.unwrap();
     assert!((p.exponent - 1.0).abs() < 0.01, "{p:?}");
