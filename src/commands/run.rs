@@ -27,22 +27,16 @@ pub fn run_cmd(
         Ok(o) => o,
         Err(code) => return code,
     };
-    if !chunks.restart && path.exists() {
-        let c = match checkpoint::open(&path, "run", Some(s), chunks.allow_other_build) {
-            Ok((c, _)) => c,
-            Err(e) => {
-                eprintln!("error: {e}");
-                return ExitCode::from(2);
-            }
-        };
-        return resume_with(s, &c, &opts);
+    let resume = !chunks.restart && path.exists();
+    let replace = force || chunks.restart;
+    match crate::pipeline::run::begin(s, out, &path, resume, chunks.allow_other_build, replace) {
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+        Ok(Some(c)) => resume_with(s, &c, &opts),
+        Ok(None) => finish_run(run(s, source, &opts), &opts),
     }
-    let outputs = crate::pipeline::run::output_paths(s, out);
-    if let Err(e) = crate::output::preflight::check_outputs(&outputs, force || chunks.restart) {
-        eprintln!("error: {e}");
-        return ExitCode::from(2);
-    }
-    finish_run(run(s, source, &opts), &opts)
 }
 
 pub fn resume_cmd(path: &Path, progress: bool, chunks: &Chunks) -> ExitCode {

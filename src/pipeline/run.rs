@@ -86,6 +86,27 @@ pub fn standard_outputs(s: &Scenario, out_dir: &Path) -> Vec<Box<dyn Output>> {
     v
 }
 
+/// How a run with its checkpoint at `ck` and its outputs in `out_dir` begins: from the
+/// checkpoint (opened and checked against `s`) when `resume`, else afresh once its outputs may be
+/// written (existing ones are replaced only when `replace`). The error says why it cannot begin.
+pub fn begin(
+    s: &Scenario,
+    out_dir: &Path,
+    ck: &Path,
+    resume: bool,
+    allow_other_build: bool,
+    replace: bool,
+) -> Result<Option<checkpoint_file::Checkpoint>, String> {
+    if resume {
+        let (c, _) = super::checkpoint::open(ck, "run", Some(s), allow_other_build)
+            .map_err(|e| e.to_string())?;
+        return Ok(Some(c));
+    }
+    crate::output::preflight::check_outputs(&output_paths(s, out_dir), replace)
+        .map_err(|e| e.to_string())?;
+    Ok(None)
+}
+
 /// Every file `run` writes in `out_dir`.
 pub fn output_paths(s: &Scenario, out_dir: &Path) -> Vec<PathBuf> {
     ["mcap", "timeseries.csv", "summary.json"]

@@ -363,18 +363,15 @@ fn run_point(
             resume_command: opts.resume_command.clone(),
         }),
     };
-    let result = if from_checkpoint && !opts.restart {
-        match checkpoint::open(&ck, "run", Some(s), opts.allow_other_build) {
-            Ok((c, _)) => run::resume(s, &c, &ropts),
-            Err(e) => return Outcome::Failed(e.to_string()),
-        }
+    let resume = from_checkpoint && !opts.restart;
+    let replace = opts.force || opts.restart;
+    let begun = match run::begin(s, dir, &ck, resume, opts.allow_other_build, replace) {
+        Ok(b) => b,
+        Err(e) => return Outcome::Failed(e),
+    };
+    let result = if let Some(c) = begun {
+        run::resume(s, &c, &ropts)
     } else {
-        let outputs = run::output_paths(s, dir);
-        if let Err(e) =
-            crate::output::preflight::check_outputs(&outputs, opts.force || opts.restart)
-        {
-            return Outcome::Failed(e.to_string());
-        }
         if opts.restart {
             let _ = std::fs::remove_file(&ck);
         }
