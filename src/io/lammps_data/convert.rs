@@ -54,30 +54,19 @@ impl LammpsData {
     ) -> LammpsData {
         let mut atoms = Vec::with_capacity(grains.len() + bumps.len());
         for (g, v, w) in grains {
-            atoms.push(Atom {
-                id: atoms.len() as u64 + 1,
-                kind: 1,
-                diameter: 2.0 * g.radius,
-                density,
-                position: g.centre,
-                image: None,
-                velocity: *v,
-                omega: *w,
-            });
+            atoms.push(sphere_atom(atoms.len() as u64 + 1, 1, g, density, *v, *w));
         }
         let mut z_lo = -1.0f64;
         for b in bumps {
             z_lo = z_lo.min(b.centre[2] - 2.0 * b.radius);
-            atoms.push(Atom {
-                id: atoms.len() as u64 + 1,
-                kind: 2,
-                diameter: 2.0 * b.radius,
+            atoms.push(sphere_atom(
+                atoms.len() as u64 + 1,
+                2,
+                b,
                 density,
-                position: b.centre,
-                image: None,
-                velocity: [0.0; 3],
-                omega: [0.0; 3],
-            });
+                [0.0; 3],
+                [0.0; 3],
+            ));
         }
         LammpsData {
             title: title.to_string(),
@@ -186,5 +175,19 @@ impl LammpsData {
         }
         s2.grains.heap = Heap::Count(grains.len() as u64);
         Ok((s2, (grains, vels, spins), bumps))
+    }
+}
+
+/// Atom `id` of type `kind` for sphere `s`, moving with `v` and spinning with `w`.
+fn sphere_atom(id: u64, kind: u32, s: &Sphere, density: f64, v: [f64; 3], w: [f64; 3]) -> Atom {
+    Atom {
+        id,
+        kind,
+        diameter: 2.0 * s.radius,
+        density,
+        position: s.centre,
+        image: None,
+        velocity: v,
+        omega: w,
     }
 }
