@@ -1,6 +1,7 @@
 //! The `grainspread` commands behind the CLI (`src/main.rs` parses the command line and calls
 //! them): one file per command or group of commands, each printing what it did and giving the
-//! process's exit code; the scenario loading and table writing they share are here.
+//! process's exit code; the scenario loading and table writing they share are here, the
+//! checkpoint and chunk-limit flags of `run`, `resume` and `prepare` in `chunks`.
 
 pub mod analyze;
 pub mod bench;

@@ -1,6 +1,7 @@
 //! The step loop: settling, preparation, the driven run, checkpoints, and the observers that watch
 //! it (watchdog, overlaps, step times), with `analyze` over a run's log. The benchmark programs
-//! that drive it live in `bench`, the validation studies in `validation`.
+//! that drive it live in `bench`, the validation studies in `validation`. The study's preparation
+//! protocol is the folder `prepare`.
 
 pub mod analyze;
 pub mod checkpoint;
