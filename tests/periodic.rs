@@ -4,7 +4,8 @@
 mod common;
 use grainspread::dynamics::scene::Scene;
 use grainspread::geometry::Sphere;
-use grainspread::pipeline::simulation::Simulation;
+use grainspread::pipeline::frame::Frame;
+use grainspread::pipeline::simulation::{SettleReport, Simulation};
 use grainspread::scenario::{Scenario, YBoundary};
 use rapier3d::prelude::*;
 
@@ -36,9 +37,9 @@ fn states(sim: &Simulation) -> Vec<State> {
         .collect()
 }
 
-/// Grains at z = 10 with given centres (y wrapped by the caller), radii, velocities and spins;
-/// steps `time` with no gravity.
-fn coast(s: &Scenario, grains: &[([f64; 3], f64, [f32; 3], [f32; 3])], time: f64) -> Vec<State> {
+/// A simulation of `s` with grains at the given centres and radii, moving with the given
+/// velocities and spins.
+fn launched(s: &Scenario, grains: &[([f64; 3], f64, [f32; 3], [f32; 3])]) -> Simulation {
     let spheres: Vec<Sphere> = grains
         .iter()
         .map(|(c, r, _, _)| Sphere {
@@ -52,6 +53,13 @@ fn coast(s: &Scenario, grains: &[([f64; 3], f64, [f32; 3], [f32; 3])], time: f64
         rb.set_linvel(Vector::new(v[0], v[1], v[2]), true);
         rb.set_angvel(Vector::new(w[0], w[1], w[2]), true);
     }
+    sim
+}
+
+/// Grains at z = 10 with given centres (y wrapped by the caller), radii, velocities and spins;
+/// steps `time` with no gravity.
+fn coast(s: &Scenario, grains: &[([f64; 3], f64, [f32; 3], [f32; 3])], time: f64) -> Vec<State> {
+    let mut sim = launched(s, grains);
     let steps = (time / s.solver.dt).round() as usize;
     for _ in 0..steps {
         sim.raw_step(Vector::ZERO, None);
@@ -239,19 +247,7 @@ fn cluster_run(shift: f64, mu: f64) -> ((f64, f64), f64, f64) {
             }
         }
     }
-    let spheres: Vec<Sphere> = grains
-        .iter()
-        .map(|(c, r, _, _)| Sphere {
-            centre: *c,
-            radius: *r,
-        })
-        .collect();
-    let mut sim = Simulation::from_scene(&s, Scene::with_grains(&s, &spheres));
-    for (g, (_, _, v, w)) in sim.scene.grains.clone().iter().zip(&grains) {
-        let rb = &mut sim.scene.world.bodies[g.body];
-        rb.set_linvel(Vector::new(v[0], v[1], v[2]), true);
-        rb.set_angvel(Vector::new(w[0], w[1], w[2]), true);
-    }
+    let mut sim = launched(&s, &grains);
     let (p0, l0, ps, ls) = momenta(&sim);
     let ke0 = sim.frame().kinetic_energy_per_grain();
     let mut worst = (0.0f64, 0.0f64);
@@ -355,12 +351,28 @@ fn overlaps(
     out
 }
 
-#[test]
-fn settled_heap_has_no_seam() {
+/// The 1500-grain heap settled in a periodic box 80 d long (with seed `seed`, else the
+/// scenario's) and what the seam tests measure on it: the simulation, its settling report, the frame, L_y, the
+/// core's half width and height range, and the packing fractions of five slabs 2 d wide, the
+/// first centred on the seam y = 0.
+type Slabs = (
+    Simulation,
+    SettleReport,
+    Frame,
+    f64,
+    f64,
+    (f64, f64),
+    Vec<f64>,
+);
+
+fn settled_slabs(seed: Option<u64>) -> Slabs {
     let mut s = common::scenario(&[("heap: Count(3000)", "heap: Count(1500)")]);
     s.domain.lx = 80.0;
     s.domain.y_boundary = YBoundary::Periodic;
     s.settle.max_time = 25.0;
+    if let Some(seed) = seed {
+        s.seed = seed;
+    }
     let ly = s.domain.ly;
     let mut sim = Simulation::new(&s);
     let rep = sim.settle(|_, _| {}).expect("settles");
@@ -370,10 +382,15 @@ fn settled_heap_has_no_seam() {
         sim.derived.plate_top + 0.6,
         sim.derived.plate_top + 0.6 + 0.6 * sim.derived.heap_height,
     );
-    // Five slabs 2 d wide, the first centred on the seam y = 0.
     let phis: Vec<f64> = (0..5)
         .map(|k| slab_fraction(&f, ly, 2.0 * k as f64, 1.0, xw, zr))
         .collect();
+    (sim, rep, f, ly, xw, zr, phis)
+}
+
+#[test]
+fn settled_heap_has_no_seam() {
+    let (sim, rep, f, ly, xw, zr, phis) = settled_slabs(None);
     let ov = overlaps(&f, ly, xw, zr);
     let slab_of = |y: f64| (((y + 1.0) / 2.0).floor() as usize) % 5;
     let mut mean_ov = [0.0f64; 5];
@@ -521,23 +538,7 @@ fn watchdog_sees_overlaps_across_the_seam() {
 fn seam_density_over_seeds() {
     let mut diffs = Vec::new();
     for seed in 1..=6u64 {
-        let mut s = common::scenario(&[("heap: Count(3000)", "heap: Count(1500)")]);
-        s.domain.lx = 80.0;
-        s.domain.y_boundary = YBoundary::Periodic;
-        s.settle.max_time = 25.0;
-        s.seed = seed;
-        let ly = s.domain.ly;
-        let mut sim = Simulation::new(&s);
-        sim.settle(|_, _| {}).expect("settles");
-        let f = sim.frame();
-        let xw = sim.derived.heap_top_width / 2.0;
-        let zr = (
-            sim.derived.plate_top + 0.6,
-            sim.derived.plate_top + 0.6 + 0.6 * sim.derived.heap_height,
-        );
-        let phis: Vec<f64> = (0..5)
-            .map(|k| slab_fraction(&f, ly, 2.0 * k as f64, 1.0, xw, zr))
-            .collect();
+        let phis = settled_slabs(Some(seed)).6;
         let bulk = phis[1..].iter().sum::<f64>() / 4.0;
         let rank = 1 + phis[1..].iter().filter(|&&p| p > phis[0]).count();
         eprintln!(

@@ -3,7 +3,6 @@
 use super::checkpoint::{Checkpointing, LoopState, RunState, RunStateRef};
 use super::simulation::{SimError, Simulation};
 use crate::analysis::basal_friction::AboveCut;
-use crate::analysis::profile::ProfileGrid;
 use crate::io::checkpoint_file::{self, Header};
 use crate::output::analysis_output::AnalysisOutput;
 use crate::output::atomic_file::AtomicFile;
@@ -65,10 +64,8 @@ fn io_err(path: &Path) -> impl FnOnce(io::Error) -> RunError + '_ {
     }
 }
 
-/// The profile grid of a simulation (see `ProfileGrid::for_plate`).
-pub fn profile_grid(sim: &Simulation) -> ProfileGrid {
-    ProfileGrid::for_plate(&sim.scenario, sim.derived.r_max, &sim.scene.bumps)
-}
+/// Kept here for the benches that name it so.
+pub use super::simulation::profile_grid;
 
 /// The standard observers: MCAP log and time series, in `out_dir`.
 pub fn standard_outputs(s: &Scenario, out_dir: &Path) -> Vec<Box<dyn Output>> {
@@ -87,6 +84,27 @@ pub fn standard_outputs(s: &Scenario, out_dir: &Path) -> Vec<Box<dyn Output>> {
         )));
     }
     v
+}
+
+/// How a run with its checkpoint at `ck` and its outputs in `out_dir` begins: from the
+/// checkpoint (opened and checked against `s`) when `resume`, else afresh once its outputs may be
+/// written (existing ones are replaced only when `replace`). The error says why it cannot begin.
+pub fn begin(
+    s: &Scenario,
+    out_dir: &Path,
+    ck: &Path,
+    resume: bool,
+    allow_other_build: bool,
+    replace: bool,
+) -> Result<Option<checkpoint_file::Checkpoint>, String> {
+    if resume {
+        let (c, _) = super::checkpoint::open(ck, "run", Some(s), allow_other_build)
+            .map_err(|e| e.to_string())?;
+        return Ok(Some(c));
+    }
+    crate::output::preflight::check_outputs(&output_paths(s, out_dir), replace)
+        .map_err(|e| e.to_string())?;
+    Ok(None)
 }
 
 /// Every file `run` writes in `out_dir`.
