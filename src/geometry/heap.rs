@@ -5,7 +5,7 @@
 //! under gravity the heap has about the target height, base and top widths.
 
 use super::Sphere;
-use crate::scenario::derived::{lattice_stretch, lattice_y_planes, LATTICE_GAP};
+use crate::scenario::derived::lattice_sites;
 use crate::scenario::{Derived, Heap, Scenario};
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
@@ -49,43 +49,4 @@ pub fn grains(s: &Scenario) -> Vec<Sphere> {
             }
         })
         .collect()
-}
-
-/// fcc sites (nearest neighbours LATTICE_GAP d_max apart) inside the stretched trapezoid,
-/// its widths and height multiplied by `scale`.
-fn lattice_sites(s: &Scenario, der: &Derived, scale: f64) -> Vec<[f64; 3]> {
-    let dmax = s.grains.diameter_max;
-    let r = dmax / 2.0;
-    let half_cell = LATTICE_GAP * dmax / 2f64.sqrt(); // a/2 of the conventional fcc cube
-    let stretch = lattice_stretch(s);
-    let (base, top, height) = (
-        der.heap_base_width * scale,
-        der.heap_top_width * scale,
-        der.heap_height * scale,
-    );
-    let z0 = der.plate_top + r + 0.05 * dmax;
-    let (y0, step_y, ny) = lattice_y_planes(s);
-    let nz = (height * stretch / half_cell).floor() as i64 + 1;
-    let nx = (base / 2.0 / half_cell).ceil() as i64;
-    let mut out = Vec::new();
-    for k in 0..nz {
-        let h = k as f64 * half_cell / stretch; // height this layer will have once settled
-        if h > height {
-            continue;
-        }
-        let half_width = base / 2.0 - (base - top) / 2.0 * h / height;
-        for j in 0..ny {
-            for i in -nx..=nx {
-                if (i + j + k).rem_euclid(2) != 0 {
-                    continue;
-                }
-                let x = i as f64 * half_cell;
-                if x.abs() > half_width {
-                    continue;
-                }
-                out.push([x, y0 + j as f64 * step_y, z0 + h * stretch]);
-            }
-        }
-    }
-    out
 }

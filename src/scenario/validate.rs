@@ -283,7 +283,7 @@ pub(crate) fn validate(s: &Scenario) -> Result<(), Invalid> {
 pub(crate) fn pour_fits_the_box(s: &Scenario) -> Result<(), Invalid> {
     let n = match s.grains.heap {
         Heap::Count(n) => n as usize,
-        Heap::Trapezoid { .. } => crate::geometry::heap::grains(s).len(),
+        Heap::Trapezoid { .. } => super::derived::lattice_sites(s, &Derived::of(s), 1.0).len(),
     };
     let top = super::preparation::pour_top_estimate(s, n);
     let need = (top + 2.0 * s.grains.diameter_max).ceil();
