@@ -8,4 +8,6 @@ pub mod peer_bench;
 pub mod periodic_bench;
 pub mod plate_bench;
 pub mod scale_bench;
+pub mod scale_levers;
 pub mod settings_bench;
+pub mod settings_list;

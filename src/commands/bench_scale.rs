@@ -205,7 +205,7 @@ pub fn bench_levers_cmd(
         Ok(s) => s,
         Err(code) => return code,
     };
-    let mut levers = scale_bench::levers();
+    let mut levers = crate::bench::scale_levers::levers();
     if !only.is_empty() {
         for o in only {
             if !levers.iter().any(|l| l.name == o) {
