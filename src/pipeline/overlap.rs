@@ -410,6 +410,47 @@ mod tests {
     }
 
     #[test]
+    fn the_counts_and_the_peak_height_are_those_of_all_pairs() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+        let n = 400;
+        let centres: Vec<[f64; 3]> = (0..n)
+            .map(|_| {
+                [
+                    rng.random_range(-6.0..6.0),
+                    rng.random_range(0.0..3.0),
+                    rng.random_range(0.0..4.0),
+                ]
+            })
+            .collect();
+        let radii: Vec<f64> = (0..n).map(|_| rng.random_range(0.4..0.6)).collect();
+        let mut want = OverlapCounts::default();
+        let mut deepest = (0.0, 0.0);
+        for i in 0..n {
+            for j in i + 1..n {
+                let o = radii[i] + radii[j] - dist(&centres[i], &centres[j]);
+                want.add(o);
+                if o > deepest.0 {
+                    deepest = (o, 0.5 * (centres[i][2] + centres[j][2]));
+                }
+            }
+        }
+        let plate = PlateShape {
+            bumps: vec![],
+            slab_top: -100.0,
+        };
+        let mut m = OverlapMeter::new(plate, 0.6);
+        let got = m.measure(&centres, &radii);
+        assert!(want.touching > 100 && want.above[2] > 0, "{want:?}");
+        assert_eq!(got.counts, want);
+        assert!((got.grain_grain.z - deepest.1).abs() < 1e-12, "{got:?}");
+        // Two measurements add up.
+        let twice = got.max(m.measure(&centres, &radii));
+        assert_eq!(twice.counts.touching, 2 * want.touching);
+        assert_eq!(twice.counts.above[2], 2 * want.above[2]);
+    }
+
+    #[test]
     fn plate_overlap_against_slab_and_bump() {
         let plate = PlateShape {
             bumps: vec![Sphere {
