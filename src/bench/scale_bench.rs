@@ -269,24 +269,22 @@ pub fn measure(
         row.height
     ));
     let c = &steady.counts;
-    let share = |n: u64| 100.0 * n as f64 / c.touching.max(1) as f64;
     log(&format!(
         "{}: grain/grain overlaps after T: {} touching pair-steps; above 0.002/0.005/0.01/0.02/0.05 d: {:.4}/{:.4}/{:.5}/{:.6}/{:.6} %",
         s.name,
         c.touching,
-        share(c.above[0]),
-        share(c.above[1]),
-        share(c.above[2]),
-        share(c.above[3]),
-        share(c.above[4])
+        c.percent_above(0),
+        c.percent_above(1),
+        c.percent_above(2),
+        c.percent_above(3),
+        c.percent_above(4)
     ));
     Ok(row)
 }
 
 /// The shares of touching grain/grain pair-steps deeper than 0.005 d and 0.01 d, in per cent.
 pub fn overlap_shares(c: &OverlapCounts) -> String {
-    let share = |n: u64| 100.0 * n as f64 / c.touching.max(1) as f64;
-    format!("{:.3} %, {:.4} %", share(c.above[1]), share(c.above[2]))
+    format!("{:.3} %, {:.4} %", c.percent_above(1), c.percent_above(2))
 }
 
 /// The Markdown table of the rows (and of the peer comparison, if any).

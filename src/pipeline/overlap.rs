@@ -68,6 +68,11 @@ impl OverlapCounts {
         }
     }
 
+    /// The share of touching pairs deeper than `OVERLAP_LEVELS[k]`, in per cent.
+    pub fn percent_above(&self, k: usize) -> f64 {
+        100.0 * self.above[k] as f64 / self.touching.max(1) as f64
+    }
+
     fn sum(self, o: OverlapCounts) -> OverlapCounts {
         let mut above = self.above;
         for (a, b) in above.iter_mut().zip(o.above) {
@@ -380,22 +385,33 @@ mod tests {
         m
     }
 
+    /// n grains with centres uniform in x in (-box[0], box[0]), y in (0, box[1]), z in (0, box[2])
+    /// and radii in (0.4, 0.6) d.
+    fn random_grains(
+        rng: &mut rand_pcg::Pcg64,
+        n: usize,
+        bx: [f64; 3],
+    ) -> (Vec<[f64; 3]>, Vec<f64>) {
+        use rand::Rng;
+        let centres = (0..n)
+            .map(|_| {
+                [
+                    rng.random_range(-bx[0]..bx[0]),
+                    rng.random_range(0.0..bx[1]),
+                    rng.random_range(0.0..bx[2]),
+                ]
+            })
+            .collect();
+        let radii = (0..n).map(|_| rng.random_range(0.4..0.6)).collect();
+        (centres, radii)
+    }
+
     #[test]
     fn cell_list_finds_the_same_deepest_overlap_as_all_pairs() {
-        use rand::{Rng, SeedableRng};
+        use rand::SeedableRng;
         let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
         for trial in 0..20 {
-            let n = 300;
-            let centres: Vec<[f64; 3]> = (0..n)
-                .map(|_| {
-                    [
-                        rng.random_range(-10.0..10.0),
-                        rng.random_range(0.0..4.0),
-                        rng.random_range(0.0..6.0),
-                    ]
-                })
-                .collect();
-            let radii: Vec<f64> = (0..n).map(|_| rng.random_range(0.4..0.6)).collect();
+            let (centres, radii) = random_grains(&mut rng, 300, [10.0, 4.0, 6.0]);
             let plate = PlateShape {
                 bumps: vec![],
                 slab_top: -100.0,
@@ -411,19 +427,10 @@ mod tests {
 
     #[test]
     fn the_counts_and_the_peak_height_are_those_of_all_pairs() {
-        use rand::{Rng, SeedableRng};
+        use rand::SeedableRng;
         let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
         let n = 400;
-        let centres: Vec<[f64; 3]> = (0..n)
-            .map(|_| {
-                [
-                    rng.random_range(-6.0..6.0),
-                    rng.random_range(0.0..3.0),
-                    rng.random_range(0.0..4.0),
-                ]
-            })
-            .collect();
-        let radii: Vec<f64> = (0..n).map(|_| rng.random_range(0.4..0.6)).collect();
+        let (centres, radii) = random_grains(&mut rng, n, [6.0, 3.0, 4.0]);
         let mut want = OverlapCounts::default();
         let mut deepest = (0.0, 0.0);
         for i in 0..n {
