@@ -160,6 +160,16 @@ enum Command {
         /// Where the table goes (the plot goes beside it).
         #[arg(long, default_value = "validation/contact_fidelity.md")]
         table: PathBuf,
+        /// Time steps of the grid, in sqrt(d/g) (repeat; default 0.005, 0.01, 0.02).
+        #[arg(long = "dt", value_name = "DT")]
+        dts: Vec<f64>,
+        /// Substeps of the grid (repeat; default 1, 2, 4, 8).
+        #[arg(long = "substeps", value_name = "N")]
+        substeps: Vec<u32>,
+        /// Change a field of the scenario the cases run in (the embedded quick scenario), as in
+        /// the file: --set solver.contact_damping=2 (repeat). dt and substeps come from the grid.
+        #[arg(long = "set", value_name = "FIELD.PATH=VALUE")]
+        set: Vec<String>,
     },
     /// The periodic y boundary against the walls (same heap and drive): cost table
     /// (validation/periodic_cost.md), W, H, phi of both (periodic_vs_walls.md beside it) and
@@ -306,7 +316,20 @@ fn main() -> ExitCode {
             grains,
             steps,
             table,
-        }) => bench::bench_contacts_cmd(grains, steps, table, !cli.quiet),
+            dts,
+            substeps,
+            set,
+        }) => bench::bench_contacts_cmd(
+            bench::ContactsGrid {
+                grains,
+                steps,
+                dts,
+                substeps,
+                set,
+            },
+            table,
+            !cli.quiet,
+        ),
         Some(Command::Analyze { logs }) => analyze::analyze_cmd(&logs, &cli.out, !cli.quiet),
         Some(Command::Prepare {
             scenario,

@@ -426,6 +426,41 @@ fn bench_scale_refuses_bad_sizes_and_a_missing_peer() {
 }
 
 #[test]
+fn bench_contacts_refuses_a_bad_grid_and_a_bad_override() {
+    let dir = common::temp_dir("benchcontacts");
+    let table = dir.join("fidelity.md");
+    let t = table.to_str().unwrap();
+    let o = bin(&["bench-contacts", "--dt", "0", "--table", t]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--dt 0"), "{}", stderr(&o));
+    let o = bin(&[
+        "bench-contacts",
+        "--dt",
+        "0.04",
+        "--substeps",
+        "0",
+        "--table",
+        t,
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--substeps"), "{}", stderr(&o));
+    let o = bin(&[
+        "bench-contacts",
+        "--set",
+        "solver.contact_damping=-1",
+        "--table",
+        t,
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("solver.contact_damping"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!table.exists(), "nothing is written");
+}
+
+#[test]
 fn a_pouring_lattice_taller_than_the_box_is_refused_naming_box_lz() {
     // The study's 47,000 grains pour from a lattice about 93 d tall: lz 30 cannot hold it.
     let dir = common::temp_dir("pour-lz");

@@ -89,6 +89,30 @@ pub fn levers() -> Vec<super::settings_bench::Setting> {
             s.solver.soft_ccd = 0.1;
         },
     ));
+    v.extend(with_floor(
+        "dt 0.04, 8 substeps, soft CCD 0.1, zeta 2",
+        "noise floor (dt 0.04, 8 substeps, soft CCD 0.1, zeta 2)",
+        "solver.dt = 0.04, solver.substeps = 8, solver.soft_ccd = 0.1 d, solver.contact_damping = 2, prediction 0.02 d",
+        |s| {
+            s.solver.dt = 0.04;
+            s.solver.substeps = 8;
+            s.solver.prediction_distance = 0.02;
+            s.solver.soft_ccd = 0.1;
+            s.solver.contact_damping = 2.0;
+        },
+    ));
+    v.extend(with_floor(
+        "dt 0.03, 6 substeps, soft CCD 0.1, zeta 2",
+        "noise floor (dt 0.03, 6 substeps, soft CCD 0.1, zeta 2)",
+        "solver.dt = 0.03, solver.substeps = 6, solver.soft_ccd = 0.1 d, solver.contact_damping = 2, prediction 0.02 d",
+        |s| {
+            s.solver.dt = 0.03;
+            s.solver.substeps = 6;
+            s.solver.prediction_distance = 0.02;
+            s.solver.soft_ccd = 0.1;
+            s.solver.contact_damping = 2.0;
+        },
+    ));
     v.push(plain(
         "dt 0.04, prediction 0.1, hook on plate pairs",
         "as dt 0.04, prediction 0.1, with solver.hook_pairs = Plate: grain/grain pairs by collider coefficients (no e_t, rapier's friction), recycled",

@@ -68,24 +68,69 @@ pub fn bench_periodic_cmd(
     }
 }
 
+/// What `grainspread bench-contacts` was asked to run (its command-line flags).
+pub struct ContactsGrid {
+    pub grains: u64,
+    pub steps: usize,
+    /// Empty: the bench's default time steps.
+    pub dts: Vec<f64>,
+    /// Empty: the bench's default substeps.
+    pub substeps: Vec<u32>,
+    /// `--set` overrides of the embedded quick scenario.
+    pub set: Vec<String>,
+}
+
 /// `grainspread bench-contacts`: contact fidelity and cost; the table and its plots.
-pub fn bench_contacts_cmd(grains: u64, steps: usize, table: PathBuf, progress: bool) -> ExitCode {
+pub fn bench_contacts_cmd(grid: ContactsGrid, table: PathBuf, progress: bool) -> ExitCode {
     use crate::bench::contact_bench::{bench_contacts, ContactBenchOptions};
-    if grains == 0 || steps == 0 {
+    if grid.grains == 0 || grid.steps == 0 {
         eprintln!("error: --grains and --steps must be > 0");
         return ExitCode::from(2);
     }
-    let opts = ContactBenchOptions {
-        heap_grains: grains,
-        cost_steps: steps,
-        progress,
-        ..Default::default()
+    if let Some(dt) = grid.dts.iter().find(|&&dt| !(dt > 0.0 && dt <= 0.05)) {
+        eprintln!("error: --dt {dt}: must be in (0, 0.05]");
+        return ExitCode::from(2);
+    }
+    if grid.substeps.iter().any(|&n| n == 0 || n > 64) {
+        eprintln!("error: --substeps: each must be in [1, 64]");
+        return ExitCode::from(2);
+    }
+    let base = match super::quick().and_then(|q| {
+        crate::scenario::overrides::apply(&q, &grid.set).map_err(super::report_scenario_error)
+    }) {
+        Ok(b) => b,
+        Err(code) => return code,
     };
-    let dir = table
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let (report, plots) = bench_contacts(&opts, dir, |m| eprintln!("{m}"));
+    let mut command = "grainspread bench-contacts".to_string();
+    for dt in &grid.dts {
+        command.push_str(&format!(" --dt {dt}"));
+    }
+    for n in &grid.substeps {
+        command.push_str(&format!(" --substeps {n}"));
+    }
+    for f in &grid.set {
+        command.push_str(&format!(" --set {f}"));
+    }
+    let defaults = ContactBenchOptions::default();
+    let opts = ContactBenchOptions {
+        heap_grains: grid.grains,
+        cost_steps: grid.steps,
+        progress,
+        dts: if grid.dts.is_empty() {
+            defaults.dts.clone()
+        } else {
+            grid.dts
+        },
+        substeps: if grid.substeps.is_empty() {
+            defaults.substeps.clone()
+        } else {
+            grid.substeps
+        },
+        base: Some(base),
+        command,
+        ..defaults
+    };
+    let (report, plots) = bench_contacts(&opts, &table, |m| eprintln!("{m}"));
     print!("{report}");
     for p in plots {
         eprintln!("plot written to {}", p.display());
