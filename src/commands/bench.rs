@@ -87,8 +87,9 @@ pub fn bench_contacts_cmd(grid: ContactsGrid, table: PathBuf, progress: bool) ->
         eprintln!("error: --grains and --steps must be > 0");
         return ExitCode::from(2);
     }
-    if let Some(dt) = grid.dts.iter().find(|&&dt| !(dt > 0.0 && dt <= 0.05)) {
-        eprintln!("error: --dt {dt}: must be in (0, 0.05]");
+    use crate::scenario::dt_limit::DT_MAX;
+    if let Some(dt) = grid.dts.iter().find(|&&dt| !(dt > 0.0 && dt <= DT_MAX)) {
+        eprintln!("error: --dt {dt}: must be in (0, {DT_MAX}]");
         return ExitCode::from(2);
     }
     if grid.substeps.iter().any(|&n| n == 0 || n > 64) {
