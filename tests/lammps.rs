@@ -229,6 +229,32 @@ fn a_run_starts_from_a_lammps_file_and_its_mcap_exports_to_dumps_an_independent_
     assert_eq!(summary.n_plate_spheres, 132);
     assert!(summary.settle.is_none(), "a file start is not re-settled");
 
+    // `analyze` of the log measures on the file's plate, as the live run did: the same series
+    // (the scenario's own generated plate is another one, so the floor would differ).
+    let file = lammps_data::parse(&with_images_and_velocities(), "d").unwrap();
+    let file_plate: Vec<_> = file.atoms.iter().filter(|a| a.kind == 2).collect();
+    let generated = grainspread::geometry::plate::bumps(&s);
+    let same_plate = generated.len() == file_plate.len()
+        && generated.iter().zip(&file_plate).all(|(g, a)| {
+            (0..3).all(|k| (g.centre[k] - a.position[k]).abs() < 1e-6)
+                && (2.0 * g.radius - a.diameter).abs() < 1e-6
+        });
+    assert!(
+        !same_plate,
+        "the test needs a file plate other than the generated one"
+    );
+    let again = dir.join("from-log");
+    grainspread::pipeline::analyze::analyze_log(&dir.join("fromlammps.mcap"), &again, |_| {})
+        .expect("analyze the log");
+    for f in ["series.csv", "profiles.csv", "analysis.json"] {
+        let live = std::fs::read(dir.join("fromlammps.analysis").join(f)).unwrap();
+        let replay = std::fs::read(again.join(f)).unwrap();
+        assert!(
+            live == replay,
+            "{f} differs between the live run and `analyze`"
+        );
+    }
+
     // The run's own dump of frame 0 holds the file's positions (grains at t = 0, lab frame).
     let data = lammps_data::parse(&with_images_and_velocities(), "d").unwrap();
     let dump0 = dir.join("fromlammps.dumps/fromlammps.000000.dump");

@@ -1,12 +1,13 @@
-//! Reads a run's MCAP log back (`/grains`, `/metrics` and the scenario metadata written by
-//! `mcap_recorder`), frame by frame, in the lab frame: what `grainspread analyze` feeds to the
-//! analyzer.
+//! Reads a run's MCAP log back (`/grains`, `/metrics`, the plate spheres of the first `/scene`
+//! and the scenario metadata written by `mcap_recorder`), frame by frame, in the lab frame: what
+//! `grainspread analyze` feeds to the analyzer.
 
-use super::mcap_recorder::{GRAINS_TOPIC, METRICS_TOPIC};
+use super::mcap_recorder::{GRAINS_TOPIC, METRICS_TOPIC, SCENE_TOPIC};
 use crate::analysis::basal_friction::{AboveCut, BasalForce};
+use crate::geometry::Sphere;
 use crate::pipeline::frame::Frame;
 use crate::scenario::{self, Scenario};
-use foxglove::messages::PointCloud;
+use foxglove::messages::{PointCloud, SceneUpdate};
 use foxglove::Decode;
 use mcap::records::Record;
 use std::collections::HashMap;
@@ -69,6 +70,25 @@ fn decode_cloud(pc: &PointCloud, density: f64) -> Result<Frame, String> {
     Ok(f)
 }
 
+/// The plate spheres of a `/scene` update (entity `plate`, lab frame), moved to the plate frame
+/// by `-plate_x`: the bumps the run itself stood on (a heap or data-file start brings its own).
+fn plate_spheres(scene: &SceneUpdate, plate_x: f64) -> Vec<Sphere> {
+    scene
+        .entities
+        .iter()
+        .filter(|e| e.id == "plate")
+        .flat_map(|e| &e.spheres)
+        .map(|sp| {
+            let p = sp.pose.as_ref().and_then(|p| p.position.as_ref());
+            let (x, y, z) = p.map_or((0.0, 0.0, 0.0), |v| (v.x, v.y, v.z));
+            Sphere {
+                centre: [x - plate_x, y, z],
+                radius: sp.size.as_ref().map_or(0.0, |s| s.x / 2.0),
+            }
+        })
+        .collect()
+}
+
 fn basal_of(m: &serde_json::Value) -> Option<BasalForce> {
     let g = |k: &str| m.get(k).and_then(|v| v.as_f64());
     Some(BasalForce {
@@ -87,11 +107,12 @@ fn basal_of(m: &serde_json::Value) -> Option<BasalForce> {
 }
 
 /// Reads the log at `path`: returns its scenario and calls `on_frame` for every frame with the
-/// plate force since the previous frame. Not an MCAP file, a truncated file, or a log without
+/// plate force since the previous frame and the plate spheres of the log's first `/scene` (plate
+/// frame; empty while none was logged: the recorder logs one with the first frame). Not an MCAP file, a truncated file, or a log without
 /// grainspread's scenario metadata is an error naming the file.
 pub fn read_log(
     path: &Path,
-    mut on_frame: impl FnMut(&Scenario, Frame, Option<BasalForce>),
+    mut on_frame: impl FnMut(&Scenario, Frame, Option<BasalForce>, &[Sphere]),
 ) -> Result<Scenario, LogError> {
     let err = |message: String| LogError {
         path: path.to_path_buf(),
@@ -109,6 +130,8 @@ pub fn read_log(
     let mut scenario: Option<Scenario> = None;
     let mut cloud: Option<(u64, PointCloud)> = None;
     let mut basal: Option<BasalForce> = None;
+    let mut scene: Option<(u64, SceneUpdate)> = None;
+    let mut bumps: Option<Vec<Sphere>> = None;
     for rec in records {
         let rec = rec.map_err(|e| err(format!("corrupt MCAP record: {e}")))?;
         match rec {
@@ -129,6 +152,10 @@ pub fn read_log(
                     let pc = PointCloud::decode(&data[..])
                         .map_err(|e| err(format!("/grains at {} ns: {e}", header.log_time)))?;
                     cloud = Some((header.log_time, pc));
+                } else if topic == Some(SCENE_TOPIC) && bumps.is_none() && scene.is_none() {
+                    let su = SceneUpdate::decode(&data[..])
+                        .map_err(|e| err(format!("/scene at {} ns: {e}", header.log_time)))?;
+                    scene = Some((header.log_time, su));
                 } else if topic == Some(METRICS_TOPIC) {
                     let m: serde_json::Value = serde_json::from_slice(&data)
                         .map_err(|e| err(format!("/metrics at {} ns: {e}", header.log_time)))?;
@@ -145,7 +172,13 @@ pub fn read_log(
                             .and_then(|v| v.as_f64())
                             .unwrap_or(header.log_time as f64 * 1e-9);
                         f.plate_x = m.get("plate_x").and_then(|v| v.as_f64()).unwrap_or(0.0);
-                        on_frame(s, f, basal.take());
+                        // The scene logged with this frame is in the lab frame at its plate_x.
+                        if let Some((t, su)) = scene.take() {
+                            if t == header.log_time {
+                                bumps = Some(plate_spheres(&su, f.plate_x));
+                            }
+                        }
+                        on_frame(s, f, basal.take(), bumps.as_deref().unwrap_or(&[]));
                     }
                 }
             }

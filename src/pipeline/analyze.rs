@@ -42,8 +42,13 @@ pub fn analyze_log(
 ) -> Result<(Report, Vec<PathBuf>), AnalyzeError> {
     let mut analyzer: Option<Analyzer> = None;
     let mut n = 0;
-    let s = read_log(log, |s, frame, basal| {
-        let a = analyzer.get_or_insert_with(|| Analyzer::new(s, &plate::bumps(s)));
+    let s = read_log(log, |s, frame, basal, logged_bumps| {
+        // The bumps the run stood on (a heap or data-file start brings its own), else the
+        // scenario's (a log without a scene at its first frame).
+        let a = analyzer.get_or_insert_with(|| match logged_bumps {
+            [] => Analyzer::new(s, &plate::bumps(s)),
+            b => Analyzer::new(s, b),
+        });
         a.add(&frame, basal);
         n += 1;
         tick(n);
