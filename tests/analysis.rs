@@ -425,3 +425,70 @@ fn across_runs_fits_mu_and_phi_linear_in_i_per_plate() {
         );
     }
 }
+
+/// `output.grains_every_frames`: the log holds the grains of every k-th frame only, while the live
+/// analysis (and `/metrics`) still takes every frame; `analyze` of that log sees the logged
+/// frames, and the first frame's `/scene` still gives it the plate.
+#[test]
+fn grains_every_frames_thins_the_log_not_the_live_analysis() {
+    use grainspread::pipeline::analyze::analyze_log;
+    use grainspread::pipeline::run::{run, RunOptions};
+    let mut s = common::small("sparse", 300, 2.0);
+    s.output.grains_every_frames = 3;
+    s.output.lammps_dump = true;
+    let dir = common::temp_dir("grains-every");
+    let opts = RunOptions {
+        out_dir: dir.clone(),
+        progress: false,
+        interrupt: Default::default(),
+        checkpoints: None,
+    };
+    let summary = run(&s, &s.to_ron(), &opts).expect("run");
+    // 2 periods, a frame every 2/8 T: frames 0..=8; grains logged at frames 0, 3, 6.
+    assert_eq!(summary.frames, 9);
+    let log = grainspread::io::mcap_frames::read(&std::fs::read(dir.join("sparse.mcap")).unwrap())
+        .expect("log");
+    let times: Vec<u64> = log.frames.iter().map(|f| f.log_time).collect();
+    let period = grainspread::scenario::Derived::of(&s).period;
+    let expected: Vec<u64> = [0.0, 0.75, 1.5]
+        .iter()
+        .map(|p: &f64| (p * period * 1e9).round() as u64)
+        .collect();
+    assert_eq!(times.len(), 3, "log times {times:?}");
+    for (t, e) in times.iter().zip(&expected) {
+        assert!(
+            (*t as i64 - *e as i64).abs() < 20_000_000,
+            "{times:?} vs {expected:?}"
+        );
+    }
+    assert!(!log.bumps.is_empty(), "the first frame's scene is logged");
+    let dumps: Vec<_> = std::fs::read_dir(dir.join("sparse.dumps"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    assert_eq!(dumps.len(), 3, "{dumps:?}");
+    let live: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("sparse.analysis/analysis.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(live["frames"], 9, "the live analysis takes every frame");
+    let (replay, _) =
+        analyze_log(&dir.join("sparse.mcap"), &dir.join("again"), |_| {}).expect("analyze");
+    assert_eq!(replay.frames, 3, "the replay takes the logged frames");
+    // Where both have a frame, they measure the same frame (t .. ke_rot: the per-frame columns;
+    // the window means after them see other frames).
+    let rows = |p: &std::path::Path| -> Vec<String> {
+        std::fs::read_to_string(p)
+            .unwrap()
+            .lines()
+            .map(|l| l.split(',').take(10).collect::<Vec<_>>().join(","))
+            .collect()
+    };
+    let a = rows(&dir.join("sparse.analysis/series.csv"));
+    let b = rows(&dir.join("again/series.csv"));
+    assert_eq!(a[0], b[0], "same columns");
+    assert_eq!(b.len(), 4);
+    for (k, row) in b.iter().enumerate().skip(1) {
+        assert_eq!(row, &a[1 + 3 * (k - 1)], "replay row {k}");
+    }
+}

@@ -115,6 +115,11 @@ fn every_out_of_range_parameter_is_named_with_its_value_and_line() {
         ),
         (
             "scene_every_frames: 10)",
+            "scene_every_frames: 10, grains_every_frames: 0)",
+            "output.grains_every_frames",
+        ),
+        (
+            "scene_every_frames: 10)",
             "scene_every_frames: 10, flush_every_samples: 0)",
             "output.flush_every_samples",
         ),

@@ -113,6 +113,7 @@ pub fn bench_analysis(grains: u64, log_frames: usize, mut log: impl FnMut(&str))
             ke_per_grain: 0.0,
             is_frame: true,
             frame_index: k as u64,
+            grains_logged: true,
             basal,
         });
     }

@@ -48,7 +48,7 @@ impl Output for LammpsDumps {
     }
 
     fn write(&mut self, s: &Sample) -> io::Result<()> {
-        if !s.is_frame {
+        if !s.grains_logged {
             return Ok(());
         }
         let f = s.frame;

@@ -1,8 +1,8 @@
 //! `<name>.mcap`: the run's log, written with the `foxglove` crate over `mcap` (zstd chunks).
 //!
 //! Channels (log time = simulated time t, 1 time unit = 1 s):
-//! - `/grains`  foxglove.PointCloud, every frame: x, y, z, radius, vx, vy, vz, wx, wy, wz as f32,
-//!   lab frame (w the spin, in sqrt(g/d)).
+//! - `/grains`  foxglove.PointCloud, every `grains_every_frames` frames: x, y, z, radius, vx, vy,
+//!   vz, wx, wy, wz as f32, lab frame (w the spin, in sqrt(g/d)).
 //! - `/plate`   foxglove.PoseInFrame, every sample: the plate's pose (x = a sin(w t)).
 //! - `/metrics` JSON (`grainspread.Metrics`), every sample: t, t/T, H, W, kinetic energy per grain,
 //!   and the plate's mean force on the grains over the interval since the previous sample.
@@ -377,24 +377,26 @@ impl Output for McapRecorder {
         let f = s.frame;
         let (ns, ts) = stamp(f.t);
         if s.is_frame {
-            let fields = POINT_FIELDS
-                .iter()
-                .enumerate()
-                .map(|(i, n)| PackedElementField {
-                    name: n.to_string(),
-                    offset: 4 * i as u32,
-                    r#type: NumericType::Float32 as i32,
-                })
-                .collect();
-            let cloud = PointCloud {
-                timestamp: Some(ts),
-                frame_id: "lab".to_string(),
-                pose: pose(0.0, 0.0, 0.0),
-                point_stride: POINT_STRIDE,
-                fields,
-                data: point_data(&f.positions, &f.radii, &f.velocities, &f.spins).into(),
-            };
-            self.log_msg(0, ns, &cloud);
+            if s.grains_logged {
+                let fields = POINT_FIELDS
+                    .iter()
+                    .enumerate()
+                    .map(|(i, n)| PackedElementField {
+                        name: n.to_string(),
+                        offset: 4 * i as u32,
+                        r#type: NumericType::Float32 as i32,
+                    })
+                    .collect();
+                let cloud = PointCloud {
+                    timestamp: Some(ts),
+                    frame_id: "lab".to_string(),
+                    pose: pose(0.0, 0.0, 0.0),
+                    point_stride: POINT_STRIDE,
+                    fields,
+                    data: point_data(&f.positions, &f.radii, &f.velocities, &f.spins).into(),
+                };
+                self.log_msg(0, ns, &cloud);
+            }
             if s.frame_index % self.scene_every == 0 {
                 let grain_color = Color {
                     r: 0.85,

@@ -45,8 +45,11 @@ pub struct Sample<'a> {
     pub ke_per_grain: f64,
     /// Whether this sample is also a logged frame (every k/8 of a period).
     pub is_frame: bool,
-    /// Frame number, counting logged frames only.
+    /// Frame number, counting frames only.
     pub frame_index: u64,
+    /// Whether this frame's grains are logged (`/grains`, LAMMPS dump): every
+    /// `output.grains_every_frames` frames.
+    pub grains_logged: bool,
     /// The plate's force on the grains over the interval since the previous sample, in m g.
     pub basal: Option<BasalForce>,
 }

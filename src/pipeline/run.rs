@@ -328,6 +328,8 @@ fn drive(
                 ke_per_grain: frame.kinetic_energy_per_grain(),
                 is_frame,
                 frame_index: st.summary.frames,
+                grains_logged: is_frame
+                    && st.summary.frames % s.output.grains_every_frames.max(1) as u64 == 0,
                 basal: basal.take().map(|mut b| {
                     b.above = above.take().map(AboveCut::from);
                     b

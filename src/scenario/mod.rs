@@ -428,6 +428,10 @@ pub struct Output {
     pub frame_every_eighths: u32,
     /// A 3D scene (`/scene`, spheres with true radii) every this many frames.
     pub scene_every_frames: u32,
+    /// The grains themselves (`/grains` point cloud, and the LAMMPS dump) every this many frames;
+    /// the live analysis, the time series and `/metrics` still take every frame. A 47,000-grain
+    /// cloud is ~2 MB: with frames every T/8, 8 logs the grains once a period. Default 1.
+    pub grains_every_frames: u32,
     /// Also write every frame as a LAMMPS text dump, `<name>.dumps/<name>.<frame>.dump`.
     pub lammps_dump: bool,
     /// Close the current MCAP chunk and flush the file every this many samples (T/8 each), so
@@ -444,6 +448,7 @@ impl Default for Output {
         Output {
             frame_every_eighths: 1,
             scene_every_frames: 10,
+            grains_every_frames: 1,
             lammps_dump: false,
             flush_every_samples: 8,
             checkpoint_every_periods: None,

@@ -187,6 +187,12 @@ pub(crate) fn validate(s: &Scenario) -> Result<(), Invalid> {
             "value 0 is out of range; allowed: [1, inf)".into(),
         )?;
     }
+    if s.output.grains_every_frames == 0 {
+        bad(
+            "output.grains_every_frames",
+            "value 0 is out of range; allowed: [1, inf)".into(),
+        )?;
+    }
     if s.output.scene_every_frames == 0 {
         bad(
             "output.scene_every_frames",
