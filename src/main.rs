@@ -102,6 +102,10 @@ enum Command {
         /// 1: one after another on all threads (RAYON_NUM_THREADS sets how many).
         #[arg(long, default_value_t = 1)]
         jobs: usize,
+        /// Only the tier's scenarios whose name contains one of these (comma-separated), e.g.
+        /// `--only gamma_1.10,gamma_2.47`; the checks across runs use those runs only.
+        #[arg(long, value_delimiter = ',')]
+        only: Vec<String>,
     },
     /// Analyse run logs: every measurement of the study, as JSON, CSV and plots, in
     /// <out>/<log name>.analysis/; with several logs also mu(I) and phi(I) in <out>/across_runs/.
@@ -311,7 +315,8 @@ fn main() -> ExitCode {
             root,
             reuse,
             jobs,
-        }) => validate::validate_cmd(tier, root, reuse, jobs, &cli.out, !cli.quiet),
+            only,
+        }) => validate::validate_cmd(tier, root, reuse, jobs, &only, &cli.out, !cli.quiet),
         Some(Command::BenchContacts {
             grains,
             steps,

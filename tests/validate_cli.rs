@@ -109,6 +109,65 @@ fn a_tier_too_short_to_measure_fails_and_writes_its_report() {
             .unwrap();
     assert_eq!(json2["checks"].as_array().unwrap().len(), checks.len());
     assert_eq!(json2["reused"].as_array().unwrap().len(), 2);
+
+    // --only: the runs whose name contains a part; none matching is bad input.
+    let (_, text3) = validate(&root, &out, &["--reuse", "--only", "gamma_1.10"]);
+    let json3: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("validation.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        json3["reused"],
+        serde_json::json!(["quick_gamma_1.10"]),
+        "{text3}"
+    );
+    assert!(json3["checks"].as_array().unwrap().len() < checks.len());
+    let (code4, text4) = validate(&root, &out, &["--only", "gamma_9"]);
+    assert_eq!(code4, 2, "{text4}");
+    assert!(
+        text4.contains("no scenario's name contains any of --only gamma_9"),
+        "{text4}"
+    );
+    // A run stopped in a chunk (its checkpoint beside the log) is not taken as finished.
+    std::fs::write(dir.join("quick_gamma_0.80.checkpoint"), b"x").unwrap();
+    let (code5, text5) = validate(&root, &out, &["--reuse", "--only", "0.80"]);
+    assert_eq!(code5, 1, "{text5}");
+    let md5 = std::fs::read_to_string(dir.join("validation.md")).unwrap();
+    assert!(md5.contains("not finished"), "{md5}");
+    let _ = std::fs::remove_dir_all(&base);
+}
+
+/// A log that holds every k-th frame's grains (`output.grains_every_frames`): `--reuse` keeps
+/// the run's live analysis of every frame instead of analysing the thinner log.
+#[test]
+fn reuse_keeps_the_live_analysis_of_a_thinned_log() {
+    let base = std::env::temp_dir().join(format!(
+        "grainspread-test-validate-sparse-{}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&base);
+    let (root, out) = (base.join("root"), base.join("out"));
+    tiny_tier(&root);
+    for g in ["0.80", "1.10"] {
+        let p = root.join(format!("quick/gamma_{g}.ron"));
+        let text = std::fs::read_to_string(&p).unwrap();
+        let sparse = text.replace(
+            "scene_every_frames: 40)",
+            "scene_every_frames: 40, grains_every_frames: 4)",
+        );
+        assert_ne!(sparse, text, "the quick scenario's output line moved");
+        std::fs::write(&p, sparse).unwrap();
+    }
+    let (_, text) = validate(&root, &out, &["--only", "1.10"]);
+    let live = out.join("validation-quick/quick_gamma_1.10.analysis/analysis.json");
+    let before = std::fs::read(&live).unwrap_or_else(|e| panic!("{e}: {text}"));
+    let frames = serde_json::from_slice::<serde_json::Value>(&before).unwrap()["frames"].clone();
+    assert_eq!(frames, 9, "one period, a frame every T/8: {text}");
+    let (_, text2) = validate(&root, &out, &["--reuse", "--only", "1.10"]);
+    assert!(text2.contains("keeping the live analysis"), "{text2}");
+    assert!(
+        std::fs::read(&live).unwrap() == before,
+        "the live analysis was rewritten"
+    );
     let _ = std::fs::remove_dir_all(&base);
 }
 

@@ -12,13 +12,21 @@ pub fn validate_cmd(
     root: PathBuf,
     reuse: bool,
     jobs: usize,
+    only: &[String],
     out: &Path,
     progress: bool,
 ) -> ExitCode {
     let dir = out.join(format!("validation-{tier}"));
-    match crate::validation::validate::validate(&root, &tier, &dir, progress, reuse, jobs, |m| {
-        eprintln!("{m}")
-    }) {
+    match crate::validation::validate::validate(
+        &root,
+        &tier,
+        &dir,
+        progress,
+        reuse,
+        jobs,
+        only,
+        |m| eprintln!("{m}"),
+    ) {
         Ok(v) => {
             print!("{}", v.table);
             let passed = v.checks.iter().filter(|c| c.pass).count();

@@ -64,6 +64,14 @@ enum Task {
     Failed(String),
 }
 
+/// Whether the log at `mcap` was written with `output.grains_every_frames` > 1 and its run's
+/// live analysis (`live/analysis.json`) is there: analysing the log again would lose frames.
+fn sparse_log_with_live_analysis(mcap: &Path, live: &Path) -> bool {
+    live.join("analysis.json").is_file()
+        && crate::output::mcap_reader::logged_scenario(mcap)
+            .is_ok_and(|s| s.output.grains_every_frames > 1)
+}
+
 /// Runs the tier `tier` from `root` (the `validation/` folder) into `out`, `jobs` runs at a
 /// time (each then on one thread; see `jobs.rs`).
 pub fn validate(
@@ -73,6 +81,7 @@ pub fn validate(
     progress: bool,
     reuse: bool,
     jobs: usize,
+    only: &[String],
     mut log: impl FnMut(&str) + Send,
 ) -> Result<Validation, String> {
     if tier == "peer" {
@@ -98,10 +107,21 @@ pub fn validate(
     if files.is_empty() {
         return Err(format!("{}: no scenarios (*.ron)", dir.display()));
     }
-    let scenarios: Vec<(Scenario, String)> = files
+    let mut scenarios: Vec<(Scenario, String)> = files
         .iter()
         .map(|p| scenario::load_file(p).map_err(|e| e.to_string()))
         .collect::<Result<_, _>>()?;
+    // `--only`: the scenarios whose name contains one of the given parts.
+    if !only.is_empty() {
+        scenarios.retain(|(s, _)| only.iter().any(|o| s.name.contains(o.as_str())));
+        if scenarios.is_empty() {
+            return Err(format!(
+                "{}: no scenario's name contains any of --only {}",
+                dir.display(),
+                only.join(",")
+            ));
+        }
+    }
     let mut checks = Vec::new();
     let mut runs = Vec::new();
     let mut written = Vec::new();
@@ -113,7 +133,15 @@ pub fn validate(
         let mut tasks = Vec::new();
         for (s, _) in &scenarios {
             let mcap = out.join(format!("{}.mcap", s.name));
-            tasks.push(if reuse && mcap.exists() {
+            let checkpoint = out.join(format!("{}.checkpoint", s.name));
+            tasks.push(if reuse && checkpoint.exists() {
+                // A run stopped in a chunk: its log ends where the chunk did.
+                Task::Failed(format!(
+                    "not finished: {} is there; go on with `grainspread resume {}`",
+                    checkpoint.display(),
+                    checkpoint.display()
+                ))
+            } else if reuse && mcap.exists() {
                 reused.push(s.name.clone());
                 Task::Reuse(mcap)
             } else {
@@ -144,19 +172,28 @@ pub fn validate(
         let t_run = std::time::Instant::now();
         let result = match &tasks[k] {
             Task::Reuse(mcap) => {
-                say(&format!(
-                    "validate {tier}: run {}/{n}: {}: analysing the existing {}",
-                    k + 1,
-                    s.name,
-                    mcap.display()
-                ));
-                crate::pipeline::analyze::analyze_log(
-                    mcap,
-                    &out.join(format!("{}.analysis", s.name)),
-                    |_| {},
-                )
-                .map(|(_, files)| files)
-                .map_err(|e| e.to_string())
+                let live = out.join(format!("{}.analysis", s.name));
+                if sparse_log_with_live_analysis(mcap, &live) {
+                    // The log holds every k-th frame's grains only (`output.grains_every_frames`):
+                    // the run's own analysis of every frame is kept.
+                    say(&format!(
+                        "validate {tier}: run {}/{n}: {}: keeping the live analysis in {} (the log holds the grains of every k-th frame only)",
+                        k + 1,
+                        s.name,
+                        live.display()
+                    ));
+                    Ok(vec![])
+                } else {
+                    say(&format!(
+                        "validate {tier}: run {}/{n}: {}: analysing the existing {}",
+                        k + 1,
+                        s.name,
+                        mcap.display()
+                    ));
+                    crate::pipeline::analyze::analyze_log(mcap, &live, |_| {})
+                        .map(|(_, files)| files)
+                        .map_err(|e| e.to_string())
+                }
             }
             Task::Failed(e) => Err(e.clone()),
             Task::Run(started, files) => {
