@@ -341,3 +341,42 @@ fn a_grain_below_the_plate_is_reported_as_a_leak() {
     );
     assert!(err.to_string().contains("leaked below the plate"));
 }
+
+/// Without a terminal (a job's log) and without `--quiet`, a run prints a plain progress line at
+/// every tenth of a stage instead of the bar; `--quiet` prints none.
+#[test]
+fn progress_without_a_terminal_is_a_line_every_tenth_of_a_stage() {
+    let dir = common::temp_dir("plain-progress");
+    std::fs::write(dir.join("tiny.ron"), common::TINY).unwrap();
+    let (code, _, err) = common::grainspread_in(&dir, &["run", "tiny.ron", "--out", "out"]);
+    assert_eq!(code, 0, "{err}");
+    let drive: Vec<&str> = err
+        .lines()
+        .filter(|l| l.starts_with("progress drive: "))
+        .collect();
+    assert!(
+        drive
+            .first()
+            .is_some_and(|l| l.starts_with("progress drive: 0 % (0/")),
+        "{err}"
+    );
+    assert!(
+        drive.last().is_some_and(|l| l.contains(" 100 % (")),
+        "{err}"
+    );
+    assert!(drive.len() >= 3 && drive.len() <= 11, "{drive:?}");
+    assert!(
+        drive
+            .iter()
+            .any(|l| l.contains("t/T") && l.contains("| ETA ")),
+        "{drive:?}"
+    );
+    assert!(
+        err.lines().any(|l| l.starts_with("progress settle: ")),
+        "{err}"
+    );
+    let (code, _, quiet) =
+        common::grainspread_in(&dir, &["run", "tiny.ron", "--out", "out2", "--quiet"]);
+    assert_eq!(code, 0, "{quiet}");
+    assert!(!quiet.contains("progress "), "{quiet}");
+}

@@ -410,7 +410,7 @@ fn drive(
             progress.update(
                 sim.steps,
                 format!(
-                    "t/T {:.2}/{:.0} | {} grains | {:.0} steps/s",
+                    "t/T {:.2}/{} | {} grains | {:.0} steps/s",
                     sim.t / der.period,
                     s.duration_periods,
                     sim.n_grains(),
