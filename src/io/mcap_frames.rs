@@ -87,21 +87,9 @@ pub fn read(bytes: &[u8]) -> Result<Log, String> {
             _ => {}
         }
     }
-    let mut bumps = Vec::new();
-    if let Some((t, s)) = scene {
-        let off = plate_x.get(&t).copied().unwrap_or(0.0);
-        for e in s.entities.iter().filter(|e| e.id == "plate") {
-            for sp in &e.spheres {
-                let p = sp.pose.as_ref().and_then(|p| p.position.as_ref());
-                let (x, y, z) = p.map_or((0.0, 0.0, 0.0), |v| (v.x, v.y, v.z));
-                let r = sp.size.as_ref().map_or(0.0, |s| s.x / 2.0);
-                bumps.push(Sphere {
-                    centre: [x - off, y, z],
-                    radius: r,
-                });
-            }
-        }
-    }
+    let bumps = scene.map_or_else(Vec::new, |(t, s)| {
+        crate::output::mcap_reader::plate_spheres(&s, plate_x.get(&t).copied().unwrap_or(0.0))
+    });
     let summary = mcap::Summary::read(bytes).ok().flatten();
     let mut scenario_ron = None;
     if let Some(sm) = summary {

@@ -72,7 +72,7 @@ fn decode_cloud(pc: &PointCloud, density: f64) -> Result<Frame, String> {
 
 /// The plate spheres of a `/scene` update (entity `plate`, lab frame), moved to the plate frame
 /// by `-plate_x`: the bumps the run itself stood on (a heap or data-file start brings its own).
-fn plate_spheres(scene: &SceneUpdate, plate_x: f64) -> Vec<Sphere> {
+pub fn plate_spheres(scene: &SceneUpdate, plate_x: f64) -> Vec<Sphere> {
     scene
         .entities
         .iter()
