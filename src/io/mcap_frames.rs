@@ -90,19 +90,8 @@ pub fn read(bytes: &[u8]) -> Result<Log, String> {
     let bumps = scene.map_or_else(Vec::new, |(t, s)| {
         crate::output::mcap_reader::plate_spheres(&s, plate_x.get(&t).copied().unwrap_or(0.0))
     });
-    let summary = mcap::Summary::read(bytes).ok().flatten();
-    let mut scenario_ron = None;
-    if let Some(sm) = summary {
-        for idx in &sm.metadata_indexes {
-            if let Ok(m) = mcap::read::metadata(bytes, idx) {
-                if let Some(r) = m.metadata.get("scenario_ron") {
-                    scenario_ron = Some(r.clone());
-                }
-            }
-        }
-    }
-    let scenario_ron =
-        scenario_ron.ok_or("no `scenario` metadata with `scenario_ron`: not a grainspread log")?;
+    let scenario_ron = crate::output::mcap_reader::scenario_ron_of(bytes)
+        .ok_or("no `scenario` metadata with `scenario_ron`: not a grainspread log")?;
     Ok(Log {
         scenario_ron,
         frames,

@@ -106,35 +106,35 @@ fn basal_of(m: &serde_json::Value) -> Option<BasalForce> {
     })
 }
 
-/// The scenario a log was written with (its `scenario` metadata, found through the summary),
-/// without decoding its messages.
+/// The resolved scenario RON of a log's `scenario` metadata, found through its summary (None
+/// without a summary or that metadata).
+pub fn scenario_ron_of(bytes: &[u8]) -> Option<String> {
+    let summary = mcap::Summary::read(bytes).ok().flatten()?;
+    summary.metadata_indexes.iter().find_map(|idx| {
+        mcap::read::metadata(bytes, idx)
+            .ok()
+            .and_then(|m| m.metadata.get("scenario_ron").cloned())
+    })
+}
+
+/// The scenario a log was written with, without decoding its messages.
 pub fn logged_scenario(path: &Path) -> Result<Scenario, LogError> {
     let err = |message: String| LogError {
         path: path.to_path_buf(),
         message,
     };
     let file = super::mcap_check::open_mcap(path).map_err(|e| err(e.to_string()))?;
-    let bytes = &file.bytes;
-    let summary = mcap::Summary::read(bytes)
-        .map_err(|e| err(format!("{e}")))?
-        .ok_or_else(|| err("no summary".into()))?;
-    for idx in &summary.metadata_indexes {
-        if let Ok(m) = mcap::read::metadata(bytes, idx) {
-            if let Some(text) = m.metadata.get("scenario_ron") {
-                let what = format!("{} (scenario metadata)", path.display());
-                return scenario::parse_str(text, &what).map_err(|e| err(format!("{e}")));
-            }
-        }
-    }
-    Err(err(
-        "no grainspread scenario metadata: not a grainspread log".into(),
-    ))
+    let text = scenario_ron_of(&file.bytes)
+        .ok_or_else(|| err("no grainspread scenario metadata: not a grainspread log".into()))?;
+    let what = format!("{} (scenario metadata)", path.display());
+    scenario::parse_str(&text, &what).map_err(|e| err(format!("{e}")))
 }
 
 /// Reads the log at `path`: returns its scenario and calls `on_frame` for every frame with the
 /// plate force since the previous frame and the plate spheres of the log's first `/scene` (plate
-/// frame; empty while none was logged: the recorder logs one with the first frame). Not an MCAP file, a truncated file, or a log without
-/// grainspread's scenario metadata is an error naming the file.
+/// frame; empty while none was logged: the recorder logs one with the first frame). Not an MCAP
+/// file, a truncated file, or a log without grainspread's scenario metadata is an error naming
+/// the file.
 pub fn read_log(
     path: &Path,
     mut on_frame: impl FnMut(&Scenario, Frame, Option<BasalForce>, &[Sphere]),
