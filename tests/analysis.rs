@@ -492,3 +492,102 @@ fn grains_every_frames_thins_the_log_not_the_live_analysis() {
         assert_eq!(row, &a[1 + 3 * (k - 1)], "replay row {k}");
     }
 }
+
+/// The depth-averaged column velocity of a field (`Report::velocity_columns`) is, at each of
+/// `velocity_profiles_at`, the mean over every (grain, node) pair of the column nearest x = q W/2
+/// with the grain within 2.5 d of the node: recomputed here by brute force over the grains. The
+/// validation sets it beside the study's bulk flow and checks its signs.
+#[test]
+fn column_velocity_is_the_sample_weighted_depth_mean_and_is_checked_for_its_signs() {
+    use grainspread::validation::checks::run_checks;
+    use grainspread::validation::reference::{load_reference, BulkVelocity, Reference};
+    let mut f = lattice_heap(&columns(40.0, 12.0, |u| 1.0 - u * u), 4);
+    // Outward flow growing with height and with x, sinking faster near the top.
+    for (p, v) in f.positions.iter().zip(f.velocities.iter_mut()) {
+        let (x, z) = (p[0] as f64, p[2] as f64);
+        *v = [
+            (x.signum() * (0.02 + 0.01 * z + 0.002 * x.abs())) as f32,
+            0.0,
+            (-0.005 - 0.002 * z) as f32,
+        ];
+    }
+    let s = common::scenario(&[]);
+    let mut an = Analyzer::new(&s, &[]);
+    an.options.velocity_at_periods = vec![0.0];
+    an.options.velocity_profiles_at = vec![0.25, 0.5, 0.75];
+    an.add(&f, None);
+    let r = an.report();
+    assert_eq!(r.velocity_columns.len(), 3, "{:?}", r.velocity_columns);
+    let (last, z0) = (r.last.unwrap(), an.fields[0].z0);
+    for c in &r.velocity_columns {
+        assert!((c.x - c.x_over_half_width * last.width / 2.0).abs() < 1e-12);
+        let xc = (c.x / 0.2).round() * 0.2;
+        let (mut sx, mut sz, mut n) = (0.0, 0.0, 0u64);
+        for k in 0..an.fields[0].nz {
+            let zk = z0 + k as f64 * 0.2;
+            for (p, v) in f.positions.iter().zip(&f.velocities) {
+                let (dx, dz) = (p[0] as f64 - last.centre - xc, p[2] as f64 - zk);
+                if p[0] as f64 >= last.centre && dx * dx + dz * dz <= 2.5 * 2.5 {
+                    sx += v[0] as f64;
+                    sz += v[2] as f64;
+                    n += 1;
+                }
+            }
+        }
+        assert!(n > 1000, "{n} samples");
+        let (vx, vz) = (sx / n as f64, sz / n as f64);
+        assert!(
+            (c.vx - vx).abs() < 1e-9 && (c.vz - vz).abs() < 1e-9,
+            "{c:?}: brute force {vx} {vz}"
+        );
+        assert!(c.vx > 0.05 && c.vz < -0.01, "{c:?}");
+    }
+    // The columns differ (not one number copied three times): the outer one is shallower.
+    let (inner, outer) = (r.velocity_columns[0], r.velocity_columns[2]);
+    assert!((outer.vx - inner.vx).abs() > 0.005, "{inner:?} {outer:?}");
+    // The validation's rows: the study's bulk velocity at this field's t/T, signs checked.
+    let mut reference =
+        load_reference(std::path::Path::new("validation/reference/study.ron")).unwrap();
+    let tol = reference.tiers["full"].clone();
+    let study = reference.bulk_velocity.unwrap();
+    assert_eq!(
+        (study.t_over_period, study.vx, study.vz),
+        (30.0, 0.1, -0.02)
+    );
+    reference.bulk_velocity = Some(BulkVelocity {
+        t_over_period: 0.0,
+        ..study
+    });
+    let rows_with = |r: &grainspread::analysis::analyzer::Report, reference: &Reference| {
+        run_checks(r, reference, &tol)
+            .into_iter()
+            .filter(|c| c.finding.contains("bulk flow"))
+            .map(|c| (c.grainspread, c.pass))
+            .collect::<Vec<_>>()
+    };
+    let at_zero = reference.clone();
+    let rows = |r: &grainspread::analysis::analyzer::Report| rows_with(r, &at_zero);
+    let mid = r.velocity_columns[1];
+    assert_eq!(
+        rows(&r),
+        vec![
+            (format!("{:.3}", mid.vx), true),
+            (format!("{:.3}", mid.vz), true)
+        ]
+    );
+    let mut reversed = r.clone();
+    for c in reversed.velocity_columns.iter_mut() {
+        (c.vx, c.vz) = (-c.vx, -c.vz);
+    }
+    assert!(rows(&reversed).iter().all(|(_, pass)| !pass));
+    // A run that reached the study's time without the field fails the rows ("could not be
+    // measured"); one that ended before it has none.
+    let mut missing = r.clone();
+    missing.velocity_columns.clear();
+    assert_eq!(rows(&missing).len(), 2);
+    assert!(rows(&missing)
+        .iter()
+        .all(|(v, pass)| v == "could not be measured" && !pass));
+    reference.bulk_velocity = Some(study);
+    assert!(rows_with(&missing, &reference).is_empty());
+}

@@ -106,6 +106,22 @@ pub struct Report {
     pub phi_plateau: Option<Plateau>,
     /// Velocity fields: centre t/T, frames averaged, nodes with data, largest mean |v|.
     pub velocity_fields: Vec<(f64, usize, usize, f64)>,
+    /// Depth-averaged velocities of each field's columns at `velocity_profiles_at`.
+    #[serde(default)]
+    pub velocity_columns: Vec<ColumnVelocity>,
+}
+
+/// The depth-averaged velocity of one column of a velocity field
+/// ([`VelocityField::column_mean`]), in sqrt(g d).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+pub struct ColumnVelocity {
+    /// Centre of the field's window, t/T.
+    pub t_over_period: f64,
+    /// Where the column stands, x / (W/2) from the droplet's centre, and x in d.
+    pub x_over_half_width: f64,
+    pub x: f64,
+    pub vx: f64,
+    pub vz: f64,
 }
 
 /// The analysed frames of an [`Analyzer`], for checkpoints.
@@ -395,6 +411,33 @@ impl Analyzer {
                     (f.t_over_period, f.frames, nodes.len(), vmax)
                 })
                 .collect(),
+            velocity_columns: self.velocity_columns(),
         }
+    }
+
+    /// W/2 at the frame nearest `t_over_period` (0 with no frame): where the vertical velocity
+    /// profiles and column means of a field are taken, at fractions of it.
+    pub fn half_width_at(&self, t_over_period: f64) -> f64 {
+        self.nearest(t_over_period)
+            .map_or(0.0, |k| self.rows[k].width / 2.0)
+    }
+
+    fn velocity_columns(&self) -> Vec<ColumnVelocity> {
+        let mut out = Vec::new();
+        for f in &self.fields {
+            let half = self.half_width_at(f.t_over_period);
+            for &q in &self.options.velocity_profiles_at {
+                if let Some((vx, vz)) = f.column_mean(q * half) {
+                    out.push(ColumnVelocity {
+                        t_over_period: f.t_over_period,
+                        x_over_half_width: q,
+                        x: q * half,
+                        vx,
+                        vz,
+                    });
+                }
+            }
+        }
+        out
     }
 }

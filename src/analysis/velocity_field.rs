@@ -112,9 +112,30 @@ impl VelocityField {
             .collect()
     }
 
+    /// Index of the column nearest x (from the centre).
+    fn column(&self, x: f64) -> usize {
+        ((x / self.step).round().max(0.0) as usize).min(self.nx - 1)
+    }
+
     /// The vertical profile at the column nearest x (from the centre): nodes from bottom to top.
     pub fn vertical_profile(&self, x: f64) -> Vec<Node> {
-        let i = ((x / self.step).round().max(0.0) as usize).min(self.nx - 1);
+        let i = self.column(x);
         (0..self.nz).filter_map(|k| self.node(i, k)).collect()
+    }
+
+    /// Depth-averaged (v_x, v_z) of the column nearest x, in sqrt(g d): the node sums over the
+    /// whole column divided by its samples, so each node weighs by the grains that reached it
+    /// (the dense bulk more than the surface's last node). The single numbers set beside the
+    /// study's "bulk flow through the whole depth, v_x ~ 0.1, v_z ~ -0.02 at 30 T". None for a
+    /// column no grain reached.
+    pub fn column_mean(&self, x: f64) -> Option<(f64, f64)> {
+        let i = self.column(x);
+        let cells = i * self.nz..(i + 1) * self.nz;
+        let c: u64 = self.count[cells.clone()].iter().map(|&c| c as u64).sum();
+        (c > 0).then(|| {
+            let vx: f64 = self.sum_vx[cells.clone()].iter().sum();
+            let vz: f64 = self.sum_vz[cells].iter().sum();
+            (vx / c as f64, vz / c as f64)
+        })
     }
 }

@@ -106,4 +106,16 @@ pub fn print_report(r: &crate::analysis::analyzer::Report) {
         o(r.mu_plateau.map(|p| p.mean)),
         o(r.mu_max)
     );
+    let mut fields: Vec<f64> = r.velocity_columns.iter().map(|c| c.t_over_period).collect();
+    fields.dedup();
+    for t in fields {
+        let cols = r.velocity_columns.iter().filter(|c| c.t_over_period == t);
+        let cell = |c: &crate::analysis::analyzer::ColumnVelocity| {
+            format!("{}: {:.3} / {:.3}", c.x_over_half_width, c.vx, c.vz)
+        };
+        println!(
+            "  depth-mean v_x / v_z at {t} T, at x/(W/2) = {}",
+            cols.map(cell).collect::<Vec<_>>().join(", ")
+        );
+    }
 }

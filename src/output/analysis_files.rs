@@ -104,7 +104,7 @@ pub fn write(a: &Analyzer, dir: &Path) -> io::Result<(Report, Vec<PathBuf>)> {
             &format!("velocity_field_{}T.csv", stem_t(f.t_over_period)),
             &v,
         )?;
-        let half = half_width_at(a, f.t_over_period);
+        let half = a.half_width_at(f.t_over_period);
         let mut vp = String::from("x_over_half_width,x,z,vx,vz,speed\n");
         for &q in &a.options.velocity_profiles_at {
             for n in f.vertical_profile(q * half) {
@@ -122,13 +122,6 @@ pub fn write(a: &Analyzer, dir: &Path) -> io::Result<(Report, Vec<PathBuf>)> {
         files.extend(plots(a, &report, dir)?);
     }
     Ok((report, files))
-}
-
-/// W/2 at the frame nearest `t_over_period` (0 with no frame): where the vertical velocity
-/// profiles of a field are taken, at fractions of it.
-fn half_width_at(a: &Analyzer, t_over_period: f64) -> f64 {
-    a.nearest(t_over_period)
-        .map_or(0.0, |k| a.rows[k].width / 2.0)
 }
 
 fn series_of(
@@ -381,7 +374,7 @@ pub fn plots(a: &Analyzer, rep: &Report, dir: &Path) -> io::Result<Vec<PathBuf>>
             dir,
             &format!("velocity_map_{st}T"),
         )?);
-        let half = half_width_at(a, f.t_over_period);
+        let half = a.half_width_at(f.t_over_period);
         let mut vp = Figure {
             title: format!(
                 "{}: vertical velocity profiles, t = {} T",

@@ -162,6 +162,33 @@ pub fn run_checks(r: &Report, reference: &Reference, tol: &Tolerances) -> Vec<Ch
         "< 0".into(),
         |v| v < 0.0,
     ));
+    if let Some(b) = reference.bulk_velocity {
+        // Only where the run reached the study's time: a field at that t/T.
+        let col = r.velocity_columns.iter().find(|c| {
+            (c.t_over_period - b.t_over_period).abs() < 1e-9
+                && (c.x_over_half_width - b.x_over_half_width).abs() < 1e-9
+        });
+        if col.is_some() || r.last.is_some_and(|l| l.t_over_period >= b.t_over_period) {
+            let at = format!(
+                "at {} T, depth mean at x = {} W/2",
+                b.t_over_period, b.x_over_half_width
+            );
+            out.push(check(
+                format!("{name}: bulk flow outward, v_x {at}"),
+                &format!("~{} (outward)", b.vx),
+                col.map(|c| c.vx),
+                "> 0 (the study gives an order of magnitude)".into(),
+                |v| v > 0.0,
+            ));
+            out.push(check(
+                format!("{name}: bulk flow sinking, v_z {at}"),
+                &format!("~{} (downward)", b.vz),
+                col.map(|c| c.vz),
+                "< 0 (the study gives an order of magnitude)".into(),
+                |v| v < 0.0,
+            ));
+        }
+    }
     out.push(check(
         format!("{name}: phi plateau, std of phi"),
         "nearly constant",

@@ -30,7 +30,22 @@ pub struct Tolerances {
 pub struct Reference {
     pub exponents_lambda_1: Vec<ExponentRow>,
     pub mu_p: f64,
+    /// The study's bulk velocity of the second regime, set beside the depth-averaged column
+    /// velocities of the run's field at the same t/T (absent: not compared).
+    #[serde(default)]
+    pub bulk_velocity: Option<BulkVelocity>,
     pub tiers: BTreeMap<String, Tolerances>,
+}
+
+/// "Bulk flow through the whole depth; v_z ~ -0.02 and v_x ~ 0.1 at t = 30 T", in sqrt(g d).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+pub struct BulkVelocity {
+    /// t/T of the study's statement.
+    pub t_over_period: f64,
+    /// The column compared, x / (W/2) from the centre (the study does not say where: mid-flank).
+    pub x_over_half_width: f64,
+    pub vx: f64,
+    pub vz: f64,
 }
 
 /// Loads the reference data.
