@@ -1,0 +1,96 @@
+//! `scripts/study-scale.sh`, the chain of issue 16's item 3 (heap, Gamma 1.10 and 2.47 runs,
+//! the full tier's checks), on a 400-grain heap: it runs every step, a second call skips the
+//! finished ones, and a deadline too close to start anything stops it with exit 75.
+
+mod common;
+
+use std::process::{Command, Output};
+
+fn chain(runs: &std::path::Path, args: &[&str]) -> Output {
+    Command::new("bash")
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scripts/study-scale.sh"
+        ))
+        .args(["--runs", runs.to_str().unwrap()])
+        .args(args)
+        .env("GS", env!("CARGO_BIN_EXE_grainspread"))
+        .output()
+        .unwrap()
+}
+
+const SMALL: [&str; 6] = [
+    "--set",
+    "grains.heap=Count(400)",
+    "--set",
+    "preparation.shake_periods=2",
+    "--set",
+    "duration_periods=2",
+];
+
+#[test]
+fn the_chain_runs_every_step_then_skips_them_and_stops_at_its_deadline() {
+    let runs = common::temp_dir("study-chain");
+    let mut args = vec!["--max-wall", "20m"];
+    args.extend(SMALL);
+    let out = chain(&runs, &args);
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    // Two periods cannot give the exponents: done, with failing checks (exit 1).
+    assert_eq!(out.status.code(), Some(1), "{text}");
+    assert!(runs.join("study/study.heap.json").is_file(), "{text}");
+    assert!(!runs.join("study/study.checkpoint").exists());
+    let full = runs.join("validation-full");
+    for g in ["1.10", "2.47"] {
+        let a = full.join(format!("full_lambda_1_gamma_{g}.analysis/analysis.json"));
+        assert!(a.is_file(), "no {}: {text}", a.display());
+        assert!(!full
+            .join(format!("full_lambda_1_gamma_{g}.checkpoint"))
+            .exists());
+    }
+    // The runs stood on the prepared heap, with the chain's solver settings (the scenario the
+    // log keeps in its metadata).
+    let heap = format!(
+        "HeapFile(\"{}\")",
+        runs.join("study/study.heap.json").display()
+    );
+    for (g, dt) in [("1.10", "dt: 0.04"), ("2.47", "dt: 0.03")] {
+        let log = std::fs::read(full.join(format!("full_lambda_1_gamma_{g}.mcap"))).unwrap();
+        let log = String::from_utf8_lossy(&log);
+        assert!(
+            log.contains(&heap) && log.contains(dt),
+            "{g}: no {heap} / {dt} in its log"
+        );
+    }
+    let report = std::fs::read_to_string(full.join("validation.md")).unwrap();
+    assert!(
+        report.contains("full_lambda_1_gamma_1.10") && report.contains("full_lambda_1_gamma_2.47")
+    );
+    // Each folder keeps the binary that started it.
+    assert!(runs.join("study/gs").is_file() && full.join("gs").is_file());
+
+    // Again: every step is skipped, the checks rerun on the kept analyses.
+    let out = chain(&runs, &args);
+    let again = String::from_utf8_lossy(&out.stdout).to_string();
+    assert_eq!(out.status.code(), Some(1), "{again}");
+    assert!(again.contains("the heap is there"), "{again}");
+    assert_eq!(again.matches(" is done: ").count(), 2, "{again}");
+    assert!(
+        !again.contains("chain: in "),
+        "started a step again: {again}"
+    );
+
+    // A deadline that leaves less than a minute: nothing starts, exit 75.
+    let fresh = common::temp_dir("study-chain-deadline");
+    let mut short = vec!["--max-wall", "50s"];
+    short.extend(SMALL);
+    let out = chain(&fresh, &short);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(75), "{text}");
+    assert!(text.contains("deadline reached"), "{text}");
+    assert!(!fresh.join("study/study.heap.json").exists());
+    // Bad usage: exit 2, the value named.
+    let out = chain(&fresh, &["--max-wall", "soon"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("'soon'"));
+}
