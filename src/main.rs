@@ -3,7 +3,7 @@
 use clap::{Parser, Subcommand};
 use grainspread::commands::chunks::Chunks;
 use grainspread::commands::run::{resume_cmd, run_cmd};
-use grainspread::commands::{analyze, bench, bench_scale, files, prepare, validate};
+use grainspread::commands::{analyze, bench, bench_scale, compare, files, prepare, validate};
 use grainspread::commands::{load_with, quick, report_scenario_error};
 use grainspread::scenario;
 use std::path::PathBuf;
@@ -106,6 +106,28 @@ enum Command {
         /// `--only gamma_1.10,gamma_2.47`; the checks across runs use those runs only.
         #[arg(long, value_delimiter = ',')]
         only: Vec<String>,
+    },
+    /// Set a candidate run beside a reference run, period by period (H, W, phi and the exponents
+    /// m and n), with the noise of the reference from a second realisation of it (another heap
+    /// seed); e.g. Ly = 5 d against 10 d. Reads `analyze`'s folders (`<name>.analysis/`); writes
+    /// <out>/<name>/comparison.md, comparison.json, periods.csv and the figures.
+    Compare {
+        /// The reference run's analysis folder.
+        #[arg(long)]
+        reference: PathBuf,
+        /// The run held against it.
+        #[arg(long)]
+        candidate: PathBuf,
+        /// A second realisation of the reference (another seed): its difference from the
+        /// reference is the noise the candidate is judged against.
+        #[arg(long)]
+        noise: Option<PathBuf>,
+        /// Whole periods compared (default: as many as the shortest run covers).
+        #[arg(long)]
+        periods: Option<usize>,
+        /// The folder in --out the comparison goes to.
+        #[arg(long, default_value = "comparison")]
+        name: String,
     },
     /// Analyse run logs: every measurement of the study, as JSON, CSV and plots, in
     /// <out>/<log name>.analysis/; with several logs also mu(I) and phi(I) in <out>/across_runs/.
@@ -334,6 +356,20 @@ fn main() -> ExitCode {
             },
             table,
             !cli.quiet,
+        ),
+        Some(Command::Compare {
+            reference,
+            candidate,
+            noise,
+            periods,
+            name,
+        }) => compare::compare_cmd(
+            &reference,
+            &candidate,
+            noise.as_ref(),
+            periods,
+            &name,
+            &cli.out,
         ),
         Some(Command::Analyze { logs }) => analyze::analyze_cmd(&logs, &cli.out, !cli.quiet),
         Some(Command::Prepare {

@@ -7,6 +7,7 @@ pub mod analyze;
 pub mod bench;
 pub mod bench_scale;
 pub mod chunks;
+pub mod compare;
 pub mod files;
 pub mod prepare;
 pub mod run;

@@ -6,6 +6,7 @@
 
 pub mod across;
 pub mod checks;
+pub mod compare;
 pub mod contact_fidelity;
 pub mod peer;
 pub mod reference;

@@ -95,18 +95,24 @@ impl HwSeries {
     /// Means of `v` over the samples with k <= t/T < k + 1, k = 0 .. periods - 1 (None where a
     /// period has no sample).
     pub fn period_means(&self, v: &[f64], periods: usize) -> Vec<Option<f64>> {
-        (0..periods)
-            .map(|k| {
-                let (lo, hi) = (k as f64 - 1e-9, (k + 1) as f64 - 1e-9);
-                let x: Vec<f64> = self
-                    .t_over_period
-                    .iter()
-                    .zip(v)
-                    .filter(|(t, _)| **t >= lo && **t < hi)
-                    .map(|(_, v)| *v)
-                    .collect();
-                (!x.is_empty()).then(|| x.iter().sum::<f64>() / x.len() as f64)
-            })
-            .collect()
+        period_means_of(&self.t_over_period, v, periods)
     }
+}
+
+/// Means of `v` (against `t_over_period`) over the samples with k <= t/T < k + 1,
+/// k = 0 .. periods - 1; samples that are NaN (phi where it was not measured) are left out, and a
+/// period with no sample is None.
+pub fn period_means_of(t_over_period: &[f64], v: &[f64], periods: usize) -> Vec<Option<f64>> {
+    (0..periods)
+        .map(|k| {
+            let (lo, hi) = (k as f64 - 1e-9, (k + 1) as f64 - 1e-9);
+            let x: Vec<f64> = t_over_period
+                .iter()
+                .zip(v)
+                .filter(|(t, v)| **t >= lo && **t < hi && !v.is_nan())
+                .map(|(_, v)| *v)
+                .collect();
+            (!x.is_empty()).then(|| x.iter().sum::<f64>() / x.len() as f64)
+        })
+        .collect()
 }

@@ -1,0 +1,106 @@
+//! `grainspread compare`: a candidate run beside a reference run, with a second realisation of
+//! the reference for the noise (`validation::compare`), printed and written.
+
+use crate::validation::compare::{compare_runs, RunAnalysis};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Reads the analysis folders, compares, prints the table and writes the files to `out/name/`.
+/// Exit 2 when a folder is missing or unreadable (the file named), 1 when the files cannot be
+/// written, 0 otherwise (the verdicts are findings, printed and written).
+pub fn compare_cmd(
+    reference: &Path,
+    candidate: &Path,
+    noise: Option<&PathBuf>,
+    periods: Option<usize>,
+    name: &str,
+    out: &Path,
+) -> ExitCode {
+    let read = |label: &str, dir: &Path| {
+        RunAnalysis::read(label, dir).map_err(|e| {
+            eprintln!("error: --{label}: {e}");
+            ExitCode::from(2)
+        })
+    };
+    let label = |p: &Path| {
+        p.file_name().map_or("run".into(), |s| {
+            s.to_string_lossy()
+                .trim_end_matches(".analysis")
+                .to_string()
+        })
+    };
+    let r = match read("reference", reference) {
+        Ok(r) => r,
+        Err(c) => return c,
+    };
+    let c = match read("candidate", candidate) {
+        Ok(r) => r,
+        Err(c) => return c,
+    };
+    let n = match noise.map(|n| read("noise", n)).transpose() {
+        Ok(r) => r,
+        Err(c) => return c,
+    };
+    for (label, dir) in [
+        ("reference", Some(reference)),
+        ("candidate", Some(candidate)),
+        ("noise", noise.map(|p| p.as_path())),
+    ] {
+        let Some(dir) = dir else { continue };
+        let ck = dir.with_extension("checkpoint");
+        if ck.is_file() {
+            eprintln!(
+                "warning: --{label}: {} is beside it: that run is not finished; compared as far as it got",
+                ck.display()
+            );
+        }
+    }
+    let covered = [Some(&r), Some(&c), n.as_ref()]
+        .into_iter()
+        .flatten()
+        .map(RunAnalysis::periods)
+        .min()
+        .unwrap_or(0);
+    if let Some(p) = periods.filter(|&p| p > covered) {
+        eprintln!("error: --periods {p}: the runs cover {covered} whole periods (the shortest)");
+        return ExitCode::from(2);
+    }
+    if covered == 0 {
+        eprintln!("error: the runs cover no whole period: nothing to compare");
+        return ExitCode::from(2);
+    }
+    let relabel = |mut a: RunAnalysis, p: &Path| {
+        a.label = label(p);
+        a
+    };
+    let cmp = compare_runs(
+        relabel(r, reference),
+        relabel(c, candidate),
+        n.map(|a| relabel(a, noise.unwrap())),
+        periods,
+    );
+    println!(
+        "compare: {} against {} over {} periods{}",
+        cmp.candidate.label,
+        cmp.reference.label,
+        cmp.periods,
+        cmp.noise
+            .as_ref()
+            .map_or(" (no noise run)".into(), |n| format!(
+                ", noise from {}",
+                n.label
+            ))
+    );
+    print!("{}", cmp.summary_table());
+    let dir = out.join(name);
+    match cmp.write(&dir) {
+        Ok(files) => {
+            println!("wrote {} files in {}", files.len(), dir.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: cannot write {e}");
+            ExitCode::from(1)
+        }
+    }
+}

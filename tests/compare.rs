@@ -1,0 +1,172 @@
+//! `grainspread compare` (issue 16, item 4) on analysis folders with known period means: the
+//! relative differences, the ratio to the noise run and the verdicts come out as constructed;
+//! bad input exits 2 naming the file.
+
+mod common;
+
+use grainspread::validation::compare::{compare_runs, RunAnalysis, NOISE_FACTOR};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const PERIODS: usize = 40;
+
+/// An analysis folder: 8 samples a period over 40 periods and one at 40 T, W = (100 + 2 t/T) f(k), H = (20 -
+/// 0.1 t/T) f(k), phi = 0.6 f(k) with f of the period k; the first sample of each period has no
+/// phi (left out of the means). analysis.json holds m and n.
+fn folder(root: &Path, name: &str, f: impl Fn(usize) -> f64, m: f64, n: f64) -> PathBuf {
+    let dir = root.join(format!("{name}.analysis"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut csv = String::from("t,t_over_T,H,W,centre,phi\n");
+    // Like a run: samples from t = 0 to t = 40 T inclusive (the last opens period 40, not compared).
+    for k in 0..=PERIODS {
+        for j in 0..if k == PERIODS { 1 } else { 8 } {
+            let t = k as f64 + j as f64 / 8.0;
+            let phi = if j == 0 {
+                String::new()
+            } else {
+                format!("{}", 0.6 * f(k))
+            };
+            csv += &format!(
+                "{},{t},{},{},0,{phi}\n",
+                t * 6.0,
+                (20.0 - 0.1 * t) * f(k),
+                (100.0 + 2.0 * t) * f(k)
+            );
+        }
+    }
+    std::fs::write(dir.join("series.csv"), csv).unwrap();
+    let json = format!(
+        r#"{{"name": "{name}", "spreading": {{"first": {{"exponent": {m}, "exponent_err": 0.01}},
+           "second": {{"exponent": {n}, "exponent_err": 0.01}}}}}}"#
+    );
+    std::fs::write(dir.join("analysis.json"), json).unwrap();
+    dir
+}
+
+#[test]
+fn the_candidate_is_judged_against_the_noise_of_the_reference() {
+    let root = common::temp_dir("compare");
+    let reference = folder(&root, "ly10", |_| 1.0, 0.82, 0.46);
+    // A second seed: +-1 % alternating by period (mean |rel| 1 %), m 0.02 lower.
+    let noise = folder(
+        &root,
+        "ly10-seed2",
+        |k| if k % 2 == 0 { 1.01 } else { 0.99 },
+        0.80,
+        0.47,
+    );
+    let near = folder(&root, "ly5", |_| 1.012, 0.845, 0.45);
+    let far = folder(&root, "ly2", |_| 1.03, 0.88, 0.40);
+    let read = |l: &str, d: &Path| RunAnalysis::read(l, d).unwrap();
+    let c = compare_runs(
+        read("r", &reference),
+        read("c", &near),
+        Some(read("n", &noise)),
+        None,
+    );
+    assert_eq!(c.periods, PERIODS);
+    for q in &c.quantities {
+        let n = q.noise.as_ref().unwrap();
+        assert!(
+            (n.mean_abs - 0.01).abs() < 1e-9,
+            "{}: {}",
+            q.name,
+            n.mean_abs
+        );
+        assert!((q.candidate.mean_abs - 0.012).abs() < 1e-9, "{}", q.name);
+        assert!((q.ratio.unwrap() - 1.2).abs() < 1e-6);
+        assert_eq!(q.within_noise, Some(true), "{}", q.name);
+    }
+    // Exponents: |dm| 0.025 within max(1.5 x 0.02, 2 x 0.0141); |dn| 0.01 within 2 sigma.
+    assert!(c.exponents.iter().all(|e| e.within_noise == Some(true)));
+    let c = compare_runs(
+        read("r", &reference),
+        read("c", &far),
+        Some(read("n", &noise)),
+        Some(20),
+    );
+    assert_eq!(c.periods, 20);
+    for q in &c.quantities {
+        assert!((q.ratio.unwrap() - 3.0).abs() < 1e-6);
+        assert_eq!(q.within_noise, Some(false), "{}", q.name);
+    }
+    // m: |0.06| > 0.03; n: |0.06| > max(0.015, 0.028).
+    assert!(c.exponents.iter().all(|e| e.within_noise == Some(false)));
+    assert!(3.0 > NOISE_FACTOR && 1.2 < NOISE_FACTOR);
+    // Without a noise run there is no verdict.
+    let c = compare_runs(read("r", &reference), read("c", &far), None, None);
+    assert!(c.quantities.iter().all(|q| q.within_noise.is_none()));
+
+    // The command: table, files, exit 0.
+    let bin = env!("CARGO_BIN_EXE_grainspread");
+    let out = Command::new(bin)
+        .args([
+            "--out",
+            root.to_str().unwrap(),
+            "compare",
+            "--name",
+            "ly5-vs-ly10",
+        ])
+        .arg("--reference")
+        .arg(&reference)
+        .arg("--candidate")
+        .arg(&near)
+        .arg("--noise")
+        .arg(&noise)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        text.contains(
+            "| W (period means) | 1.20 % / 1.20 % | 1.00 % / 1.00 % | 1.20 | within the noise |"
+        ),
+        "{text}"
+    );
+    let dir = root.join("ly5-vs-ly10");
+    for f in [
+        "comparison.md",
+        "comparison.json",
+        "periods.csv",
+        "compare_W.svg",
+        "compare_H.png",
+        "compare_phi.svg",
+    ] {
+        assert!(dir.join(f).is_file(), "missing {f}");
+    }
+    let csv = std::fs::read_to_string(dir.join("periods.csv")).unwrap();
+    assert_eq!(csv.lines().count(), PERIODS + 1);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("comparison.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["quantities"][1]["within_noise"], true);
+
+    // Bad input: a folder without analysis.json, too many periods.
+    std::fs::remove_file(far.join("analysis.json")).unwrap();
+    let run = |cand: &Path, extra: &[&str]| {
+        Command::new(bin)
+            .args(["--out", root.to_str().unwrap(), "compare"])
+            .arg("--reference")
+            .arg(&reference)
+            .arg("--candidate")
+            .arg(cand)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let out = run(&far, &[]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--candidate") && err.contains("ly2.analysis/analysis.json"),
+        "{err}"
+    );
+    let out = run(&near, &["--periods", "41"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--periods 41"));
+}
