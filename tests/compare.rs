@@ -1,19 +1,21 @@
 //! `grainspread compare` (issue 16, item 4) on analysis folders with known period means: the
-//! relative differences, the ratio to the noise run and the verdicts come out as constructed;
+//! relative differences, the ratio to the noise run, the exponents refitted over the compared
+//! periods and the verdicts come out as constructed;
 //! bad input exits 2 naming the file.
 
 mod common;
 
+use grainspread::analysis::spreading::spreading_of_run;
 use grainspread::validation::compare::{compare_runs, RunAnalysis, NOISE_FACTOR};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 const PERIODS: usize = 40;
 
-/// An analysis folder: 8 samples a period over 40 periods and one at 40 T, W = (100 + 2 t/T) f(k), H = (20 -
-/// 0.1 t/T) f(k), phi = 0.6 f(k) with f of the period k; the first sample of each period has no
-/// phi (left out of the means). analysis.json holds m and n.
-fn folder(root: &Path, name: &str, f: impl Fn(usize) -> f64, m: f64, n: f64) -> PathBuf {
+/// An analysis folder: 8 samples a period over 40 periods and one at 40 T, W = (100 + 3 max(t/T
+/// - 5, 0)^e) f(k), H = (20 - 0.1 t/T) f(k), phi = 0.6 f(k) with f of the period k; the first
+/// sample of each period has no phi (left out of the means). analysis.json holds the regimes.
+fn folder(root: &Path, name: &str, f: impl Fn(usize) -> f64, e: f64) -> PathBuf {
     let dir = root.join(format!("{name}.analysis"));
     std::fs::create_dir_all(&dir).unwrap();
     let mut csv = String::from("t,t_over_T,H,W,centre,phi\n");
@@ -30,14 +32,14 @@ fn folder(root: &Path, name: &str, f: impl Fn(usize) -> f64, m: f64, n: f64) -> 
                 "{},{t},{},{},0,{phi}\n",
                 t * 6.0,
                 (20.0 - 0.1 * t) * f(k),
-                (100.0 + 2.0 * t) * f(k)
+                (100.0 + 3.0 * (t - 5.0).max(0.0).powf(e)) * f(k)
             );
         }
     }
     std::fs::write(dir.join("series.csv"), csv).unwrap();
     let json = format!(
-        r#"{{"name": "{name}", "spreading": {{"first": {{"exponent": {m}, "exponent_err": 0.01}},
-           "second": {{"exponent": {n}, "exponent_err": 0.01}}}}}}"#
+        r#"{{"name": "{name}", "spreading": {{"regimes":
+           {{"t0_periods": 5.0, "break_periods": 16.0, "min_periods": 0.5}}}}}}"#
     );
     std::fs::write(dir.join("analysis.json"), json).unwrap();
     dir
@@ -46,17 +48,18 @@ fn folder(root: &Path, name: &str, f: impl Fn(usize) -> f64, m: f64, n: f64) -> 
 #[test]
 fn the_candidate_is_judged_against_the_noise_of_the_reference() {
     let root = common::temp_dir("compare");
-    let reference = folder(&root, "ly10", |_| 1.0, 0.82, 0.46);
-    // A second seed: +-1 % alternating by period (mean |rel| 1 %), m 0.02 lower.
+    let reference = folder(&root, "ly10", |_| 1.0, 0.8);
+    // A second seed: +-1 % alternating by period (mean |rel| 1 %).
     let noise = folder(
         &root,
         "ly10-seed2",
         |k| if k % 2 == 0 { 1.01 } else { 0.99 },
-        0.80,
-        0.47,
+        0.8,
     );
-    let near = folder(&root, "ly5", |_| 1.012, 0.845, 0.45);
-    let far = folder(&root, "ly2", |_| 1.03, 0.88, 0.40);
+    // 1.2 % everywhere.
+    let near = folder(&root, "ly5", |_| 1.012, 0.8);
+    // 3 % everywhere.
+    let far = folder(&root, "ly2", |_| 1.03, 0.8);
     let read = |l: &str, d: &Path| RunAnalysis::read(l, d).unwrap();
     let c = compare_runs(
         read("r", &reference),
@@ -77,8 +80,6 @@ fn the_candidate_is_judged_against_the_noise_of_the_reference() {
         assert!((q.ratio.unwrap() - 1.2).abs() < 1e-6);
         assert_eq!(q.within_noise, Some(true), "{}", q.name);
     }
-    // Exponents: |dm| 0.025 within max(1.5 x 0.02, 2 x 0.0141); |dn| 0.01 within 2 sigma.
-    assert!(c.exponents.iter().all(|e| e.within_noise == Some(true)));
     let c = compare_runs(
         read("r", &reference),
         read("c", &far),
@@ -87,15 +88,62 @@ fn the_candidate_is_judged_against_the_noise_of_the_reference() {
     );
     assert_eq!(c.periods, 20);
     for q in &c.quantities {
-        assert!((q.ratio.unwrap() - 3.0).abs() < 1e-6);
         assert_eq!(q.within_noise, Some(false), "{}", q.name);
+        assert!((q.ratio.unwrap() - 3.0).abs() < 1e-6, "{}", q.name);
     }
-    // m: |0.06| > 0.03; n: |0.06| > max(0.015, 0.028).
-    assert!(c.exponents.iter().all(|e| e.within_noise == Some(false)));
     assert!(3.0 > NOISE_FACTOR && 1.2 < NOISE_FACTOR);
     // Without a noise run there is no verdict.
     let c = compare_runs(read("r", &reference), read("c", &far), None, None);
     assert!(c.quantities.iter().all(|q| q.within_noise.is_none()));
+    assert!(c.exponents.iter().all(|e| e.within_noise.is_none()));
+
+    // Exponents: clean power laws, the noise seed spreading with 0.82 against 0.80. They are
+    // the study's fit of W over the compared periods only (checked against that fit run on
+    // the series cut at 30 T), so a shorter candidate is fitted like its reference.
+    let exp_ref = folder(&root, "e80", |_| 1.0, 0.80);
+    let exp_noise = folder(&root, "e82", |_| 1.0, 0.82);
+    let exp_near = folder(&root, "e81", |_| 1.0, 0.81);
+    let exp_far = folder(&root, "e95", |_| 1.0, 0.95);
+    let with = |cand: &Path| {
+        compare_runs(
+            read("r", &exp_ref),
+            read("c", cand),
+            Some(read("n", &exp_noise)),
+            Some(30),
+        )
+    };
+    let c = with(&exp_near);
+    let r = read("r", &exp_ref);
+    let k = r
+        .series
+        .t_over_period
+        .partition_point(|&t| t <= 30.0 + 1e-9);
+    let fit = spreading_of_run(
+        &r.series.t_over_period[..k],
+        &r.series.width[..k],
+        r.regimes,
+    );
+    assert_eq!(
+        c.exponents[0].reference.unwrap().value,
+        fit.first.unwrap().exponent
+    );
+    assert_eq!(
+        c.exponents[1].reference.unwrap().value,
+        fit.second.unwrap().exponent
+    );
+    let whole = spreading_of_run(&r.series.t_over_period, &r.series.width, r.regimes);
+    assert!(whole.second.unwrap().exponent != fit.second.unwrap().exponent);
+    assert!(
+        c.exponents.iter().all(|e| e.within_noise == Some(true)),
+        "{:?}",
+        c.exponents
+    );
+    let c = with(&exp_far);
+    assert!(
+        c.exponents.iter().all(|e| e.within_noise == Some(false)),
+        "{:?}",
+        c.exponents
+    );
 
     // The command: table, files, exit 0.
     let bin = env!("CARGO_BIN_EXE_grainspread");

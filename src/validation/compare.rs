@@ -9,10 +9,14 @@
 //! both have. **Within the noise** when the candidate's mean |relative difference| is at most
 //! `NOISE_FACTOR` times the noise run's: with one noise realisation its own mean scatters, so a
 //! candidate exactly as far from the reference as a reseeded reference passes with room to spare,
-//! and one twice as far does not. Exponents m and n (from each run's analysis): within the noise
-//! when |candidate - reference| <= max(`NOISE_FACTOR` |noise - reference|, 2 sigma), sigma the
-//! two fits' errors combined.
+//! and one twice as far does not. Exponents m and n, fitted again on each run's W over the
+//! compared periods only (the study's fit, `analysis::spreading`, with the regimes of the run's
+//! analysis), so that a 120-period reference and a 40-period candidate are fitted alike: within
+//! the noise when |candidate - reference| <= max(`NOISE_FACTOR` |noise - reference|, 2 sigma),
+//! sigma the two fits' errors combined.
 
+use crate::analysis::fit::PowerLaw;
+use crate::analysis::spreading::{spreading_of_run, Regimes};
 use crate::plot::{Figure, Mark, Series};
 use crate::validation::checks::write_report;
 use crate::validation::peer::{compare, Compared};
@@ -37,9 +41,8 @@ pub struct RunAnalysis {
     pub label: String,
     pub dir: PathBuf,
     pub series: RunSeries,
-    /// m and n of `analysis.json` (`spreading.first`, `spreading.second`).
-    pub m: Option<Exponent>,
-    pub n: Option<Exponent>,
+    /// The fits' regimes of `analysis.json` (`spreading.regimes`).
+    pub regimes: Regimes,
 }
 
 impl RunAnalysis {
@@ -51,20 +54,30 @@ impl RunAnalysis {
             .map_err(|e| format!("{}: {e}", json_path.display()))?;
         let json: serde_json::Value = serde_json::from_str(&text)
             .map_err(|e| format!("{}: not an analysis.json: {e}", json_path.display()))?;
-        let exponent = |regime: &str| {
-            let f = &json["spreading"][regime];
-            Some(Exponent {
-                value: f["exponent"].as_f64()?,
-                err: f["exponent_err"].as_f64()?,
-            })
-        };
+        let regimes = serde_json::from_value(json["spreading"]["regimes"].clone())
+            .map_err(|e| format!("{}: spreading.regimes: {e}", json_path.display()))?;
         Ok(RunAnalysis {
             label: label.to_string(),
             dir: dir.to_path_buf(),
-            m: exponent("first"),
-            n: exponent("second"),
+            regimes,
             series,
         })
+    }
+
+    /// m and n fitted on W for t/T <= `periods` (period means, as `analyze` fits them).
+    pub fn exponents(&self, periods: usize) -> (Option<Exponent>, Option<Exponent>) {
+        let s = &self.series;
+        let k = s
+            .t_over_period
+            .partition_point(|&t| t <= periods as f64 + 1e-9);
+        let fit = spreading_of_run(&s.t_over_period[..k], &s.width[..k], self.regimes);
+        let e = |p: Option<PowerLaw>| {
+            p.map(|p| Exponent {
+                value: p.exponent,
+                err: p.exponent_err,
+            })
+        };
+        (e(fit.first), e(fit.second))
     }
 
     /// Whole periods the run covers (its last sample's t/T, rounded down).
@@ -151,30 +164,31 @@ pub fn compare_runs(
             }
         })
         .collect();
-    let m: fn(&RunAnalysis) -> Option<Exponent> = |r| r.m;
-    let n: fn(&RunAnalysis) -> Option<Exponent> = |r| r.n;
-    let exponents = [("m", m), ("n", n)]
-        .into_iter()
-        .map(|(name, get)| {
-            let (r, c) = (get(&reference), get(&candidate));
-            let nz = noise.as_ref().and_then(get);
-            let within_noise = match (r, c, nz) {
-                (Some(r), Some(c), Some(n)) => {
-                    let sigma = (r.err.powi(2) + c.err.powi(2)).sqrt();
-                    let bound = (NOISE_FACTOR * (n.value - r.value).abs()).max(2.0 * sigma);
-                    Some((c.value - r.value).abs() <= bound)
-                }
-                _ => None,
-            };
-            ExponentComparison {
-                name,
-                reference: r,
-                candidate: c,
-                noise: nz,
-                within_noise,
+    let (er, ec) = (reference.exponents(periods), candidate.exponents(periods));
+    let en = noise.as_ref().map(|n| n.exponents(periods));
+    let exponents = [
+        ("m", er.0, ec.0, en.and_then(|e| e.0)),
+        ("n", er.1, ec.1, en.and_then(|e| e.1)),
+    ]
+    .into_iter()
+    .map(|(name, r, c, nz)| {
+        let within_noise = match (r, c, nz) {
+            (Some(r), Some(c), Some(n)) => {
+                let sigma = (r.err.powi(2) + c.err.powi(2)).sqrt();
+                let bound = (NOISE_FACTOR * (n.value - r.value).abs()).max(2.0 * sigma);
+                Some((c.value - r.value).abs() <= bound)
             }
-        })
-        .collect();
+            _ => None,
+        };
+        ExponentComparison {
+            name,
+            reference: r,
+            candidate: c,
+            noise: nz,
+            within_noise,
+        }
+    })
+    .collect();
     Comparison {
         reference,
         candidate,
