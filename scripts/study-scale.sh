@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
-# Issue 16, item 3, as one chain that goes on wherever it stopped: the study's heap
+# Issue 16, items 3 and 4, as one chain that goes on wherever it stopped. Item 3: the study's heap
 # (scenarios/study.ron, its preparation protocol), then Gamma 1.10 and Gamma 2.47 on it for 120 T
-# (validation/full/), then the full tier's checks and fits of those two runs. Every step runs in
+# (validation/full/), then the full tier's checks and fits of those two runs. Item 4: a Ly = 5 d
+# heap (23,500 grains, the same protocol) and a second Ly = 10 d heap (seed 2), each driven 40 T
+# at Gamma 1.10, then `grainspread compare` of Ly 5 against Ly 10 with the seed-2 run as the noise
+# (DIR/ly5-vs-ly10/). About 15 h for item 3 and 18 h for item 4 here. Every step runs in
 # chunks: it gets the time left until the chain's deadline as its --max-wall, writes a checkpoint
 # and exits 75 when it runs out; the same command, run again (next session), goes on. A step whose
 # result is there and whose checkpoint is gone is skipped.
@@ -11,13 +14,15 @@
 # --set is passed to the preparation and to both runs (a smoke test of the chain on a small heap:
 # --set 'grains.heap=Count(600)' --set preparation.shake_periods=5 --set duration_periods=3).
 #
-# DIR (default $HOME/grainspread-runs) gets study/ (the heap, its checkpoint) and
-# validation-full/ (the two runs, their analyses, the tier's report). Each of those folders keeps
+# DIR (default $HOME/grainspread-runs) gets study/ (the heap, its checkpoint), validation-full/
+# (the two runs, their analyses, the tier's report), ly5/ and seed2/ (item 4's heaps and runs)
+# and ly5-vs-ly10/ (the comparison). Each of those folders keeps
 # the grainspread binary that started its work (`gs`, copied from $GS, default
 # target/release/grainspread of this checkout) and runs that copy for every chunk: a checkpoint
 # resumes only under the build that wrote it (docs/long-runs.md).
 #
-# Exit: 0 all done and every check passed; 1 done, some check failed (the report says which);
+# Exit: 0 all done and every check of item 3 passed; 1 all done, some check failed (the report
+# says which);
 # 75 stopped at the deadline (run again); 2 bad usage; anything else, the failing step's code.
 # Settings of the runs (the fastest at the noise floor at this scale, validation/study_scale.md):
 # Gamma 1.10 at dt 0.04 / 8 substeps, Gamma 2.47 at dt 0.03 / 6 (the drive limits dt to 0.033),
@@ -80,35 +85,72 @@ step() {
     (cd "$dir" && "$@" --max-wall "${s}s")
 }
 
-heap_dir=$runs/study
-heap=$heap_dir/study.heap.json
-if [ -f "$heap" ] && [ ! -f "$heap_dir/study.checkpoint" ]; then
-    echo "chain: the heap is there: $heap"
-else
-    gs=$(binary_of "$heap_dir") || exit 2
-    step "$heap_dir" "$gs" prepare "$repo/scenarios/study.ron" --out "$heap" "${sets[@]}"
+# A heap of scenarios/study.ron (its protocol) in file $2 of folder $1, with the --set's after:
+# skipped when the heap is there and its checkpoint is not.
+heap_step() {
+    local dir=$1 heap=$2; shift 2
+    if [ -f "$heap" ] && [ ! -f "${heap%.heap.json}.checkpoint" ]; then
+        echo "chain: the heap is there: $heap"
+        return 0
+    fi
+    local gs rc
+    gs=$(binary_of "$dir") || exit 2
+    step "$dir" "$gs" prepare "$repo/scenarios/study.ron" --out "$heap" "$@" "${sets[@]}"
     rc=$?
     [ "$rc" -eq 0 ] || exit "$rc"
-fi
+}
 
-full=$runs/validation-full
-for g in 1.10 2.47; do
-    name=full_lambda_1_gamma_$g
-    if [ -f "$full/$name.analysis/analysis.json" ] && [ ! -f "$full/$name.checkpoint" ]; then
-        echo "chain: $name is done: $full/$name.analysis/"
-        continue
+# The full tier's run at Gamma $2 (lambda 1) from heap $3, in folder $1, with the --set's after:
+# skipped when its analysis is there and its checkpoint is not.
+run_step() {
+    local dir=$1 g=$2 heap=$3; shift 3
+    local name=full_lambda_1_gamma_$g gs rc dt sub
+    if [ -f "$dir/$name.analysis/analysis.json" ] && [ ! -f "$dir/$name.checkpoint" ]; then
+        echo "chain: $name is done: $dir/$name.analysis/"
+        return 0
     fi
     case $g in 1.10) dt=0.04 sub=8 ;; 2.47) dt=0.03 sub=6 ;; esac
-    gs=$(binary_of "$full") || exit 2
-    step "$full" "$gs" run "$repo/validation/full/lambda_1_gamma_$g.ron" --out "$full" \
+    gs=$(binary_of "$dir") || exit 2
+    step "$dir" "$gs" run "$repo/validation/full/lambda_1_gamma_$g.ron" --out "$dir" \
         --set "start=HeapFile(\"$heap\")" --set solver.dt=$dt --set solver.substeps=$sub \
         --set solver.soft_ccd=0.1 --set solver.contact_damping=2 \
-        --set output.grains_every_frames=8 --set output.scene_every_frames=80 "${sets[@]}"
+        --set output.grains_every_frames=8 --set output.scene_every_frames=80 "$@" "${sets[@]}"
     rc=$?
     [ "$rc" -eq 0 ] || exit "$rc"
-done
+}
 
+# Item 3: the study's heap, the two 120-period runs, the full tier's checks of them.
+heap=$runs/study/study.heap.json
+full=$runs/validation-full
+heap_step "$runs/study" "$heap"
+run_step "$full" 1.10 "$heap"
+run_step "$full" 2.47 "$heap"
 gs=$(binary_of "$full") || exit 2
-echo "$(date -Is) chain: the full tier's checks of the two runs"
+echo "$(date -Is) chain: item 3: the full tier's checks of the two runs"
+checks=0
+if ! $dry; then
+    "$gs" --out "$runs" validate --tier full --reuse --only lambda_1_gamma_1.10,lambda_1_gamma_2.47
+    checks=$?
+    [ "$checks" -le 1 ] || exit "$checks"
+fi
+
+# Item 4: Ly 5 against Ly 10 at Gamma 1.10 over 40 periods, the noise from a second Ly 10 heap
+# (seed 2). The Ly 10 seed-1 reference is the first 40 periods of item 3's Gamma 1.10 run (same
+# heap, same settings: the same run); `compare` fits all three over the same periods.
+ly5=$runs/ly5/ly5.heap.json
+seed2=$runs/seed2/seed2.heap.json
+# The Ly 5 preparation steps at 0.009, not 0.01: the settling limit (scenario::dt_limit) of a 5 d
+# deep lattice refuses 0.01 (allowed up to 0.0094); the runs from the heap are not settled.
+heap_step "$runs/ly5" "$ly5" --set 'grains.heap=Count(23500)' --set settle.dt=0.009 --set box.ly=5
+run_step "$runs/ly5" 1.10 "$ly5" --set 'grains.heap=Count(23500)' --set box.ly=5 --set duration_periods=40
+heap_step "$runs/seed2" "$seed2" --set seed=2
+run_step "$runs/seed2" 1.10 "$seed2" --set seed=2 --set duration_periods=40
+gs=$(binary_of "$full") || exit 2
+echo "$(date -Is) chain: item 4: Ly 5 against Ly 10, the noise from seed 2"
 $dry && exit 0
-"$gs" --out "$runs" validate --tier full --reuse --only lambda_1_gamma_1.10,lambda_1_gamma_2.47
+"$gs" --out "$runs" compare --name ly5-vs-ly10 \
+    --reference "$full/full_lambda_1_gamma_1.10.analysis" \
+    --candidate "$runs/ly5/full_lambda_1_gamma_1.10.analysis" \
+    --noise "$runs/seed2/full_lambda_1_gamma_1.10.analysis" || exit $?
+echo "$(date -Is) chain: done; item 3's report $full/validation.md, item 4's $runs/ly5-vs-ly10/comparison.md"
+exit "$checks"

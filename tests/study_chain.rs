@@ -1,6 +1,7 @@
-//! `scripts/study-scale.sh`, the chain of issue 16's item 3 (heap, Gamma 1.10 and 2.47 runs,
-//! the full tier's checks), on a 400-grain heap: it runs every step, a second call skips the
-//! finished ones, and a deadline too close to start anything stops it with exit 75.
+//! `scripts/study-scale.sh`, the chain of issue 16's items 3 (heap, Gamma 1.10 and 2.47 runs,
+//! the full tier's checks) and 4 (Ly 5 and seed-2 heaps and runs, `compare`), on 400-grain heaps:
+//! it runs every step, a second call skips the finished ones, and a deadline too close to start
+//! anything stops it with exit 75.
 
 mod common;
 
@@ -62,6 +63,21 @@ fn the_chain_runs_every_step_then_skips_them_and_stops_at_its_deadline() {
             "{g}: no {heap} / {dt} in its log"
         );
     }
+    // Item 4: the Ly 5 heap and run are 5 d deep, the seed-2 heap another one; the comparison
+    // is written.
+    for (dir, ly) in [("ly5", "\"ly\":5.0"), ("seed2", "\"ly\":10.0")] {
+        let heap = std::fs::read_to_string(runs.join(format!("{dir}/{dir}.heap.json"))).unwrap();
+        assert!(heap.contains(ly), "{dir}: {ly}");
+        let a = runs.join(format!(
+            "{dir}/full_lambda_1_gamma_1.10.analysis/analysis.json"
+        ));
+        assert!(a.is_file(), "no {}: {text}", a.display());
+    }
+    let seed1 = std::fs::read_to_string(runs.join("study/study.heap.json")).unwrap();
+    let seed2 = std::fs::read_to_string(runs.join("seed2/seed2.heap.json")).unwrap();
+    assert!(seed2.contains("seed: 2") && seed1 != seed2);
+    let cmp = std::fs::read_to_string(runs.join("ly5-vs-ly10/comparison.md")).unwrap();
+    assert!(cmp.contains("| W (period means) |"), "{cmp}");
     let report = std::fs::read_to_string(full.join("validation.md")).unwrap();
     assert!(
         report.contains("full_lambda_1_gamma_1.10") && report.contains("full_lambda_1_gamma_2.47")
@@ -73,8 +89,8 @@ fn the_chain_runs_every_step_then_skips_them_and_stops_at_its_deadline() {
     let out = chain(&runs, &args);
     let again = String::from_utf8_lossy(&out.stdout).to_string();
     assert_eq!(out.status.code(), Some(1), "{again}");
-    assert!(again.contains("the heap is there"), "{again}");
-    assert_eq!(again.matches(" is done: ").count(), 2, "{again}");
+    assert_eq!(again.matches("the heap is there").count(), 3, "{again}");
+    assert_eq!(again.matches(" is done: ").count(), 4, "{again}");
     assert!(
         !again.contains("chain: in "),
         "started a step again: {again}"
