@@ -582,6 +582,12 @@ fn column_velocity_is_the_sample_weighted_depth_mean_and_is_checked_for_its_sign
     assert!(rows(&reversed).iter().all(|(_, pass)| !pass));
     // A run that reached the study's time without the field fails the rows ("could not be
     // measured"); one that ended before it has none.
+    // Only the tiers that ask for it (full): the quick tier's reduced heaps have no such row.
+    let quick = &reference.tiers["quick"];
+    assert!(!quick.bulk_velocity);
+    assert!(!run_checks(&r, &at_zero, quick)
+        .iter()
+        .any(|c| c.finding.contains("bulk flow")));
     let mut missing = r.clone();
     missing.velocity_columns.clear();
     assert_eq!(rows(&missing).len(), 2);

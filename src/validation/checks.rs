@@ -162,7 +162,7 @@ pub fn run_checks(r: &Report, reference: &Reference, tol: &Tolerances) -> Vec<Ch
         "< 0".into(),
         |v| v < 0.0,
     ));
-    if let Some(b) = reference.bulk_velocity {
+    if let Some(b) = reference.bulk_velocity.filter(|_| tol.bulk_velocity) {
         // Only where the run reached the study's time: a field at that t/T.
         let col = r.velocity_columns.iter().find(|c| {
             (c.t_over_period - b.t_over_period).abs() < 1e-9

@@ -23,6 +23,10 @@ pub struct Tolerances {
     pub min_spreading: f64,
     /// Shape index at 3 T at least this (+1 parabola, -1 triangle).
     pub parabolic_index_at_3t: f64,
+    /// Hold the 30 T field against the study's bulk flow (`Reference::bulk_velocity`): a finding
+    /// of the full-height droplet's second regime, which reduced heaps do not reach.
+    #[serde(default)]
+    pub bulk_velocity: bool,
 }
 
 /// `validation/reference/study.ron`.
