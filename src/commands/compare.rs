@@ -1,7 +1,7 @@
 //! `grainspread compare`: a candidate run beside a reference run, with a second realisation of
 //! the reference for the noise (`validation::compare`), printed and written.
 
-use crate::validation::compare::{compare_runs, RunAnalysis};
+use crate::validation::compare::{compare_runs, covered_periods, RunAnalysis};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -55,12 +55,7 @@ pub fn compare_cmd(
             );
         }
     }
-    let covered = [Some(&r), Some(&c), n.as_ref()]
-        .into_iter()
-        .flatten()
-        .map(RunAnalysis::periods)
-        .min()
-        .unwrap_or(0);
+    let covered = covered_periods(&r, &c, n.as_ref());
     if let Some(p) = periods.filter(|&p| p > covered) {
         eprintln!("error: --periods {p}: the runs cover {covered} whole periods (the shortest)");
         return ExitCode::from(2);

@@ -131,6 +131,20 @@ pub struct Comparison {
     pub exponents: Vec<ExponentComparison>,
 }
 
+/// The whole periods every run covers (the shortest run's).
+pub fn covered_periods(
+    reference: &RunAnalysis,
+    candidate: &RunAnalysis,
+    noise: Option<&RunAnalysis>,
+) -> usize {
+    [Some(reference), Some(candidate), noise]
+        .into_iter()
+        .flatten()
+        .map(RunAnalysis::periods)
+        .min()
+        .unwrap_or(0)
+}
+
 /// Compares over `periods` whole periods (None: as many as every run covers).
 pub fn compare_runs(
     reference: RunAnalysis,
@@ -138,13 +152,8 @@ pub fn compare_runs(
     noise: Option<RunAnalysis>,
     periods: Option<usize>,
 ) -> Comparison {
-    let covered = [Some(&reference), Some(&candidate), noise.as_ref()]
-        .into_iter()
-        .flatten()
-        .map(RunAnalysis::periods)
-        .min()
-        .unwrap_or(0);
-    let periods = periods.unwrap_or(covered);
+    let periods =
+        periods.unwrap_or_else(|| covered_periods(&reference, &candidate, noise.as_ref()));
     let quantities = ["H", "W", "phi"]
         .into_iter()
         .map(|name| {
