@@ -157,8 +157,8 @@ fn uniform_velocity_field_is_recovered_exactly() {
     }
     let speed = (0.375f64.powi(2) + 0.25f64.powi(2) + 0.125f64.powi(2)).sqrt();
     let mut field = VelocityField::new(3.0, 25.0, -1.0, 14.0);
-    field.add(&f.positions, &f.velocities, 0.0);
-    field.add(&f.positions, &f.velocities, 0.0);
+    field.add(&f.positions, &f.velocities, 0.0, 0.0);
+    field.add(&f.positions, &f.velocities, 0.0, 0.0);
     let nodes = field.nodes();
     assert!(nodes.len() > 1000, "{} nodes", nodes.len());
     for n in &nodes {
@@ -502,11 +502,13 @@ fn column_velocity_is_the_sample_weighted_depth_mean_and_is_checked_for_its_sign
     use grainspread::validation::checks::run_checks;
     use grainspread::validation::reference::{load_reference, BulkVelocity, Reference};
     let mut f = lattice_heap(&columns(40.0, 12.0, |u| 1.0 - u * u), 4);
-    // Outward flow growing with height and with x, sinking faster near the top.
+    // Outward flow growing with height and with x, sinking faster near the top, on a drift of
+    // the whole droplet at -0.3 (larger than the flow: the lab v_x is negative everywhere).
+    const DRIFT: f64 = -0.3;
     for (p, v) in f.positions.iter().zip(f.velocities.iter_mut()) {
         let (x, z) = (p[0] as f64, p[2] as f64);
         *v = [
-            (x.signum() * (0.02 + 0.01 * z + 0.002 * x.abs())) as f32,
+            (DRIFT + x.signum() * (0.02 + 0.01 * z + 0.002 * x.abs())) as f32,
             0.0,
             (-0.005 - 0.002 * z) as f32,
         ];
@@ -540,7 +542,12 @@ fn column_velocity_is_the_sample_weighted_depth_mean_and_is_checked_for_its_sign
             (c.vx - vx).abs() < 1e-9 && (c.vz - vz).abs() < 1e-9,
             "{c:?}: brute force {vx} {vz}"
         );
-        assert!(c.vx > 0.05 && c.vz < -0.01, "{c:?}");
+        // The heap is symmetric: its centre-of-mass v_x is the drift.
+        assert!((c.drift_vx - DRIFT).abs() < 1e-6, "{c:?}");
+        assert!(
+            c.vx < 0.0 && c.vx - c.drift_vx > 0.05 && c.vz < -0.01,
+            "{c:?}"
+        );
     }
     // The columns differ (not one number copied three times): the outer one is shallower.
     let (inner, outer) = (r.velocity_columns[0], r.velocity_columns[2]);
@@ -568,16 +575,17 @@ fn column_velocity_is_the_sample_weighted_depth_mean_and_is_checked_for_its_sign
     let at_zero = reference.clone();
     let rows = |r: &grainspread::analysis::analyzer::Report| rows_with(r, &at_zero);
     let mid = r.velocity_columns[1];
+    // Outward is judged on v_x - drift (the lab value is negative here).
     assert_eq!(
         rows(&r),
         vec![
-            (format!("{:.3}", mid.vx), true),
+            (format!("{:.3}", mid.vx - mid.drift_vx), true),
             (format!("{:.3}", mid.vz), true)
         ]
     );
     let mut reversed = r.clone();
     for c in reversed.velocity_columns.iter_mut() {
-        (c.vx, c.vz) = (-c.vx, -c.vz);
+        (c.vx, c.vz, c.drift_vx) = (-c.vx, -c.vz, -c.drift_vx);
     }
     assert!(rows(&reversed).iter().all(|(_, pass)| !pass));
     // A run that reached the study's time without the field fails the rows ("could not be

@@ -10,7 +10,7 @@ use super::packing::packing_fraction;
 use super::profile::{Profile, ProfileGrid};
 use super::shape::{self, Shape};
 use super::spreading::{spreading_of_run, Regimes, Spreading};
-use super::velocity_field::VelocityField;
+use super::velocity_field::{centre_of_mass_vx, VelocityField};
 use crate::geometry::Sphere;
 use crate::pipeline::frame::Frame;
 use crate::scenario::{Analysis, Derived, Plate, Scenario};
@@ -120,8 +120,13 @@ pub struct ColumnVelocity {
     /// Where the column stands, x / (W/2) from the droplet's centre, and x in d.
     pub x_over_half_width: f64,
     pub x: f64,
+    /// Lab frame (the study's field).
     pub vx: f64,
     pub vz: f64,
+    /// The droplet's centre-of-mass v_x over the window ([`VelocityField::drift_vx`]): the
+    /// spreading flow of the column is `vx - drift_vx`.
+    #[serde(default)]
+    pub drift_vx: f64,
 }
 
 /// The analysed frames of an [`Analyzer`], for checkpoints.
@@ -288,7 +293,8 @@ impl Analyzer {
                     self.fields.len() - 1
                 }
             };
-            self.fields[k].add(&f.positions, &f.velocities, profile.centre);
+            let drift = centre_of_mass_vx(&f.velocities, &f.masses);
+            self.fields[k].add(&f.positions, &f.velocities, profile.centre, drift);
         }
         self.rows.push(row);
         self.profiles.push(profile);
@@ -434,6 +440,7 @@ impl Analyzer {
                         x: q * half,
                         vx,
                         vz,
+                        drift_vx: f.drift_vx(),
                     });
                 }
             }

@@ -28,6 +28,9 @@ pub struct VelocityField {
     count: Vec<u32>,
     /// Frames added.
     pub frames: usize,
+    /// Sum over the frames of the droplet's centre-of-mass v_x (all grains, both halves).
+    #[serde(default)]
+    sum_drift_vx: f64,
 }
 
 /// One node's means; None where no grain came within the radius.
@@ -58,11 +61,20 @@ impl VelocityField {
             sum_speed: vec![0.0; nx * nz],
             count: vec![0; nx * nz],
             frames: 0,
+            sum_drift_vx: 0.0,
         }
     }
 
-    /// Adds the grains of one frame; `centre` the droplet's centre in x.
-    pub fn add(&mut self, positions: &[[f32; 3]], velocities: &[[f32; 3]], centre: f64) {
+    /// Adds the grains of one frame; `centre` the droplet's centre in x, `drift_vx` the
+    /// droplet's centre-of-mass v_x in this frame ([`centre_of_mass_vx`]).
+    pub fn add(
+        &mut self,
+        positions: &[[f32; 3]],
+        velocities: &[[f32; 3]],
+        centre: f64,
+        drift_vx: f64,
+    ) {
+        self.sum_drift_vx += drift_vx;
         let (h, r2) = (self.step, self.radius * self.radius);
         let reach = (self.radius / h).ceil() as i64;
         for (p, v) in positions.iter().zip(velocities) {
@@ -112,6 +124,18 @@ impl VelocityField {
             .collect()
     }
 
+    /// The droplet's mean centre-of-mass v_x over the window, in sqrt(g d): its drift as a whole
+    /// (a heap a little asymmetric moves off; over whole periods the plate's oscillation
+    /// cancels). The lab-frame field carries it in every node's v_x; the spreading flow is
+    /// v_x minus it. 0 with no frame.
+    pub fn drift_vx(&self) -> f64 {
+        if self.frames == 0 {
+            0.0
+        } else {
+            self.sum_drift_vx / self.frames as f64
+        }
+    }
+
     /// Index of the column nearest x (from the centre).
     fn column(&self, x: f64) -> usize {
         ((x / self.step).round().max(0.0) as usize).min(self.nx - 1)
@@ -137,5 +161,19 @@ impl VelocityField {
             let vz: f64 = self.sum_vz[cells].iter().sum();
             (vx / c as f64, vz / c as f64)
         })
+    }
+}
+
+/// The centre-of-mass v_x of the grains, sum m v_x / sum m, in sqrt(g d) (0 for none).
+pub fn centre_of_mass_vx(velocities: &[[f32; 3]], masses: &[f32]) -> f64 {
+    let (mut p, mut m) = (0.0, 0.0);
+    for (v, &mi) in velocities.iter().zip(masses) {
+        p += mi as f64 * v[0] as f64;
+        m += mi as f64;
+    }
+    if m > 0.0 {
+        p / m
+    } else {
+        0.0
     }
 }

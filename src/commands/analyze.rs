@@ -113,8 +113,13 @@ pub fn print_report(r: &crate::analysis::analyzer::Report) {
         let cell = |c: &crate::analysis::analyzer::ColumnVelocity| {
             format!("{}: {:.3} / {:.3}", c.x_over_half_width, c.vx, c.vz)
         };
+        let drift = r
+            .velocity_columns
+            .iter()
+            .find(|c| c.t_over_period == t)
+            .map_or(0.0, |c| c.drift_vx);
         println!(
-            "  depth-mean v_x / v_z at {t} T, at x/(W/2) = {}",
+            "  depth-mean v_x / v_z at {t} T (lab; droplet drift v_x {drift:.3}), at x/(W/2) = {}",
             cols.map(cell).collect::<Vec<_>>().join(", ")
         );
     }

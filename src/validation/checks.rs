@@ -173,10 +173,18 @@ pub fn run_checks(r: &Report, reference: &Reference, tol: &Tolerances) -> Vec<Ch
                 "at {} T, depth mean at x = {} W/2",
                 b.t_over_period, b.x_over_half_width
             );
+            // Outward relative to the droplet's own drift (its centre-of-mass v_x), which the
+            // lab-frame field carries in every node; the lab value is reported beside it.
             out.push(check(
-                format!("{name}: bulk flow outward, v_x {at}"),
+                format!(
+                    "{name}: bulk flow outward, v_x - drift {at}{}",
+                    col.map_or(String::new(), |c| format!(
+                        " (lab v_x {:.3}, drift {:.3})",
+                        c.vx, c.drift_vx
+                    ))
+                ),
                 &format!("~{} (outward)", b.vx),
-                col.map(|c| c.vx),
+                col.map(|c| c.vx - c.drift_vx),
                 "> 0 (the study gives an order of magnitude)".into(),
                 |v| v > 0.0,
             ));
