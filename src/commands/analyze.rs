@@ -109,18 +109,19 @@ pub fn print_report(r: &crate::analysis::analyzer::Report) {
     let mut fields: Vec<f64> = r.velocity_columns.iter().map(|c| c.t_over_period).collect();
     fields.dedup();
     for t in fields {
-        let cols = r.velocity_columns.iter().filter(|c| c.t_over_period == t);
-        let cell = |c: &crate::analysis::analyzer::ColumnVelocity| {
-            format!("{}: {:.3} / {:.3}", c.x_over_half_width, c.vx, c.vz)
-        };
-        let drift = r
+        let cols: Vec<_> = r
             .velocity_columns
             .iter()
-            .find(|c| c.t_over_period == t)
-            .map_or(0.0, |c| c.drift_vx);
+            .filter(|c| c.t_over_period == t)
+            .collect();
+        let cells: Vec<String> = cols
+            .iter()
+            .map(|c| format!("{}: {:.3} / {:.3}", c.x_over_half_width, c.vx, c.vz))
+            .collect();
         println!(
-            "  depth-mean v_x / v_z at {t} T (lab; droplet drift v_x {drift:.3}), at x/(W/2) = {}",
-            cols.map(cell).collect::<Vec<_>>().join(", ")
+            "  depth-mean v_x / v_z at {t} T (lab; droplet drift v_x {:.3}), at x/(W/2) = {}",
+            cols[0].drift_vx,
+            cells.join(", ")
         );
     }
 }
