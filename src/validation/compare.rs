@@ -19,7 +19,7 @@ use crate::analysis::fit::PowerLaw;
 use crate::analysis::spreading::{spreading_of_run, Regimes};
 use crate::plot::{Figure, Mark, Series};
 use crate::validation::checks::write_report;
-use crate::validation::peer::{compare, Compared};
+use crate::validation::peer::{compare, opt, Compared};
 use crate::validation::series::{period_means_of, RunSeries};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -214,10 +214,6 @@ fn pct(v: f64) -> String {
     } else {
         "-".into()
     }
-}
-
-fn opt(v: Option<f64>, digits: usize) -> String {
-    v.map_or("-".into(), |v| format!("{v:.digits$}"))
 }
 
 fn verdict(v: Option<bool>) -> &'static str {

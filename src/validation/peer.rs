@@ -74,7 +74,8 @@ fn pct(v: f64) -> String {
     format!("{:+.1} %", 100.0 * v)
 }
 
-fn opt(v: Option<f64>, digits: usize) -> String {
+/// `v` with `digits` decimals, `-` for none (the validation reports' cells).
+pub(crate) fn opt(v: Option<f64>, digits: usize) -> String {
     v.map_or("-".into(), |v| format!("{v:.digits$}"))
 }
 
