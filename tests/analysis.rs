@@ -280,12 +280,7 @@ fn live_analysis_and_analyze_of_the_log_agree_and_write_every_file() {
     s.analysis.t0_periods = 0.5;
     s.analysis.break_periods = 1.0;
     let dir = common::temp_dir("analysis-live");
-    let opts = RunOptions {
-        out_dir: dir.clone(),
-        progress: false,
-        interrupt: Default::default(),
-        checkpoints: None,
-    };
+    let opts = RunOptions::in_dir(&dir);
     let summary = run(&s, &s.to_ron(), &opts).expect("run");
     let live = dir.join("analysed.analysis");
     for f in [
@@ -437,12 +432,7 @@ fn grains_every_frames_thins_the_log_not_the_live_analysis() {
     s.output.grains_every_frames = 3;
     s.output.lammps_dump = true;
     let dir = common::temp_dir("grains-every");
-    let opts = RunOptions {
-        out_dir: dir.clone(),
-        progress: false,
-        interrupt: Default::default(),
-        checkpoints: None,
-    };
+    let opts = RunOptions::in_dir(&dir);
     let summary = run(&s, &s.to_ron(), &opts).expect("run");
     // 2 periods, a frame every 2/8 T: frames 0..=8; grains logged at frames 0, 3, 6.
     assert_eq!(summary.frames, 9);

@@ -9,8 +9,6 @@ use grainspread::io::lammps_dump;
 use grainspread::pipeline::run::{run, RunOptions};
 use grainspread::scenario::Start;
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
 
 const SMALL: &str = include_str!("data/small_pile.data");
 
@@ -217,12 +215,7 @@ fn a_run_starts_from_a_lammps_file_and_its_mcap_exports_to_dumps_an_independent_
     let mut s = common::small("fromlammps", 100, 0.25);
     s.start = Start::LammpsData(data_path.display().to_string());
     s.output.lammps_dump = true;
-    let opts = RunOptions {
-        out_dir: dir.clone(),
-        progress: false,
-        interrupt: Arc::new(AtomicBool::new(false)),
-        checkpoints: None,
-    };
+    let opts = RunOptions::in_dir(&dir);
     let summary = run(&s, &s.to_ron(), &opts).expect("runs from the data file");
     // The file's grains and plate, not the scenario's count or generated plate.
     assert_eq!(summary.n_grains, 164);

@@ -152,12 +152,7 @@ fn the_protocol_makes_a_heap_with_two_slip_faces_and_a_flat_top_that_runs_reuse(
     assert_eq!(heap_file::cache_path(&other, &dir), cache);
     let (mut sim, info) = start::simulation(&other, &dir, &opts()).unwrap();
     assert!(!info.prepared_now);
-    let ro = RunOptions {
-        out_dir: dir.clone(),
-        progress: false,
-        interrupt: Arc::new(AtomicBool::new(false)),
-        checkpoints: None,
-    };
+    let ro = RunOptions::in_dir(&dir);
     let summary = run_with(
         &mut sim,
         &other.to_ron(),

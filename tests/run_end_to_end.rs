@@ -14,7 +14,6 @@ use grainspread::scenario::Scenario;
 use std::collections::BTreeMap;
 use std::io;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, Mutex};
 
 /// An observer that keeps every logged frame.
@@ -48,12 +47,7 @@ fn run_captured(
     let frames = Arc::new(Mutex::new(Vec::new()));
     let mut outputs = standard_outputs(s, dir);
     outputs.push(Box::new(Capture(frames.clone())));
-    let opts = RunOptions {
-        out_dir: dir.to_path_buf(),
-        progress: false,
-        interrupt: Arc::new(AtomicBool::new(false)),
-        checkpoints: None,
-    };
+    let opts = RunOptions::in_dir(&dir);
     let summary =
         run_with(&mut Simulation::new(s), &s.to_ron(), outputs, &opts).expect("run succeeds");
     let f = frames.lock().unwrap().clone();
@@ -253,12 +247,7 @@ fn a_grain_reaching_the_box_end_stops_the_run_with_a_clear_error_and_valid_files
     let mut s = common::small("escape", 500, 6.0);
     s.domain.lx = 46.0;
     let dir = common::temp_dir("escape");
-    let opts = RunOptions {
-        out_dir: dir.clone(),
-        progress: false,
-        interrupt: Arc::new(AtomicBool::new(false)),
-        checkpoints: None,
-    };
+    let opts = RunOptions::in_dir(&dir);
     let err = grainspread::pipeline::run::run(&s, &s.to_ron(), &opts)
         .expect_err("the heap must reach x = +/-23");
     let msg = err.to_string();

@@ -128,12 +128,7 @@ fn overlapping_grains_are_a_deep_overlap() {
 fn deepest_overlaps_are_tracked_and_reported() {
     let s = common::small("overlaps", 150, 1.0);
     let dir = common::temp_dir("overlaps");
-    let opts = grainspread::pipeline::run::RunOptions {
-        out_dir: dir.clone(),
-        progress: false,
-        interrupt: Default::default(),
-        checkpoints: None,
-    };
+    let opts = grainspread::pipeline::run::RunOptions::in_dir(&dir);
     let summary = grainspread::pipeline::run::run(&s, &s.to_ron(), &opts).unwrap();
     let o = summary.max_overlap;
     // Grains press on each other and on the plate: some overlap, far below the 0.05 d bound.

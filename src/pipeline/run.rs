@@ -31,6 +31,16 @@ pub struct RunOptions {
     pub checkpoints: Option<Checkpointing>,
 }
 
+impl RunOptions {
+    /// Outputs in `out_dir`; no progress display, no interrupt, no checkpoints (tests, tiers).
+    pub fn in_dir(out_dir: impl AsRef<Path>) -> Self {
+        RunOptions {
+            out_dir: out_dir.as_ref().to_path_buf(),
+            ..Default::default()
+        }
+    }
+}
+
 /// Why a run failed.
 #[derive(Debug)]
 pub enum RunError {

@@ -125,10 +125,8 @@ pub fn validate(
             s.duration_periods
         ));
         let opts = RunOptions {
-            out_dir: out.to_path_buf(),
             progress,
-            interrupt: Default::default(),
-            checkpoints: None,
+            ..RunOptions::in_dir(out)
         };
         let summary = run(&s, &text, &opts).map_err(|e| e.to_string())?;
         written.extend(summary.files.iter().map(PathBuf::from));

@@ -199,10 +199,8 @@ pub fn validate(
             Task::Run(started, files) => {
                 say(&format!("validate {tier}: run {}/{n}: {}", k + 1, s.name));
                 let opts = RunOptions {
-                    out_dir: out.to_path_buf(),
                     progress,
-                    interrupt: Default::default(),
-                    checkpoints: None,
+                    ..RunOptions::in_dir(out)
                 };
                 run(started, text, &opts)
                     .map(|summary| {
