@@ -128,3 +128,42 @@ fn sliding_impacts_get_coulomb_friction_with_the_full_hook() {
         "full hook: J_t / (mu_p J_n) = {fixed}"
     );
 }
+
+#[test]
+fn impact_speed_keeps_real_impacts_and_gives_slow_new_contacts_coulomb_friction() {
+    // `solver.impact_speed`: a new contact approaching slower than it is not treated as an
+    // impact (no e_t, no raised friction cap): rapier's plain friction, as `Restitution`.
+    let mut s = base();
+    s.solver.impact_speed = 0.05;
+    let full = default_setting(&base());
+    let plain = Setting {
+        mode: Some(HookMode::Restitution),
+        ..full
+    };
+    let case = |v_n: f64| Case {
+        d_a: 1.0,
+        partner: PairKind::Flat,
+        v_n,
+        ratio: 5.0,
+    };
+    // A real impact (v_n 1 > 0.05): the outcome of the default hook, bit for bit.
+    let fast = case(1.0);
+    let (o, o0) = (
+        rapier_at(&s, &fast, &full, 1.5, |_| {}),
+        rapier_at(&base(), &fast, &full, 1.5, |_| {}),
+    );
+    assert_eq!(o.v_t, o0.v_t, "v_n 1: {o:?} against {o0:?}");
+    // A slow new contact (v_n 0.02 < 0.05): plain friction, not Walton's outcome.
+    let slow = case(0.02);
+    let o = rapier_at(&s, &slow, &full, 1.5, |_| {});
+    let p = rapier_at(&base(), &slow, &plain, 1.5, |_| {});
+    let w = rapier_at(&base(), &slow, &full, 1.5, |_| {});
+    assert!(
+        (o.v_t - p.v_t).abs() < 1e-9,
+        "v_n 0.02: {o:?} against plain {p:?}"
+    );
+    assert!(
+        (w.v_t - p.v_t).abs() > 0.01,
+        "the default hook differs there: Walton {w:?}, plain {p:?}"
+    );
+}

@@ -245,7 +245,9 @@ fn heaps_that_do_not_match_the_run_are_refused_and_the_hash_follows_the_preparat
     q.plate = Plate::Bumpy { lambda: 0.5 };
     let mut r = s.clone();
     r.seed = 9;
-    for other in [p, q, r] {
+    let mut t = s.clone();
+    t.solver.impact_speed = 0.05;
+    for other in [p, q, r, t] {
         assert_ne!(heap_file::preparation_hash(&other), base);
     }
     // The study's values are the defaults, and say so.

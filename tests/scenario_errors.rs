@@ -93,6 +93,12 @@ fn out_of_range_values_name_field_value_and_range() {
         ("dt: 0.01,", "dt: -0.01,", "solver.dt", "-0.01"),
         ("substeps: 4,", "substeps: 0,", "solver.substeps", "[1, 64]"),
         (
+            "substeps: 4,",
+            "substeps: 4, impact_speed: -0.1,",
+            "solver.impact_speed",
+            "allowed: [0, 10]",
+        ),
+        (
             "duration_periods: 20.0",
             "duration_periods: -1.0",
             "duration_periods",

@@ -45,6 +45,9 @@ pub struct ContactHooks {
     /// Plate`, where the only hooked grain/grain pairs are those across the periodic seam, and
     /// they are treated like the unhooked ones: e_n, mu_p and the seam's corrections only).
     pub full_grain_grain: bool,
+    /// Least approach speed |v_n| of a new contact treated as an impact, in sqrt(g d) (0: all;
+    /// `Solver::impact_speed`).
+    pub impact_speed: f64,
 }
 
 /// A ball collider as the hook sees it (world frame).
@@ -154,6 +157,7 @@ impl ContactHooks {
             dt: 0.01,
             timer: None,
             full_grain_grain: true,
+            impact_speed: 0.0,
         }
     }
 
@@ -293,9 +297,12 @@ impl ContactHooks {
             if !new {
                 continue;
             }
-            fresh = true;
             let v = vel(b1, c.anchor1) - vel(b2, c.anchor2);
             let v_n = v.dot(n);
+            if (v_n.abs() as f64) < self.impact_speed {
+                continue;
+            }
+            fresh = true;
             let v_t = v - n * v_n;
             let speed = v_t.length() as f64;
             if speed > 0.0 {

@@ -225,6 +225,9 @@ pub fn preparation_hash(s: &Scenario) -> String {
         if s.solver.contact_damping == base.contact_damping {
             m.remove("contact_damping");
         }
+        if s.solver.impact_speed == base.impact_speed {
+            m.remove("impact_speed");
+        }
     }
     let key = serde_json::json!({
         "heap_format": VERSION,

@@ -334,6 +334,11 @@ pub struct Solver {
     /// Which pairs the hook runs on (default `All`). rapier recycles no contact of a hooked
     /// pair, so fewer hooked pairs cost less.
     pub hook_pairs: HookPairs,
+    /// With `hook_mode: Full`, the least approach speed v_n, in sqrt(g d), at which a new contact
+    /// counts as an impact and gets the rigid-impact tangential outcome (e_t, the raised friction
+    /// cap). A slower new contact (a resting contact that bore no load for a step, as under a
+    /// drive) keeps Coulomb's mu_p. Default 0: every new contact is an impact.
+    pub impact_speed: f64,
 }
 
 /// Which contact pairs run the contact hook.
@@ -376,6 +381,7 @@ impl Default for Solver {
             ccd: false,
             hook_mode: HookMode::Full,
             hook_pairs: HookPairs::All,
+            impact_speed: 0.0,
         }
     }
 }
