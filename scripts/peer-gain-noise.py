@@ -56,11 +56,11 @@ def main():
         "| run | W gain 5 T -> 18 T (d) | gain of the smooth fit (d) | sigma of a period mean (d) "
         "| sigma of the gain (d) | gain - peer's, in sigmas | report |\n|---|---|---|---|---|---|---|"
     )
-    peer_gain = peer[18] - peer[5]
+    peer_gain, _, _, peer_sigma = gain_and_noise(peer)
     lines = [head]
     for name, src, w in runs:
         g, gf, s, sg = gain_and_noise(w)
-        z = (g - peer_gain) / np.hypot(sg, gain_and_noise(peer)[3])
+        z = (g - peer_gain) / np.hypot(sg, peer_sigma)
         lines.append(f"| {name} | {g:.1f} | {gf:.1f} | {s:.2f} | {sg:.1f} | {z:+.1f} | `{src}` |")
     table = "\n".join(lines)
     print(table)
