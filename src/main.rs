@@ -30,6 +30,15 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
+enum RelayAction {
+    /// A preparation's checkpoint as a relay (replaces RELAY only with --force).
+    Pack { checkpoint: PathBuf, relay: PathBuf },
+    /// A relay as a checkpoint of this build, `<stem>.checkpoint` for the heap
+    /// `<stem>.heap.json` (replaces CHECKPOINT only with --force).
+    Unpack { relay: PathBuf, checkpoint: PathBuf },
+}
+
+#[derive(Subcommand)]
 enum Command {
     /// Run a scenario: writes <name>.mcap, <name>.summary.json, <name>.timeseries.csv.
     /// Goes on from a checkpoint it finds in --out for the same scenario (a stopped run, or a
@@ -150,6 +159,13 @@ enum Command {
         set: Vec<String>,
         #[command(flatten)]
         chunks: Chunks,
+    },
+    /// Carry a preparation to another machine: `relay pack CHECKPOINT RELAY` writes its state in
+    /// a few MB (grains' poses and velocities, walls, stage; no contacts), `relay unpack RELAY
+    /// CHECKPOINT` rebuilds a checkpoint of this build from it (docs/long-runs.md, "Relays").
+    Relay {
+        #[command(subcommand)]
+        action: RelayAction,
     },
     /// Write LAMMPS files into `--out DIR`: a text dump per frame of an MCAP log, a data file
     /// and a dump of a heap file, or a dump of a LAMMPS data file.
@@ -383,6 +399,14 @@ fn main() -> ExitCode {
         }) {
             Ok(s) => prepare::prepare_cmd(&s, &cli.out, !cli.quiet, cli.force, &chunks),
             Err(code) => code,
+        },
+        Some(Command::Relay { action }) => match action {
+            RelayAction::Pack { checkpoint, relay } => {
+                grainspread::commands::relay::pack_cmd(&checkpoint, &relay, cli.force)
+            }
+            RelayAction::Unpack { relay, checkpoint } => {
+                grainspread::commands::relay::unpack_cmd(&relay, &checkpoint, cli.force)
+            }
         },
         Some(Command::Export { input }) => files::export_cmd(input, &cli.out),
         Some(Command::Bench {

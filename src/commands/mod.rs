@@ -10,6 +10,7 @@ pub mod chunks;
 pub mod compare;
 pub mod files;
 pub mod prepare;
+pub mod relay;
 pub mod run;
 pub mod validate;
 

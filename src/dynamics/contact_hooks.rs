@@ -48,6 +48,11 @@ pub struct ContactHooks {
     /// Least approach speed |v_n| of a new contact treated as an impact, in sqrt(g d) (0: all;
     /// `Solver::impact_speed`).
     pub impact_speed: f64,
+    /// The contacts were rebuilt without their history (a relay's unpack,
+    /// `pipeline::prepare::relay`): on this one step a contact closing slower than
+    /// [`REBUILT_IMPACT_SPEED`] is taken as a lasting one (no restitution, plain mu_p, no
+    /// impact treatment), the others as the new contacts they are.
+    pub contacts_rebuilt: bool,
 }
 
 /// A ball collider as the hook sees it (world frame).
@@ -137,6 +142,11 @@ fn impact_normal(s1: &BallState, s2: &BallState, dt: f64) -> Option<(Vector, Rea
 /// impulses smaller than m v_n (measured by `grainspread bench contacts`).
 pub const FRESH_FRICTION_MARGIN: f64 = 2.0;
 
+/// Least approach speed |v_n| of a rebuilt contact (`ContactHooks::contacts_rebuilt`) taken as an
+/// impact, in sqrt(g d): well above what a lasting contact reaches in a step, (1 + Gamma) g dt
+/// (0.05 in the preparation's shake at Gamma 4.38, dt 0.01).
+pub const REBUILT_IMPACT_SPEED: f64 = 0.1;
+
 /// m_eff / m_t for two solid spheres (or a solid sphere and a fixed body) touching at their
 /// surfaces: 1 + m_eff sum(r_i^2 / I_i) = 7/2.
 const TANGENTIAL_MASS_RATIO: f64 = 3.5;
@@ -158,6 +168,7 @@ impl ContactHooks {
             timer: None,
             full_grain_grain: true,
             impact_speed: 0.0,
+            contacts_rebuilt: false,
         }
     }
 
@@ -237,6 +248,23 @@ impl ContactHooks {
         *m.friction = law.mu_p as Real;
         if split != 1.0 {
             super::periodic::compensate(m, split);
+        }
+        if self.contacts_rebuilt {
+            // rapier takes a contact without a stored impulse as new: one that closes slower than
+            // a lasting contact can is a lasting one (no restitution, plain mu_p).
+            let n = *m.normal;
+            let lasting = m.solver_contacts.iter().all(|c| {
+                let v = |h: Option<RigidBodyHandle>, p: Vector| {
+                    h.and_then(|h| bodies.get(h))
+                        .map_or(Vector::ZERO, |b| b.velocity_at_point(p))
+                };
+                let v_n = (v(b1, c.anchor1) - v(b2, c.anchor2)).dot(n);
+                (v_n.abs() as f64) < REBUILT_IMPACT_SPEED
+            });
+            if lasting {
+                *m.restitution = 0.0;
+                return;
+            }
         }
         if !full || m.solver_contacts.is_empty() {
             return;

@@ -51,6 +51,10 @@ pub struct Header {
     pub n_grains: usize,
     /// Wall seconds of the run so far, over all its chunks.
     pub wall_s: f64,
+    /// The world's contacts were rebuilt (a relay's unpack, `pipeline::prepare::relay`) and
+    /// have not been stepped yet: the next step takes every contact as a lasting one.
+    #[serde(default)]
+    pub contacts_rebuilt: bool,
 }
 
 /// Why a checkpoint cannot be read.
@@ -90,9 +94,19 @@ pub struct Written {
 
 /// Writes `state` with `header` to `path` (via `<path>.partial`, synced, then renamed).
 pub fn write<S: Serialize>(path: &Path, header: &Header, state: &S) -> io::Result<Written> {
+    write_with_level(path, header, state, ZSTD_LEVEL)
+}
+
+/// [`write`] at zstd level `level` (1 fast, 19 small: a relay, `pipeline::prepare::relay`).
+pub fn write_with_level<S: Serialize>(
+    path: &Path,
+    header: &Header,
+    state: &S,
+    level: i32,
+) -> io::Result<Written> {
     let t0 = std::time::Instant::now();
     let raw = bincode::serialize(state).map_err(io::Error::other)?;
-    let payload = zstd::bulk::compress(&raw, ZSTD_LEVEL)?;
+    let payload = zstd::bulk::compress(&raw, level)?;
     let bytes = layout(header, &payload)?;
     crate::output::atomic_file::AtomicFile::write_all(path, &bytes)?;
     Ok(Written {

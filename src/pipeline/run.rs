@@ -485,6 +485,7 @@ fn write_checkpoint(
         states.push(o.checkpoint().map_err(io_err(&opts.out_dir))?);
     }
     let header = Header {
+        contacts_rebuilt: false,
         kind: "run".to_string(),
         scenario_name: sim.scenario.name.clone(),
         scenario_ron: sim.scenario.to_ron(),

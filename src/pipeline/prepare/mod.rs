@@ -11,11 +11,13 @@
 //!
 //! Files: `report` (options, errors and what a preparation reports), `walls` (the pouring lattice
 //! and the walled box), `protocol` (the stages and their step loop), `heap` (a simulation's grains
-//! as a heap file), `measures` (the heap's shape: flat top, slip faces, core packing).
+//! as a heap file), `measures` (the heap's shape: flat top, slip faces, core packing), `relay`
+//! (a checkpoint small enough to carry to another machine in the repository).
 
 pub mod heap;
 pub mod measures;
 pub mod protocol;
+pub mod relay;
 pub mod report;
 pub mod walls;
 

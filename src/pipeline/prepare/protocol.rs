@@ -36,40 +36,40 @@ struct Prep<'a> {
 
 /// Where the preparation is: what a checkpoint holds besides the simulation.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-struct PrepLoop {
+pub(super) struct PrepLoop {
     /// Right wall face position (the left is at -wall_x), in d.
-    wall_x: f64,
-    walls: Option<[RigidBodyHandle; 2]>,
+    pub(super) wall_x: f64,
+    pub(super) walls: Option<[RigidBodyHandle; 2]>,
     /// Preparation time, in sqrt(d/g).
-    t: f64,
-    log: Vec<KeSample>,
+    pub(super) t: f64,
+    pub(super) log: Vec<KeSample>,
     /// The stages done.
-    stages: Vec<StageReport>,
+    pub(super) stages: Vec<StageReport>,
     /// The current stage's step and, for relaxations, since when the energy was below its
     /// threshold (t, sqrt(d/g)).
-    k: u64,
-    below_since: Option<f64>,
+    pub(super) k: u64,
+    pub(super) below_since: Option<f64>,
     /// Where the walls were removed, once they were (|x|, d).
-    removed_at: Option<f64>,
+    pub(super) removed_at: Option<f64>,
     /// Initial wall gap and the lattice's top, in d (for the report).
-    gap: f64,
-    lattice_top: f64,
+    pub(super) gap: f64,
+    pub(super) lattice_top: f64,
     /// Wall seconds of the earlier chunks.
-    wall_before: f64,
+    pub(super) wall_before: f64,
 }
 
 /// A preparation's checkpoint, written by reference.
 #[derive(Serialize)]
-struct PrepStateRef<'a> {
-    sim: crate::pipeline::simulation::SimStateRef<'a>,
-    st: &'a PrepLoop,
+pub(super) struct PrepStateRef<'a> {
+    pub(super) sim: crate::pipeline::simulation::SimStateRef<'a>,
+    pub(super) st: &'a PrepLoop,
 }
 
 /// A preparation's checkpoint read back.
 #[derive(Deserialize)]
-struct PrepState {
-    sim: crate::pipeline::simulation::SimState,
-    st: PrepLoop,
+pub(super) struct PrepState {
+    pub(super) sim: crate::pipeline::simulation::SimState,
+    pub(super) st: PrepLoop,
 }
 
 impl Prep<'_> {
@@ -129,7 +129,6 @@ impl Prep<'_> {
         stage: &'static str,
         path: &std::path::Path,
     ) -> Result<crate::io::checkpoint_file::Written, PrepError> {
-        let original = &self.original;
         let output = self
             .opts
             .checkpoints
@@ -137,27 +136,7 @@ impl Prep<'_> {
             .map_or_else(|| path.to_path_buf(), |c| c.output.clone());
         let mut st = self.st.clone();
         st.wall_before += self.wall0.elapsed().as_secs_f64();
-        let header = crate::io::checkpoint_file::Header {
-            kind: "prepare".to_string(),
-            scenario_name: original.name.clone(),
-            scenario_ron: original.to_ron(),
-            source_ron: String::new(),
-            build_id: crate::pipeline::checkpoint::build_id(),
-            grainspread_version: env!("CARGO_PKG_VERSION").to_string(),
-            steps: st.k,
-            t: st.t,
-            periods_done: 0.0,
-            stage: Some(stage.to_string()),
-            out_dir: output,
-            n_grains: self.sim.n_grains(),
-            wall_s: st.wall_before,
-        };
-        let state = PrepStateRef {
-            sim: self.sim.state(),
-            st: &st,
-        };
-        crate::io::checkpoint_file::write(path, &header, &state)
-            .map_err(|e| PrepError::Checkpoint(format!("cannot write {}: {e}", path.display())))
+        write_checkpoint(path, &self.original, &output, &self.sim, &st, stage)
     }
 
     fn dt(&self) -> f64 {
@@ -178,6 +157,7 @@ impl Prep<'_> {
             w.bodies[r].set_next_kinematic_translation(Vector::new(off, 0.0, 0.0));
         }
         self.sim.raw_step(Vector::new(gx as Real, 0.0, -1.0), None);
+        self.sim.hooks.contacts_rebuilt = false;
         self.st.t += self.dt();
         if (k + 1) % self.every != 0 {
             return Ok(None);
@@ -358,6 +338,40 @@ impl Prep<'_> {
     }
 }
 
+/// Writes the checkpoint of a preparation of `original` (the scenario as the user gave it) that
+/// writes the heap `output`, at stage `stage` with the loop state `st`.
+pub(super) fn write_checkpoint(
+    path: &std::path::Path,
+    original: &Scenario,
+    output: &std::path::Path,
+    sim: &Simulation,
+    st: &PrepLoop,
+    stage: &str,
+) -> Result<crate::io::checkpoint_file::Written, PrepError> {
+    let header = crate::io::checkpoint_file::Header {
+        kind: "prepare".to_string(),
+        scenario_name: original.name.clone(),
+        scenario_ron: original.to_ron(),
+        source_ron: String::new(),
+        build_id: crate::pipeline::checkpoint::build_id(),
+        grainspread_version: env!("CARGO_PKG_VERSION").to_string(),
+        steps: st.k,
+        t: st.t,
+        periods_done: 0.0,
+        stage: Some(stage.to_string()),
+        out_dir: output.to_path_buf(),
+        n_grains: sim.n_grains(),
+        wall_s: st.wall_before,
+        contacts_rebuilt: sim.hooks.contacts_rebuilt,
+    };
+    let state = PrepStateRef {
+        sim: sim.state(),
+        st,
+    };
+    crate::io::checkpoint_file::write(path, &header, &state)
+        .map_err(|e| PrepError::Checkpoint(format!("cannot write {}: {e}", path.display())))
+}
+
 /// Runs the protocol on scenario `s`. Returns the heap (with its report) and the KE log.
 pub fn prepare(s: &Scenario, opts: &PrepOptions) -> Result<(HeapFile, Vec<KeSample>), PrepError> {
     let n = heap_file::scenario_grain_count(s);
@@ -392,7 +406,8 @@ pub fn resume(
     let state: PrepState = checkpoint
         .state()
         .map_err(|e| PrepError::Checkpoint(e.to_string()))?;
-    let sim = Simulation::from_state(&walled(s), state.sim);
+    let mut sim = Simulation::from_state(&walled(s), state.sim);
+    sim.hooks.contacts_rebuilt = checkpoint.header.contacts_rebuilt;
     protocol(s, sim, state.st, opts)
 }
 

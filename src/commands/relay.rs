@@ -1,0 +1,120 @@
+//! `grainspread relay pack | unpack`: a preparation's checkpoint as a relay of a few MB that can
+//! travel in the repository to another machine, and back into a checkpoint of this build there
+//! (`pipeline::prepare::relay`; docs/long-runs.md, "Relays").
+
+use crate::io::checkpoint_file;
+use crate::pipeline::checkpoint;
+use crate::pipeline::prepare::relay;
+use crate::scenario::Scenario;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// The heap a preparation checkpoint `<stem>.checkpoint` writes: `<stem>.heap.json` beside it
+/// (the inverse of `prepare::prep_checkpoint_path`).
+pub fn heap_of_checkpoint(checkpoint: &Path) -> PathBuf {
+    let name = checkpoint
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
+    let stem = name.strip_suffix(".checkpoint").unwrap_or(&name);
+    checkpoint.with_file_name(format!("{stem}.heap.json"))
+}
+
+/// Refuses to replace `path` unless `force` (exit code 2, nothing touched).
+fn refuse_existing(path: &Path, force: bool) -> Result<(), ExitCode> {
+    if path.exists() && !force {
+        eprintln!(
+            "error: {} exists; it is not replaced without --force",
+            path.display()
+        );
+        return Err(ExitCode::from(2));
+    }
+    Ok(())
+}
+
+/// `relay pack CHECKPOINT RELAY`.
+pub fn pack_cmd(checkpoint_path: &Path, out: &Path, force: bool) -> ExitCode {
+    if let Err(code) = refuse_existing(out, force) {
+        return code;
+    }
+    // Any build's checkpoint may be packed: its state must decode under this one.
+    let (c, s) = match checkpoint::open(checkpoint_path, "prepare", None, true) {
+        Ok(x) => x,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    match relay::pack(&s, &c, out) {
+        Ok(w) => {
+            let h = &c.header;
+            println!(
+                "relay of '{}' at stage `{}`, t = {:.2}, {} grains: {} ({:.2} MB, {:.0} bytes a grain; the checkpoint {:.1} MB), {:.1} s",
+                h.scenario_name,
+                h.stage.as_deref().unwrap_or("?"),
+                h.t,
+                h.n_grains,
+                out.display(),
+                w.bytes as f64 / 1e6,
+                w.bytes as f64 / h.n_grains.max(1) as f64,
+                std::fs::metadata(checkpoint_path).map_or(0.0, |m| m.len() as f64 / 1e6),
+                w.seconds
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// `relay unpack RELAY CHECKPOINT`.
+pub fn unpack_cmd(relay_path: &Path, out: &Path, force: bool) -> ExitCode {
+    if let Err(code) = refuse_existing(out, force) {
+        return code;
+    }
+    let c = match checkpoint_file::read(relay_path) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if c.header.kind != relay::KIND {
+        eprintln!(
+            "error: {} is a checkpoint of `{}`, not a relay (`{}`): `grainspread resume` it, or `relay pack` it first",
+            relay_path.display(),
+            c.header.kind,
+            relay::KIND
+        );
+        return ExitCode::from(2);
+    }
+    let what = format!("{} (its scenario)", relay_path.display());
+    let s: Scenario = match crate::scenario::parse_str(&c.header.scenario_ron, &what) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let heap = heap_of_checkpoint(out);
+    match relay::unpack(&s, &c, out, &heap) {
+        Ok((w, stage)) => {
+            println!(
+                "checkpoint of '{}' at stage `{stage}`, t = {:.2}, rebuilt from {}: {} ({:.1} MB)\nresume with: grainspread resume {}",
+                s.name,
+                c.header.t,
+                relay_path.display(),
+                out.display(),
+                w.bytes as f64 / 1e6,
+                out.display()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

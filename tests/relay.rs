@@ -1,0 +1,232 @@
+//! Relays (`grainspread relay pack | unpack`, docs/long-runs.md): a preparation stopped in its
+//! shake and in its walls' retreat, packed into a relay, its checkpoint deleted (the machine
+//! lost), unpacked and resumed, ends with a heap close to the one never stopped; the relay is
+//! a small fraction of the checkpoint; what is not a relay, or would overwrite a file, is refused
+//! with exit code 2.
+
+mod common;
+use grainspread::io::checkpoint_file;
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_grainspread"))
+}
+
+fn text(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).to_string() + &String::from_utf8_lossy(&o.stderr)
+}
+
+fn report(path: &Path) -> serde_json::Value {
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
+    v["report"].clone()
+}
+
+#[test]
+fn a_preparation_relayed_twice_ends_close_to_the_one_never_stopped() {
+    let dir = common::temp_dir("relay");
+    let mut s = common::small("relayprep", 300, 1.0);
+    s.preparation.shake_periods = 6.0;
+    let sc = dir.join("relayprep.ron");
+    std::fs::write(&sc, s.to_ron()).unwrap();
+    let prepare = |heap: &Path, extra: &[&str]| {
+        bin()
+            .args(["prepare", sc.to_str().unwrap(), "--quiet", "--out"])
+            .arg(heap)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let whole = dir.join("whole.heap.json");
+    let o = prepare(&whole, &["--checkpoint-every-minutes", "0"]);
+    assert!(o.status.success(), "{}", text(&o));
+
+    let relayed = dir.join("relayed.heap.json");
+    let ck = dir.join("relayed.checkpoint");
+    let relay = dir.join("relayed.relay");
+    let mut stages = Vec::new();
+    // Stop at step 1,500 (in the shake) and at 3,400 more (the relaxation or the walls'
+    // retreat), relay each time.
+    for steps in ["1500", "3400"] {
+        let o = prepare(&relayed, &["--max-steps", steps]);
+        assert_eq!(o.status.code(), Some(75), "{}", text(&o));
+        let c = checkpoint_file::read(&ck).unwrap();
+        stages.push(c.header.stage.clone().unwrap());
+        let o = bin()
+            .args(["relay", "pack"])
+            .args([&ck, &relay])
+            .arg("--force")
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", text(&o));
+        let (ck_bytes, relay_bytes) = (
+            std::fs::metadata(&ck).unwrap().len(),
+            std::fs::metadata(&relay).unwrap().len(),
+        );
+        assert!(
+            relay_bytes * 5 < ck_bytes,
+            "relay {relay_bytes} B against the checkpoint's {ck_bytes} B"
+        );
+        let r = checkpoint_file::read(&relay).unwrap();
+        assert_eq!(r.header.kind, "prepare-relay");
+        assert_eq!(r.header.stage, c.header.stage);
+        // The machine is lost: only the relay is left.
+        std::fs::remove_file(&ck).unwrap();
+        let o = bin()
+            .args(["relay", "unpack"])
+            .args([&relay, &ck])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", text(&o));
+        let u = checkpoint_file::read(&ck).unwrap();
+        assert_eq!(u.header.kind, "prepare");
+        assert_eq!(
+            (u.header.stage.clone(), u.header.t),
+            (c.header.stage, c.header.t)
+        );
+        assert_eq!(u.header.out_dir, relayed);
+        // A second unpack onto it is refused, the checkpoint untouched.
+        let before = std::fs::read(&ck).unwrap();
+        let o = bin()
+            .args(["relay", "unpack"])
+            .args([&relay, &ck])
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+        assert!(text(&o).contains("--force"), "{}", text(&o));
+        assert_eq!(std::fs::read(&ck).unwrap(), before);
+    }
+    assert_eq!(stages[0], "shake");
+    assert!(stages[1] == "relax" || stages[1] == "open", "{stages:?}");
+    let o = prepare(&relayed, &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(!ck.exists());
+
+    // The same heap state went on, without its contacts' history: from there the two differ as
+    // any two trajectories of a chaotic system do (an ulp would do the same), so the heaps are
+    // compared with the scatter of the protocol itself (validation/relay_ensemble.md: seeds 1-6
+    // of this scenario, never stopped and relayed at the same steps): W sd 1.1 d (4 %), H sd
+    // 0.24 d (5 %) among the never-stopped heaps; relayed, each seed's W within 0-8 % and H within
+    // 1.5-5 % of its never-stopped one. The core packing fraction of a 300-grain heap scatters by
+    // 0.07 among seeds and is only printed. Bounds: about 3 sd.
+    let (a, b) = (report(&whole), report(&relayed));
+    let rel = |k: &str| {
+        let (x, y) = (a[k].as_f64().unwrap(), b[k].as_f64().unwrap());
+        (y - x).abs() / x.abs()
+    };
+    let (dw, dh, dphi) = (rel("width"), rel("height"), rel("packing_fraction"));
+    eprintln!(
+        "relayed against never stopped: W {:.2} / {:.2} d ({:.1} %), H {:.2} / {:.2} d ({:.1} %), phi {:.3} / {:.3} ({:.1} %)",
+        b["width"].as_f64().unwrap(),
+        a["width"].as_f64().unwrap(),
+        100.0 * dw,
+        b["height"].as_f64().unwrap(),
+        a["height"].as_f64().unwrap(),
+        100.0 * dh,
+        b["packing_fraction"].as_f64().unwrap(),
+        a["packing_fraction"].as_f64().unwrap(),
+        100.0 * dphi
+    );
+    assert!(dw < 0.13 && dh < 0.13, "{a}\n{b}");
+}
+
+#[test]
+fn what_is_not_a_relay_is_refused_with_exit_code_2() {
+    let dir = common::temp_dir("relay-bad");
+    let junk = dir.join("junk.relay");
+    std::fs::write(&junk, b"not a relay").unwrap();
+    let o = bin()
+        .args(["relay", "unpack"])
+        .args([&junk, &dir.join("x.checkpoint")])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("junk.relay"), "{}", text(&o));
+    assert!(!dir.join("x.checkpoint").exists());
+    let o = bin()
+        .args(["relay", "pack"])
+        .args([&junk, &dir.join("y.relay")])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(!dir.join("y.relay").exists());
+}
+
+/// Packs `ck` into `relay` (replacing it) and reads its grains back.
+fn pack_states(ck: &Path, relay: &Path) -> (f64, Vec<[f32; 13]>) {
+    let o = bin()
+        .args(["relay", "pack"])
+        .args([ck, relay])
+        .arg("--force")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let r = checkpoint_file::read(relay).unwrap();
+    grainspread::pipeline::prepare::relay::grain_states(&r).unwrap()
+}
+
+#[test]
+fn an_unpacked_relay_holds_the_packed_state_exactly_and_its_next_step_stays_close() {
+    let dir = common::temp_dir("relay-step");
+    let mut s = common::small("relaystep", 300, 1.0);
+    s.preparation.shake_periods = 6.0;
+    let sc = dir.join("relaystep.ron");
+    std::fs::write(&sc, s.to_ron()).unwrap();
+    // Into the shake (the pour ends at step 1,460): the hardest moment to lose the contacts.
+    let a = dir.join("a.heap.json");
+    let o = bin()
+        .args(["prepare", sc.to_str().unwrap(), "--quiet", "--out"])
+        .arg(&a)
+        .args(["--max-steps", "1600"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(75), "{}", text(&o));
+    let (ck_a, ck_b) = (dir.join("a.checkpoint"), dir.join("b.checkpoint"));
+    let packed = pack_states(&ck_a, &dir.join("a.relay"));
+    let o = bin()
+        .args(["relay", "unpack"])
+        .args([&dir.join("a.relay"), &ck_b])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    // The round trip: the same t, every grain's pose, v and w bit for bit.
+    let unpacked = pack_states(&ck_b, &dir.join("b0.relay"));
+    assert_eq!(packed.0, unpacked.0);
+    assert_eq!(packed.1.len(), 300);
+    assert!(packed.1 == unpacked.1, "the unpacked state differs");
+    // One step on from each: only the contacts' warm start and age differ.
+    for ck in [&ck_a, &ck_b] {
+        let o = bin()
+            .args([
+                "resume",
+                ck.to_str().unwrap(),
+                "--quiet",
+                "--max-steps",
+                "1",
+            ])
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(75), "{}", text(&o));
+    }
+    let (ta, sa) = pack_states(&ck_a, &dir.join("a1.relay"));
+    let (tb, sb) = pack_states(&ck_b, &dir.join("b1.relay"));
+    assert_eq!(ta, tb);
+    assert!(ta > packed.0);
+    let (mut dx, mut dv, mut vmax, mut dv2, mut v2) = (0.0f32, 0.0f32, 0.0f32, 0.0f64, 0.0f64);
+    for (p, q) in sa.iter().zip(&sb) {
+        for k in 0..3 {
+            dx = dx.max((p[k] - q[k]).abs());
+            dv = dv.max((p[7 + k] - q[7 + k]).abs());
+            vmax = vmax.max(p[7 + k].abs());
+            dv2 += ((p[7 + k] - q[7 + k]) as f64).powi(2);
+            v2 += (p[7 + k] as f64).powi(2);
+        }
+    }
+    let rms = (dv2 / v2).sqrt();
+    eprintln!("one step after the unpack: max |dx| = {dx:.2e} d, max |dv| = {dv:.2e} sqrt(g d) (max |v| {vmax:.2e}), rms dv / rms v = {rms:.3}");
+    // Measured: max |dx| 1.1e-3 d, max |dv| 0.21 (max |v| 1.69), rms 3.1 % (with every rebuilt
+    // contact taken as an impact, max |dv| 0.40; with every one taken as lasting, 0.82).
+    assert!(dx < 2e-3, "max |dx| {dx} d");
+    assert!(dv < 0.2 * vmax, "max |dv| {dv} against max |v| {vmax}");
+    assert!(rms < 0.1, "rms dv / rms v {rms}");
+}
