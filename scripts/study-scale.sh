@@ -9,7 +9,8 @@
 # and exits 75 when it runs out; the same command, run again (next session), goes on. A step whose
 # result is there and whose checkpoint is gone is skipped.
 #
-#   scripts/study-scale.sh --max-wall 2h40m [--runs DIR] [--set KEY=VALUE ...] [--dry-run]
+#   scripts/study-scale.sh --max-wall 2h40m [--runs DIR] [--relays DIR] [--chunk-steps N]
+#                          [--set KEY=VALUE ...] [--dry-run]
 #
 # --set is passed to the preparation and to both runs (a smoke test of the chain on a small heap:
 # --set 'grains.heap=Count(600)' --set preparation.shake_periods=5 --set duration_periods=3).
@@ -21,6 +22,13 @@
 # target/release/grainspread of this checkout) and runs that copy for every chunk: a checkpoint
 # resumes only under the build that wrote it (docs/long-runs.md).
 #
+# The heaps travel with the repository (--relays DIR, default validation/relays/ of this checkout):
+# a preparation that stops leaves its relay there (`grainspread relay pack`: 2.5 MB at 47,000
+# grains, <name>.relay), a finished heap its gzipped copy (<name>.heap.json.gz). On a machine
+# without DIR's folders (a new machine) the chain starts from them: the heap unzipped, or the
+# relay unpacked into a checkpoint (docs/long-runs.md, "Relays"). Commit DIR after each session.
+# --chunk-steps N ends each step's chunk after N steps too (`--max-steps`; for tests).
+#
 # Exit: 0 all done and every check of item 3 passed; 1 all done, some check failed (the report
 # says which);
 # 75 stopped at the deadline (run again); 2 bad usage; anything else, the failing step's code.
@@ -30,6 +38,8 @@
 set -u
 repo=$(cd "$(dirname "$0")/.." && pwd)
 runs=$HOME/grainspread-runs
+relays=$repo/validation/relays
+chunk_steps=""
 wall=""
 dry=false
 sets=()
@@ -37,9 +47,12 @@ while [ $# -gt 0 ]; do
     case "$1" in
         --max-wall) wall=${2:-}; shift 2 || { echo "error: --max-wall needs a duration" >&2; exit 2; } ;;
         --runs) runs=${2:-}; shift 2 || { echo "error: --runs needs a folder" >&2; exit 2; } ;;
+        --relays) relays=${2:-}; shift 2 || { echo "error: --relays needs a folder" >&2; exit 2; } ;;
+        --chunk-steps) chunk_steps=${2:-}; shift 2 || { echo "error: --chunk-steps needs a number" >&2; exit 2; }
+            [[ $chunk_steps =~ ^[1-9][0-9]*$ ]] || { echo "error: --chunk-steps: '$chunk_steps' is not a whole number of 1 or more" >&2; exit 2; } ;;
         --set) [ $# -ge 2 ] || { echo "error: --set needs KEY=VALUE" >&2; exit 2; }; sets+=(--set "$2"); shift 2 ;;
         --dry-run) dry=true; shift ;;
-        *) echo "error: unknown argument '$1' (usage: $0 --max-wall 2h40m [--runs DIR] [--set KEY=VALUE ...] [--dry-run])" >&2; exit 2 ;;
+        *) echo "error: unknown argument '$1' (usage: $0 --max-wall 2h40m [--runs DIR] [--relays DIR] [--chunk-steps N] [--set KEY=VALUE ...] [--dry-run])" >&2; exit 2 ;;
     esac
 done
 # Duration like 2h40m, 45m, 90s, 1h: seconds.
@@ -80,23 +93,52 @@ step() {
         echo "$(date -Is) chain: deadline reached before '$*'"
         exit 75
     fi
-    echo "$(date -Is) chain: in $dir: $* --max-wall ${s}s"
+    local limits=(--max-wall "${s}s")
+    [ -n "$chunk_steps" ] && limits+=(--max-steps "$chunk_steps")
+    echo "$(date -Is) chain: in $dir: $* ${limits[*]}"
     $dry && return 0
-    (cd "$dir" && "$@" --max-wall "${s}s")
+    (cd "$dir" && "$@" "${limits[@]}")
 }
 
 # A heap of scenarios/study.ron (its protocol) in file $2 of folder $1, with the --set's after:
 # skipped when the heap is there and its checkpoint is not.
+# On a machine without the heap nor its checkpoint, it starts from the heap or the relay in
+# $relays; it leaves the relay of a stopped preparation, or the finished heap, there.
 heap_step() {
     local dir=$1 heap=$2; shift 2
-    if [ -f "$heap" ] && [ ! -f "${heap%.heap.json}.checkpoint" ]; then
+    local ck=${heap%.heap.json}.checkpoint name
+    name=$(basename "$heap" .heap.json)
+    local carried=$relays/$name.heap.json.gz relay=$relays/$name.relay
+    if [ ! -f "$heap" ] && [ ! -f "$ck" ] && [ -f "$carried" ] && ! $dry; then
+        mkdir -p "$dir" || exit 2
+        gzip -dc "$carried" > "$heap.partial" && mv "$heap.partial" "$heap" || exit 1
+        echo "$(date -Is) chain: the heap $heap from $carried"
+    fi
+    if [ -f "$heap" ] && [ ! -f "$ck" ]; then
         echo "chain: the heap is there: $heap"
         return 0
     fi
     local gs rc
     gs=$(binary_of "$dir") || exit 2
+    if [ ! -f "$ck" ] && [ -f "$relay" ]; then
+        echo "$(date -Is) chain: the preparation goes on from the relay $relay"
+        if ! $dry; then
+            "$gs" relay unpack "$relay" "$ck" || exit $?
+        fi
+    fi
     step "$dir" "$gs" prepare "$repo/scenarios/study.ron" --out "$heap" "$@" "${sets[@]}"
     rc=$?
+    $dry && return 0
+    mkdir -p "$relays" || exit 2
+    if [ "$rc" -eq 0 ]; then
+        gzip -9c "$heap" > "$carried.partial" && mv "$carried.partial" "$carried" || exit 1
+        rm -f "$relay"
+        echo "$(date -Is) chain: the heap is carried in $carried (commit it)"
+    elif [ -f "$ck" ]; then
+        # Packed by this checkout's build: the folder's own copy may predate `relay`.
+        "${GS:-$repo/target/release/grainspread}" relay pack "$ck" "$relay" --force || exit $?
+        echo "$(date -Is) chain: the preparation is carried in $relay (commit it)"
+    fi
     [ "$rc" -eq 0 ] || exit "$rc"
 }
 

@@ -1,19 +1,23 @@
 //! `scripts/study-scale.sh`, the chain of issue 16's items 3 (heap, Gamma 1.10 and 2.47 runs,
 //! the full tier's checks) and 4 (Ly 5 and seed-2 heaps and runs, `compare`), on 400-grain heaps:
 //! it runs every step, a second call skips the finished ones, and a deadline too close to start
-//! anything stops it with exit 75.
+//! anything stops it with exit 75; a preparation stopped on one machine goes on on another from
+//! the relay the chain left (what the repository carries).
 
 mod common;
 
 use std::process::{Command, Output};
 
+/// The chain into `runs`, its heaps carried in `<runs>-relays` (beside it: what a new machine
+/// would find in the repository).
 fn chain(runs: &std::path::Path, args: &[&str]) -> Output {
+    let relays = format!("{}-relays", runs.display());
     Command::new("bash")
         .arg(concat!(
             env!("CARGO_MANIFEST_DIR"),
             "/scripts/study-scale.sh"
         ))
-        .args(["--runs", runs.to_str().unwrap()])
+        .args(["--runs", runs.to_str().unwrap(), "--relays", &relays])
         .args(args)
         .env("GS", env!("CARGO_BIN_EXE_grainspread"))
         .output()
@@ -109,4 +113,40 @@ fn the_chain_runs_every_step_then_skips_them_and_stops_at_its_deadline() {
     let out = chain(&fresh, &["--max-wall", "soon"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("'soon'"));
+}
+
+#[test]
+fn a_preparation_stopped_on_a_lost_machine_goes_on_from_its_relay() {
+    let runs = common::temp_dir("study-chain-lost");
+    let relays = std::path::PathBuf::from(format!("{}-relays", runs.display()));
+    let _ = std::fs::remove_dir_all(&relays);
+    let mut args = vec!["--max-wall", "20m", "--chunk-steps", "600"];
+    args.extend(SMALL);
+    let out = chain(&runs, &args);
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(75), "{text}");
+    assert!(relays.join("study.relay").is_file(), "{text}");
+    assert!(!relays.join("study.heap.json.gz").exists());
+    // The machine is lost with everything in `runs`; only the relays are left.
+    std::fs::remove_dir_all(&runs).unwrap();
+    let mut args = vec!["--max-wall", "20m"];
+    args.extend(SMALL);
+    let out = chain(&runs, &args);
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{text}");
+    assert!(text.contains("goes on from the relay"), "{text}");
+    assert!(text.contains("resuming the preparation"), "{text}");
+    assert!(!relays.join("study.relay").exists(), "{text}");
+    // The finished heaps are carried, and a third machine starts from them.
+    for name in ["study", "ly5", "seed2"] {
+        assert!(relays.join(format!("{name}.heap.json.gz")).is_file(), "{name}: {text}");
+    }
+    let heap = std::fs::read(runs.join("study/study.heap.json")).unwrap();
+    std::fs::remove_dir_all(&runs).unwrap();
+    let out = chain(&runs, &["--max-wall", "50s"]);
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(text.contains("from"), "{text}");
+    assert_eq!(std::fs::read(runs.join("study/study.heap.json")).unwrap(), heap);
 }
