@@ -165,23 +165,25 @@ fn pack_states(ck: &Path, relay: &Path) -> (f64, Vec<[f32; 13]>) {
     grainspread::pipeline::prepare::relay::grain_states(&r).unwrap()
 }
 
-#[test]
-fn an_unpacked_relay_holds_the_packed_state_exactly_and_its_next_step_stays_close() {
-    let dir = common::temp_dir("relay-step");
+/// Stops the 300-grain preparation at step `stop` (stage `stage`), relays it, and checks the
+/// round trip and the next step; returns max |dx|, max |dv| and rms dv / rms v of that step.
+fn relay_step_at(stop: &str, stage: &str) -> (f32, f32, f64) {
+    let dir = common::temp_dir(&format!("relay-step-{stop}"));
     let mut s = common::small("relaystep", 300, 1.0);
     s.preparation.shake_periods = 6.0;
     let sc = dir.join("relaystep.ron");
     std::fs::write(&sc, s.to_ron()).unwrap();
-    // Into the shake (the pour ends at step 1,460): the hardest moment to lose the contacts.
     let a = dir.join("a.heap.json");
     let o = bin()
         .args(["prepare", sc.to_str().unwrap(), "--quiet", "--out"])
         .arg(&a)
-        .args(["--max-steps", "1600"])
+        .args(["--max-steps", stop])
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(75), "{}", text(&o));
     let (ck_a, ck_b) = (dir.join("a.checkpoint"), dir.join("b.checkpoint"));
+    let h = checkpoint_file::read(&ck_a).unwrap().header;
+    assert_eq!(h.stage.as_deref(), Some(stage));
     let packed = pack_states(&ck_a, &dir.join("a.relay"));
     let o = bin()
         .args(["relay", "unpack"])
@@ -223,10 +225,22 @@ fn an_unpacked_relay_holds_the_packed_state_exactly_and_its_next_step_stays_clos
         }
     }
     let rms = (dv2 / v2).sqrt();
-    eprintln!("one step after the unpack: max |dx| = {dx:.2e} d, max |dv| = {dv:.2e} sqrt(g d) (max |v| {vmax:.2e}), rms dv / rms v = {rms:.3}");
+    eprintln!("{stage}: one step after the unpack: max |dx| = {dx:.2e} d, max |dv| = {dv:.2e} sqrt(g d) (max |v| {vmax:.2e}), rms dv / rms v = {rms:.3}");
+    (dx, dv / vmax, rms)
+}
+
+#[test]
+fn an_unpacked_relay_holds_the_packed_state_exactly_and_its_next_step_stays_close() {
+    // Into the shake (the pour ends at step 1,460): the hardest moment to lose the contacts.
     // Measured: max |dx| 1.1e-3 d, max |dv| 0.21 (max |v| 1.69), rms 3.1 % (with every rebuilt
     // contact taken as an impact, max |dv| 0.40; with every one taken as lasting, 0.82).
+    let (dx, dv, rms) = relay_step_at("1600", "shake");
     assert!(dx < 2e-3, "max |dx| {dx} d");
-    assert!(dv < 0.2 * vmax, "max |dv| {dv} against max |v| {vmax}");
+    assert!(dv < 0.2, "max |dv| / max |v| {dv}");
     assert!(rms < 0.1, "rms dv / rms v {rms}");
+    // The final relaxation, walls removed (the y walls stay): a heap nearly at rest.
+    // Measured: max |dx| 7.8e-5 d, max |dv| 0.024 (max |v| 0.53), rms 7.9 %.
+    let (dx, _, rms) = relay_step_at("5600", "final");
+    assert!(dx < 2e-3, "max |dx| {dx} d");
+    assert!(rms < 0.2, "rms dv / rms v {rms}");
 }

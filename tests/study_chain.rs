@@ -141,12 +141,18 @@ fn a_preparation_stopped_on_a_lost_machine_goes_on_from_its_relay() {
     assert!(!relays.join("study.relay").exists(), "{text}");
     // The finished heaps are carried, and a third machine starts from them.
     for name in ["study", "ly5", "seed2"] {
-        assert!(relays.join(format!("{name}.heap.json.gz")).is_file(), "{name}: {text}");
+        assert!(
+            relays.join(format!("{name}.heap.json.gz")).is_file(),
+            "{name}: {text}"
+        );
     }
     let heap = std::fs::read(runs.join("study/study.heap.json")).unwrap();
     std::fs::remove_dir_all(&runs).unwrap();
     let out = chain(&runs, &["--max-wall", "50s"]);
     let text = String::from_utf8_lossy(&out.stdout).to_string();
     assert!(text.contains("from"), "{text}");
-    assert_eq!(std::fs::read(runs.join("study/study.heap.json")).unwrap(), heap);
+    assert_eq!(
+        std::fs::read(runs.join("study/study.heap.json")).unwrap(),
+        heap
+    );
 }
