@@ -539,18 +539,8 @@ fn heap_without_wall_times(path: &Path) -> serde_json::Value {
 #[test]
 fn a_preparation_stopped_in_chunks_gives_the_heap_of_one_never_stopped() {
     let dir = common::temp_dir("ck-prepare");
-    let mut s = common::small("ckprep", 200, 1.0);
-    s.preparation.shake_periods = 6.0;
-    let sc = dir.join("ckprep.ron");
-    std::fs::write(&sc, s.to_ron()).unwrap();
-    let prepare = |heap: &Path, extra: &[&str]| {
-        bin()
-            .args(["prepare", sc.to_str().unwrap(), "--quiet", "--out"])
-            .arg(heap)
-            .args(extra)
-            .output()
-            .unwrap()
-    };
+    let sc = common::small_prep_file(&dir, "ckprep", 200);
+    let prepare = |heap: &Path, extra: &[&str]| common::prepare(&sc, heap, extra);
     let whole = dir.join("whole.heap.json");
     let o = prepare(&whole, &["--checkpoint-every-minutes", "0"]);
     assert!(o.status.success(), "{}", text(&o));

@@ -25,18 +25,8 @@ fn report(path: &Path) -> serde_json::Value {
 #[test]
 fn a_preparation_relayed_twice_ends_close_to_the_one_never_stopped() {
     let dir = common::temp_dir("relay");
-    let mut s = common::small("relayprep", 300, 1.0);
-    s.preparation.shake_periods = 6.0;
-    let sc = dir.join("relayprep.ron");
-    std::fs::write(&sc, s.to_ron()).unwrap();
-    let prepare = |heap: &Path, extra: &[&str]| {
-        bin()
-            .args(["prepare", sc.to_str().unwrap(), "--quiet", "--out"])
-            .arg(heap)
-            .args(extra)
-            .output()
-            .unwrap()
-    };
+    let sc = common::small_prep_file(&dir, "relayprep", 300);
+    let prepare = |heap: &Path, extra: &[&str]| common::prepare(&sc, heap, extra);
     let whole = dir.join("whole.heap.json");
     let o = prepare(&whole, &["--checkpoint-every-minutes", "0"]);
     assert!(o.status.success(), "{}", text(&o));
@@ -169,17 +159,9 @@ fn pack_states(ck: &Path, relay: &Path) -> (f64, Vec<[f32; 13]>) {
 /// round trip and the next step; returns max |dx|, max |dv| and rms dv / rms v of that step.
 fn relay_step_at(stop: &str, stage: &str) -> (f32, f32, f64) {
     let dir = common::temp_dir(&format!("relay-step-{stop}"));
-    let mut s = common::small("relaystep", 300, 1.0);
-    s.preparation.shake_periods = 6.0;
-    let sc = dir.join("relaystep.ron");
-    std::fs::write(&sc, s.to_ron()).unwrap();
+    let sc = common::small_prep_file(&dir, "relaystep", 300);
     let a = dir.join("a.heap.json");
-    let o = bin()
-        .args(["prepare", sc.to_str().unwrap(), "--quiet", "--out"])
-        .arg(&a)
-        .args(["--max-steps", stop])
-        .output()
-        .unwrap();
+    let o = common::prepare(&sc, &a, &["--max-steps", stop]);
     assert_eq!(o.status.code(), Some(75), "{}", text(&o));
     let (ck_a, ck_b) = (dir.join("a.checkpoint"), dir.join("b.checkpoint"));
     let h = checkpoint_file::read(&ck_a).unwrap().header;

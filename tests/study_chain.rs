@@ -8,6 +8,14 @@ mod common;
 
 use std::process::{Command, Output};
 
+/// The chain's output and its stdout and stderr together.
+fn chain_text(runs: &std::path::Path, args: &[&str]) -> (Output, String) {
+    let out = chain(runs, args);
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    (out, text)
+}
+
 /// The chain into `runs`, its heaps carried in `<runs>-relays` (beside it: what a new machine
 /// would find in the repository).
 fn chain(runs: &std::path::Path, args: &[&str]) -> Output {
@@ -38,9 +46,7 @@ fn the_chain_runs_every_step_then_skips_them_and_stops_at_its_deadline() {
     let runs = common::temp_dir("study-chain");
     let mut args = vec!["--max-wall", "20m"];
     args.extend(SMALL);
-    let out = chain(&runs, &args);
-    let text =
-        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    let (out, text) = chain_text(&runs, &args);
     // Two periods cannot give the exponents: done, with failing checks (exit 1).
     assert_eq!(out.status.code(), Some(1), "{text}");
     assert!(runs.join("study/study.heap.json").is_file(), "{text}");
@@ -122,9 +128,7 @@ fn a_preparation_stopped_on_a_lost_machine_goes_on_from_its_relay() {
     let _ = std::fs::remove_dir_all(&relays);
     let mut args = vec!["--max-wall", "20m", "--chunk-steps", "600"];
     args.extend(SMALL);
-    let out = chain(&runs, &args);
-    let text =
-        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    let (out, text) = chain_text(&runs, &args);
     assert_eq!(out.status.code(), Some(75), "{text}");
     assert!(relays.join("study.relay").is_file(), "{text}");
     assert!(!relays.join("study.heap.json.gz").exists());
@@ -132,9 +136,7 @@ fn a_preparation_stopped_on_a_lost_machine_goes_on_from_its_relay() {
     std::fs::remove_dir_all(&runs).unwrap();
     let mut args = vec!["--max-wall", "20m"];
     args.extend(SMALL);
-    let out = chain(&runs, &args);
-    let text =
-        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    let (out, text) = chain_text(&runs, &args);
     assert_eq!(out.status.code(), Some(1), "{text}");
     assert!(text.contains("goes on from the relay"), "{text}");
     assert!(text.contains("resuming the preparation"), "{text}");

@@ -151,3 +151,26 @@ pub fn grainspread_in(dir: &std::path::Path, args: &[&str]) -> (i32, String, Str
         String::from_utf8_lossy(&o.stderr).to_string(),
     )
 }
+
+/// A small preparation's scenario (`small`, 6 shake periods) written to `dir/<name>.ron`.
+pub fn small_prep_file(dir: &std::path::Path, name: &str, grains: u64) -> std::path::PathBuf {
+    let mut s = small(name, grains, 1.0);
+    s.preparation.shake_periods = 6.0;
+    let sc = dir.join(format!("{name}.ron"));
+    std::fs::write(&sc, s.to_ron()).unwrap();
+    sc
+}
+
+/// `grainspread prepare SCENARIO --quiet --out HEAP EXTRA...`.
+pub fn prepare(
+    scenario: &std::path::Path,
+    heap: &std::path::Path,
+    extra: &[&str],
+) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_grainspread"))
+        .args(["prepare", scenario.to_str().unwrap(), "--quiet", "--out"])
+        .arg(heap)
+        .args(extra)
+        .output()
+        .unwrap()
+}
