@@ -24,9 +24,12 @@
 #
 # The heaps travel with the repository (--relays DIR, default validation/relays/ of this checkout):
 # a preparation that stops leaves its relay there (`grainspread relay pack`: 2.5 MB at 47,000
-# grains, <name>.relay), a finished heap its gzipped copy (<name>.heap.json.gz). On a machine
-# without DIR's folders (a new machine) the chain starts from them: the heap unzipped, or the
-# relay unpacked into a checkpoint (docs/long-runs.md, "Relays"). Commit DIR after each session.
+# grains, <name>.relay), a finished heap its gzipped copy (<name>.heap.json.gz), a finished run
+# its analysis, summary and time series (<folder>-<name>.tar.gz; the log stays behind). On a
+# machine without them (a new machine) the chain starts from these: the heap unzipped, the relay
+# unpacked into a checkpoint, the run's analysis unpacked (docs/long-runs.md, "Relays"). A run in
+# progress is not carried: it must finish on the machine that started it, or starts again.
+# Commit DIR after each session.
 # --chunk-steps N ends each step's chunk after N steps too (`--max-steps`; for tests).
 #
 # Exit: 0 all done and every check of item 3 passed; 1 all done, some check failed (the report
@@ -143,10 +146,20 @@ heap_step() {
 }
 
 # The full tier's run at Gamma $2 (lambda 1) from heap $3, in folder $1, with the --set's after:
-# skipped when its analysis is there and its checkpoint is not.
+# skipped when its analysis is there and its checkpoint is not. A finished run's analysis, summary
+# and time series are carried in $relays (<folder>-<name>.tar.gz; not its log) and put back on a
+# machine that has neither them nor the run's checkpoint (`validate --reuse` keeps them).
 run_step() {
     local dir=$1 g=$2 heap=$3; shift 3
     local name=full_lambda_1_gamma_$g gs rc dt sub
+    local carried
+    carried=$relays/$(basename "$dir")-$name.tar.gz
+    if [ ! -f "$dir/$name.analysis/analysis.json" ] && [ ! -f "$dir/$name.checkpoint" ] \
+        && [ -f "$carried" ] && ! $dry; then
+        mkdir -p "$dir" || exit 2
+        tar -xzf "$carried" -C "$dir" || exit 1
+        echo "$(date -Is) chain: $name's analysis from $carried (its log stayed on the machine that ran it)"
+    fi
     if [ -f "$dir/$name.analysis/analysis.json" ] && [ ! -f "$dir/$name.checkpoint" ]; then
         echo "chain: $name is done: $dir/$name.analysis/"
         return 0
@@ -158,6 +171,12 @@ run_step() {
         --set solver.soft_ccd=0.1 --set solver.contact_damping=2 \
         --set output.grains_every_frames=8 --set output.scene_every_frames=80 "$@" "${sets[@]}"
     rc=$?
+    if [ "$rc" -eq 0 ] && ! $dry; then
+        mkdir -p "$relays" || exit 2
+        tar -czf "$carried.partial" -C "$dir" "$name.analysis" "$name.summary.json" \
+            "$name.timeseries.csv" && mv "$carried.partial" "$carried" || exit 1
+        echo "$(date -Is) chain: $name's analysis is carried in $carried (commit it)"
+    fi
     [ "$rc" -eq 0 ] || exit "$rc"
 }
 

@@ -148,13 +148,30 @@ fn a_preparation_stopped_on_a_lost_machine_goes_on_from_its_relay() {
             "{name}: {text}"
         );
     }
+    // And the finished runs' analyses: a third machine reruns nothing (a deadline of 50 s
+    // leaves no time to start anything) and still gives the tier's report and the comparison.
     let heap = std::fs::read(runs.join("study/study.heap.json")).unwrap();
+    let report = |runs: &std::path::Path| {
+        std::fs::read_to_string(runs.join("validation-full/validation.md")).unwrap()
+    };
+    let checks = |r: &str| {
+        r.lines()
+            .filter(|l| l.contains("PASS") || l.contains("FAIL"))
+            .map(String::from)
+            .collect::<Vec<_>>()
+    };
+    let before = checks(&report(&runs));
     std::fs::remove_dir_all(&runs).unwrap();
-    let out = chain(&runs, &["--max-wall", "50s"]);
-    let text = String::from_utf8_lossy(&out.stdout).to_string();
-    assert!(text.contains("from"), "{text}");
+    let (out, text) = chain_text(&runs, &["--max-wall", "50s"]);
+    assert_eq!(out.status.code(), Some(1), "{text}");
+    assert!(!text.contains("chain: in "), "started a step: {text}");
+    assert_eq!(text.matches("'s analysis from ").count(), 4, "{text}");
+    assert!(text.contains("keeping the live analysis"), "{text}");
     assert_eq!(
         std::fs::read(runs.join("study/study.heap.json")).unwrap(),
         heap
     );
+    assert!(!before.is_empty());
+    assert_eq!(checks(&report(&runs)), before);
+    assert!(runs.join("ly5-vs-ly10/comparison.md").is_file());
 }

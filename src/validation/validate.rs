@@ -60,6 +60,9 @@ fn shared_start(
 /// this start (with the files its start wrote), or a failure before it could run.
 enum Task {
     Reuse(PathBuf),
+    /// A finished run's live analysis whose log is not here (carried from another machine:
+    /// `scripts/study-scale.sh`): kept as it is.
+    KeepLive(PathBuf),
     Run(Box<Scenario>, Vec<PathBuf>),
     Failed(String),
 }
@@ -70,6 +73,17 @@ fn sparse_log_with_live_analysis(mcap: &Path, live: &Path) -> bool {
     live.join("analysis.json").is_file()
         && crate::output::mcap_reader::logged_scenario(mcap)
             .is_ok_and(|s| s.output.grains_every_frames > 1)
+}
+
+/// Whether `out` holds the live analysis (`<name>.analysis/analysis.json`) and the summary of a
+/// finished run of `name` (neither stopped to be resumed nor failed).
+fn finished_live_analysis(out: &Path, name: &str) -> bool {
+    let summary = out.join(format!("{name}.summary.json"));
+    out.join(format!("{name}.analysis/analysis.json")).is_file()
+        && std::fs::read_to_string(summary)
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .is_some_and(|v| v["stopped"].is_null() && v["error"].is_null())
 }
 
 /// Runs the tier `tier` from `root` (the `validation/` folder) into `out`, `jobs` runs at a
@@ -144,6 +158,9 @@ pub fn validate(
             } else if reuse && mcap.exists() {
                 reused.push(s.name.clone());
                 Task::Reuse(mcap)
+            } else if reuse && finished_live_analysis(out, &s.name) {
+                reused.push(s.name.clone());
+                Task::KeepLive(out.join(format!("{}.analysis", s.name)))
             } else {
                 match shared_start(s, out, &mut heaps, &mut log) {
                     Ok((s, files)) => Task::Run(Box::new(s), files),
@@ -194,6 +211,15 @@ pub fn validate(
                         .map(|(_, files)| files)
                         .map_err(|e| e.to_string())
                 }
+            }
+            Task::KeepLive(live) => {
+                say(&format!(
+                    "validate {tier}: run {}/{n}: {}: keeping the live analysis in {} (the run's log is not here)",
+                    k + 1,
+                    s.name,
+                    live.display()
+                ));
+                Ok(vec![])
             }
             Task::Failed(e) => Err(e.clone()),
             Task::Run(started, files) => {
