@@ -249,16 +249,16 @@ impl ContactHooks {
         if split != 1.0 {
             super::periodic::compensate(m, split);
         }
+        let vel = |h: Option<RigidBodyHandle>, p: Vector| {
+            h.and_then(|h| bodies.get(h))
+                .map_or(Vector::ZERO, |b| b.velocity_at_point(p))
+        };
         if self.contacts_rebuilt {
             // rapier takes a contact without a stored impulse as new: one that closes slower than
             // a lasting contact can is a lasting one (no restitution, plain mu_p).
             let n = *m.normal;
             let lasting = m.solver_contacts.iter().all(|c| {
-                let v = |h: Option<RigidBodyHandle>, p: Vector| {
-                    h.and_then(|h| bodies.get(h))
-                        .map_or(Vector::ZERO, |b| b.velocity_at_point(p))
-                };
-                let v_n = (v(b1, c.anchor1) - v(b2, c.anchor2)).dot(n);
+                let v_n = (vel(b1, c.anchor1) - vel(b2, c.anchor2)).dot(n);
                 (v_n.abs() as f64) < REBUILT_IMPACT_SPEED
             });
             if lasting {
@@ -309,10 +309,6 @@ impl ContactHooks {
             }
         }
         let n = *m.normal;
-        let vel = |h: Option<RigidBodyHandle>, p: Vector| {
-            h.and_then(|h| bodies.get(h))
-                .map_or(Vector::ZERO, |b| b.velocity_at_point(p))
-        };
         let mut fresh = false;
         let slide = law.mu_p * (1.0 + law.e_n) * TANGENTIAL_MASS_RATIO;
         for c in m.solver_contacts.iter_mut() {

@@ -52,7 +52,8 @@ pub struct Header {
     /// Wall seconds of the run so far, over all its chunks.
     pub wall_s: f64,
     /// The world's contacts were rebuilt (a relay's unpack, `pipeline::prepare::relay`) and
-    /// have not been stepped yet: the next step takes every contact as a lasting one.
+    /// have not been stepped yet: the next step takes a slowly closing contact as a lasting one
+    /// (`ContactHooks::contacts_rebuilt`).
     #[serde(default)]
     pub contacts_rebuilt: bool,
 }
