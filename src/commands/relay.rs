@@ -20,16 +20,13 @@ pub fn heap_of_checkpoint(checkpoint: &Path) -> PathBuf {
     checkpoint.with_file_name(format!("{stem}.heap.json"))
 }
 
-/// Refuses to replace `path` unless `force` (exit code 2, nothing touched).
+/// Refuses to replace `path` unless `force` (the outputs' preflight check; exit code 2, nothing
+/// touched).
 fn refuse_existing(path: &Path, force: bool) -> Result<(), ExitCode> {
-    if path.exists() && !force {
-        eprintln!(
-            "error: {} exists; it is not replaced without --force",
-            path.display()
-        );
-        return Err(ExitCode::from(2));
-    }
-    Ok(())
+    crate::output::preflight::check_output_file(path, force).map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::from(2)
+    })
 }
 
 /// `relay pack CHECKPOINT RELAY`.
