@@ -31,10 +31,11 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum RelayAction {
-    /// A preparation's checkpoint as a relay (replaces RELAY only with --force).
+    /// A preparation's or a run's checkpoint as a relay (replaces RELAY only with --force).
     Pack { checkpoint: PathBuf, relay: PathBuf },
-    /// A relay as a checkpoint of this build, `<stem>.checkpoint` for the heap
-    /// `<stem>.heap.json` (replaces CHECKPOINT only with --force).
+    /// A relay as a checkpoint of this build: a preparation's, `<stem>.checkpoint` for the heap
+    /// `<stem>.heap.json`; a run's, `<name>.checkpoint` in the run's new folder, with the files
+    /// it carried (replaces CHECKPOINT or a run's outputs only with --force).
     Unpack { relay: PathBuf, checkpoint: PathBuf },
 }
 
@@ -160,9 +161,10 @@ enum Command {
         #[command(flatten)]
         chunks: Chunks,
     },
-    /// Carry a preparation to another machine: `relay pack CHECKPOINT RELAY` writes its state in
-    /// a few MB (grains' poses and velocities, walls, stage; no contacts), `relay unpack RELAY
-    /// CHECKPOINT` rebuilds a checkpoint of this build from it (docs/long-runs.md, "Relays").
+    /// Carry a preparation or a run to another machine: `relay pack CHECKPOINT RELAY` writes its
+    /// state in a few MB (grains' poses and velocities, walls or plate, stage or the run's loop
+    /// and outputs; no contacts), `relay unpack RELAY CHECKPOINT` rebuilds a checkpoint of this
+    /// build from it (docs/long-runs.md, "Relays").
     Relay {
         #[command(subcommand)]
         action: RelayAction,

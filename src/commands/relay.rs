@@ -1,10 +1,11 @@
-//! `grainspread relay pack | unpack`: a preparation's checkpoint as a relay of a few MB that can
-//! travel in the repository to another machine, and back into a checkpoint of this build there
-//! (`pipeline::prepare::relay`; docs/long-runs.md, "Relays").
+//! `grainspread relay pack | unpack`: a preparation's or a run's checkpoint as a relay of a few
+//! MB that can travel in the repository to another machine, and back into a checkpoint of this
+//! build there (`pipeline::prepare::relay`, `pipeline::run_relay`; docs/long-runs.md, "Relays").
 
 use crate::io::checkpoint_file;
 use crate::pipeline::checkpoint;
 use crate::pipeline::prepare::relay;
+use crate::pipeline::run_relay;
 use crate::scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -34,21 +35,37 @@ pub fn pack_cmd(checkpoint_path: &Path, out: &Path, force: bool) -> ExitCode {
     if let Err(code) = refuse_existing(out, force) {
         return code;
     }
+    let kind = match checkpoint_file::read(checkpoint_path) {
+        Ok(c) => c.header.kind,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let kind = if kind == "run" { "run" } else { "prepare" };
     // Any build's checkpoint may be packed: its state must decode under this one.
-    let (c, s) = match checkpoint::open(checkpoint_path, "prepare", None, true) {
+    let (c, s) = match checkpoint::open(checkpoint_path, kind, None, true) {
         Ok(x) => x,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::from(2);
         }
     };
-    match relay::pack(&s, &c, out) {
+    let packed = if kind == "run" {
+        run_relay::pack(&s, &c, out).map_err(|e| e.to_string())
+    } else {
+        relay::pack(&s, &c, out).map_err(|e| e.to_string())
+    };
+    match packed {
         Ok(w) => {
             let h = &c.header;
             println!(
-                "relay of '{}' at stage `{}`, t = {:.2}, {} grains: {} ({:.2} MB, {:.0} bytes a grain; the checkpoint {:.1} MB), {:.1} s",
+                "relay of '{}' at {}, t = {:.2}, {} grains: {} ({:.2} MB, {:.0} bytes a grain; the checkpoint {:.1} MB), {:.1} s",
                 h.scenario_name,
-                h.stage.as_deref().unwrap_or("?"),
+                match &h.stage {
+                    Some(stage) => format!("stage `{stage}`"),
+                    None => format!("t/T = {:.3} of the run", h.periods_done),
+                },
                 h.t,
                 h.n_grains,
                 out.display(),
@@ -78,12 +95,13 @@ pub fn unpack_cmd(relay_path: &Path, out: &Path, force: bool) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    if c.header.kind != relay::KIND {
+    if c.header.kind != relay::KIND && c.header.kind != run_relay::KIND {
         eprintln!(
-            "error: {} is a checkpoint of `{}`, not a relay (`{}`): `grainspread resume` it, or `relay pack` it first",
+            "error: {} is a checkpoint of `{}`, not a relay (`{}` or `{}`): `grainspread resume` it, or `relay pack` it first",
             relay_path.display(),
             c.header.kind,
-            relay::KIND
+            relay::KIND,
+            run_relay::KIND
         );
         return ExitCode::from(2);
     }
@@ -95,6 +113,9 @@ pub fn unpack_cmd(relay_path: &Path, out: &Path, force: bool) -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    if c.header.kind == run_relay::KIND {
+        return unpack_run(&s, &c, out, force);
+    }
     let heap = heap_of_checkpoint(out);
     match relay::unpack(&s, &c, out, &heap) {
         Ok((w, stage)) => {
@@ -107,6 +128,46 @@ pub fn unpack_cmd(relay_path: &Path, out: &Path, force: bool) -> ExitCode {
                 w.bytes as f64 / 1e6,
                 out.display()
             );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// `relay unpack` of a run relay `c` (of scenario `s`) to the checkpoint `out`: the run's
+/// outputs go in its folder, which must not hold them already (unless `force`).
+fn unpack_run(s: &Scenario, c: &checkpoint_file::Checkpoint, out: &Path, force: bool) -> ExitCode {
+    let dir = out
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let outputs = crate::pipeline::run::output_paths(s, dir);
+    if let Err(e) = crate::output::preflight::check_outputs(&outputs, force) {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
+    match run_relay::unpack(s, c, out) {
+        Ok(w) => {
+            let expected = checkpoint::path_for(dir, &s.name);
+            println!(
+                "checkpoint of the run '{}' at t/T = {:.3} (t = {:.2}), rebuilt from {}: {} ({:.1} MB); its MCAP log begins again there\nresume with: grainspread resume {}",
+                s.name,
+                c.header.periods_done,
+                c.header.t,
+                c.path.display(),
+                out.display(),
+                w.bytes as f64 / 1e6,
+                out.display()
+            );
+            if out != expected {
+                println!(
+                    "   (`grainspread run` finds it only as {})",
+                    expected.display()
+                );
+            }
             ExitCode::SUCCESS
         }
         Err(e) => {

@@ -60,6 +60,11 @@ impl Output for AnalysisOutput {
         Ok(())
     }
 
+    /// The analysis so far is all in its share: it travels as it is.
+    fn carry(&self, state: &[u8]) -> io::Result<Vec<u8>> {
+        Ok(state.to_vec())
+    }
+
     fn finish(&mut self) -> io::Result<Vec<PathBuf>> {
         match self.analyzer.take() {
             Some(a) if !a.rows.is_empty() => Ok(analysis_files::write(&a, &self.dir)?.1),

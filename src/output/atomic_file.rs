@@ -65,32 +65,40 @@ impl AtomicFile {
         path: &Path,
         accept: impl Fn(&[u8]) -> bool,
     ) -> io::Result<Option<(Vec<u8>, ResumedFrom)>> {
-        let with = |suffix: &str| {
-            let mut p = path.as_os_str().to_owned();
-            p.push(suffix);
-            PathBuf::from(p)
+        let Some((candidate, bytes)) = Self::find_source(path, accept) else {
+            return Ok(None);
         };
-        let resume = with(".resume");
-        for candidate in [resume.clone(), with(".partial"), path.to_path_buf()] {
-            let Ok(bytes) = std::fs::read(&candidate) else {
-                continue;
-            };
-            if !accept(&bytes) {
-                continue;
-            }
-            let moved = candidate.extension().is_some_and(|e| e == "partial");
-            if moved {
-                std::fs::rename(&candidate, &resume)?;
-            }
-            let temporary = moved || candidate == resume;
-            return Ok(Some((
-                bytes,
-                ResumedFrom {
-                    temporary: temporary.then_some(resume),
-                },
-            )));
+        let resume = Self::with_suffix(path, ".resume");
+        let moved = candidate.extension().is_some_and(|e| e == "partial");
+        if moved {
+            std::fs::rename(&candidate, &resume)?;
         }
-        Ok(None)
+        let temporary = moved || candidate == resume;
+        Ok(Some((
+            bytes,
+            ResumedFrom {
+                temporary: temporary.then_some(resume),
+            },
+        )))
+    }
+
+    /// `path` with `suffix` appended to its name.
+    fn with_suffix(path: &Path, suffix: &str) -> PathBuf {
+        let mut p = path.as_os_str().to_owned();
+        p.push(suffix);
+        PathBuf::from(p)
+    }
+
+    /// The first of the candidates of `resume_source` whose bytes `accept` takes, and its bytes,
+    /// touching nothing (a relay reads a stopped run's files so).
+    pub fn find_source(path: &Path, accept: impl Fn(&[u8]) -> bool) -> Option<(PathBuf, Vec<u8>)> {
+        [
+            Self::with_suffix(path, ".resume"),
+            Self::with_suffix(path, ".partial"),
+            path.to_path_buf(),
+        ]
+        .into_iter()
+        .find_map(|c| std::fs::read(&c).ok().filter(|b| accept(b)).map(|b| (c, b)))
     }
 
     /// Writes `bytes` to `path` atomically.

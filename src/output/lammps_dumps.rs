@@ -88,6 +88,12 @@ impl Output for LammpsDumps {
         Ok(())
     }
 
+    /// The dumps written so far stay where they are (one file a frame); the carried run writes
+    /// the next ones in its own folder.
+    fn carry(&self, _state: &[u8]) -> io::Result<Vec<u8>> {
+        bincode::serialize(&Vec::<PathBuf>::new()).map_err(io::Error::other)
+    }
+
     fn finish(&mut self) -> io::Result<Vec<PathBuf>> {
         Ok(if self.files.is_empty() {
             vec![]

@@ -64,6 +64,9 @@ struct Open {
     channels: Vec<Arc<RawChannel>>,
 }
 
+/// The metadata record of a log begun again by a run relay.
+pub const RELAY_METADATA: &str = "relay";
+
 /// The topics, in the order of `Open::channels` (a message's topic index in a checkpoint).
 const TOPICS: [&str; 4] = [GRAINS_TOPIC, PLATE_TOPIC, METRICS_TOPIC, SCENE_TOPIC];
 
@@ -81,6 +84,9 @@ struct Logged {
     /// The messages since the last flush: topic index, log time (ns), encoded data.
     pending: Vec<(u8, u64, Vec<u8>)>,
     digest: u64,
+    /// The log was begun again by a run relay (`pipeline::run_relay`): its messages before the
+    /// pending ones stayed on the machine that wrote them. Written as the metadata `relay`.
+    relayed: bool,
 }
 
 const FNV0: u64 = 0xcbf2_9ce4_8422_2325;
@@ -217,6 +223,18 @@ impl McapRecorder {
         writer
             .write_metadata("scenario", meta)
             .map_err(io::Error::other)?;
+        if self.logged.relayed {
+            let note = BTreeMap::from([(
+                "note".to_string(),
+                "this log was begun again where a run relay carried the run to another machine: \
+                 its first message is where the relay was packed; the messages before it are in \
+                 the log the first machine wrote"
+                    .to_string(),
+            )]);
+            writer
+                .write_metadata(RELAY_METADATA, note)
+                .map_err(io::Error::other)?;
+        }
         for (name, text) in [
             ("scenario.ron", info.resolved_ron),
             ("scenario.source.ron", info.source_ron),
@@ -331,23 +349,27 @@ impl Output for McapRecorder {
                     .fold(FNV0, |h, (t, ns, d)| digest_of(h, *t, *ns, d))
                     == want.flushed_digest
         };
-        let Some((bytes, from)) = AtomicFile::resume_source(&self.path, ours)? else {
-            return Err(super::changed_output(
-                &self.path,
-                &format!(
-                    "does not hold the {} messages the run had logged",
-                    want.flushed
-                ),
-            ));
+        let (earlier, from) = match AtomicFile::resume_source(&self.path, ours)? {
+            Some((bytes, from)) => (messages_of(&bytes, want.flushed), Some(from)),
+            // Nothing was flushed (a relay's log begins anew here): the head is written again.
+            None if want.flushed == 0 => (Vec::new(), None),
+            None => {
+                return Err(super::changed_output(
+                    &self.path,
+                    &format!(
+                        "does not hold the {} messages the run had logged",
+                        want.flushed
+                    ),
+                ))
+            }
         };
-        let earlier = messages_of(&bytes, want.flushed);
-        drop(bytes);
-        self.open(info)?;
         self.logged = Logged {
             flushed_digest: FNV0,
             digest: FNV0,
+            relayed: want.relayed,
             ..Default::default()
         };
+        self.open(info)?;
         // The same messages with the same chunk boundaries as the run that was stopped.
         let mut flushes = want.flushes.iter().peekable();
         for (i, (t, ns, d)) in earlier.into_iter().enumerate() {
@@ -366,8 +388,30 @@ impl Output for McapRecorder {
                 "replays to other messages than the run had logged",
             ));
         }
-        from.done()?;
+        if let Some(from) = from {
+            from.done()?;
+        }
         Ok(())
+    }
+
+    /// Only the messages since the last flush travel (they are in the share); the log begins
+    /// again with them in the folder the run is carried to (metadata `relay`).
+    fn carry(&self, state: &[u8]) -> io::Result<Vec<u8>> {
+        let want: Logged =
+            bincode::deserialize(state).map_err(|e| super::bad_state("the MCAP log", e))?;
+        let digest = want
+            .pending
+            .iter()
+            .fold(FNV0, |h, (t, ns, d)| digest_of(h, *t, *ns, d));
+        let carried = Logged {
+            flushed: 0,
+            flushed_digest: FNV0,
+            flushes: Vec::new(),
+            pending: want.pending,
+            digest,
+            relayed: true,
+        };
+        bincode::serialize(&carried).map_err(io::Error::other)
     }
 
     fn write(&mut self, s: &Sample) -> io::Result<()> {

@@ -82,6 +82,21 @@ pub trait Output {
     /// `checkpoint` returned) and the files it had written, refusing (an error naming the file)
     /// when they were moved or changed since.
     fn resume(&mut self, info: &RunInfo, state: &[u8]) -> io::Result<()>;
+    /// For a run relay (`pipeline::run_relay`): its share `state` made self-contained, with
+    /// what it needs of the files it wrote, so that it travels to a folder on another machine.
+    /// Default: refused (an observer opts in).
+    fn carry(&self, state: &[u8]) -> io::Result<Vec<u8>> {
+        let _ = state;
+        Err(io::Error::new(
+            io::ErrorKind::Unsupported,
+            "this output cannot be carried by a relay",
+        ))
+    }
+    /// The inverse of `carry`, in this observer's folder: writes back the files it carried
+    /// (refusing to replace one) and returns the share that `resume` takes.
+    fn uncarry(&self, carried: &[u8]) -> io::Result<Vec<u8>> {
+        Ok(carried.to_vec())
+    }
 }
 
 /// The error of an observer's state that does not decode.

@@ -50,6 +50,11 @@ pub struct RunSummary {
     /// signal); None when it ran to its end.
     #[serde(default)]
     pub stopped: Option<String>,
+    /// The times t (sqrt(d/g)) at which a run relay carried the run to another folder or
+    /// machine (`grainspread relay`): its MCAP log begins again at the last one, its live
+    /// analysis and time series cover the whole run.
+    #[serde(default)]
+    pub relays: Vec<f64>,
     /// Why the run stopped early, if the physics failed.
     pub error: Option<String>,
     pub files: Vec<String>,
@@ -96,6 +101,15 @@ impl fmt::Display for RunSummary {
             "  log      : {} frames, {} samples, {:.0} MCAP bytes per frame",
             self.frames, self.samples, self.mcap_bytes_per_frame
         )?;
+        if let Some(last) = self.relays.last() {
+            let at: Vec<String> = self.relays.iter().map(|t| format!("{t:.2}")).collect();
+            writeln!(
+                f,
+                "  relayed  : carried by relays at t = {}; the MCAP log here begins at t = {last:.2} \
+                 (the analysis and time series cover the whole run)",
+                at.join(", ")
+            )?;
+        }
         let o = &self.max_overlap;
         writeln!(
             f,

@@ -32,6 +32,16 @@ impl Written {
         }
     }
 
+    /// Whether `b` begins with the bytes this counts.
+    fn begins(&self, b: &[u8]) -> bool {
+        let n = self.bytes as usize;
+        let mut w = Written::new();
+        b.len() >= n && {
+            w.add(&b[..n]);
+            w.digest == self.digest
+        }
+    }
+
     fn add(&mut self, b: &[u8]) {
         for x in b {
             self.digest ^= *x as u64;
@@ -105,14 +115,7 @@ impl Output for TimeseriesCsv {
         let want: Written =
             bincode::deserialize(state).map_err(|e| super::bad_state("the time series", e))?;
         let n = want.bytes as usize;
-        let ours = |b: &[u8]| {
-            let mut w = Written::new();
-            b.len() >= n && {
-                w.add(&b[..n]);
-                w.digest == want.digest
-            }
-        };
-        let Some((bytes, from)) = AtomicFile::resume_source(&self.path, ours)? else {
+        let Some((bytes, from)) = AtomicFile::resume_source(&self.path, |b| want.begins(b))? else {
             return Err(super::changed_output(
                 &self.path,
                 &format!("does not begin with the {n} bytes the run had written"),
@@ -127,5 +130,30 @@ impl Output for TimeseriesCsv {
         self.file = Some((a, w));
         self.written = want;
         Ok(())
+    }
+
+    /// The share and the file's bytes so far (the series is a few hundred kB at most).
+    fn carry(&self, state: &[u8]) -> io::Result<Vec<u8>> {
+        let want: Written =
+            bincode::deserialize(state).map_err(|e| super::bad_state("the time series", e))?;
+        let Some((_, bytes)) = AtomicFile::find_source(&self.path, |b| want.begins(b)) else {
+            return Err(super::changed_output(
+                &self.path,
+                &format!(
+                    "does not begin with the {} bytes the run had written",
+                    want.bytes
+                ),
+            ));
+        };
+        bincode::serialize(&(want, &bytes[..want.bytes as usize])).map_err(io::Error::other)
+    }
+
+    /// Writes the carried bytes as the file a stopped run leaves (`relay unpack` has checked
+    /// that it may).
+    fn uncarry(&self, carried: &[u8]) -> io::Result<Vec<u8>> {
+        let (want, bytes): (Written, Vec<u8>) =
+            bincode::deserialize(carried).map_err(|e| super::bad_state("the time series", e))?;
+        AtomicFile::write_all(&self.path, &bytes)?;
+        bincode::serialize(&want).map_err(io::Error::other)
     }
 }

@@ -11,6 +11,7 @@ pub mod overlap;
 pub mod prepare;
 pub mod process_stats;
 pub mod run;
+pub mod run_relay;
 pub mod simulation;
 pub mod start;
 pub mod step_times;

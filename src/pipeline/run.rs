@@ -151,6 +151,8 @@ pub fn resume(
         error: io::Error::new(io::ErrorKind::InvalidData, e.to_string()),
     })?;
     let mut sim = Simulation::from_state(s, state.sim);
+    // A relay's unpack: the contacts are found again on the next step.
+    sim.hooks.contacts_rebuilt = checkpoint.header.contacts_rebuilt;
     let mut outputs = standard_outputs(s, &opts.out_dir);
     if outputs.len() != state.outputs.len() {
         return Err(RunError::Io {
@@ -484,8 +486,22 @@ fn write_checkpoint(
     for o in outputs.iter_mut() {
         states.push(o.checkpoint().map_err(io_err(&opts.out_dir))?);
     }
+    write_checkpoint_of(sim, source_ron, states, st, path, &opts.out_dir).map_err(io_err(path))
+}
+
+/// Writes the checkpoint of a run of `sim` with outputs in `out_dir`, the observers' shares
+/// `outputs` (in `standard_outputs` order) and the loop state `st`, to `path` (also a run
+/// relay's unpack, `pipeline::run_relay`).
+pub fn write_checkpoint_of(
+    sim: &Simulation,
+    source_ron: &str,
+    outputs: Vec<Vec<u8>>,
+    st: &LoopState,
+    path: &Path,
+    out_dir: &Path,
+) -> io::Result<checkpoint_file::Written> {
     let header = Header {
-        contacts_rebuilt: false,
+        contacts_rebuilt: sim.hooks.contacts_rebuilt,
         kind: "run".to_string(),
         scenario_name: sim.scenario.name.clone(),
         scenario_ron: sim.scenario.to_ron(),
@@ -496,14 +512,14 @@ fn write_checkpoint(
         t: sim.t,
         periods_done: sim.t / sim.derived.period,
         stage: None,
-        out_dir: opts.out_dir.clone(),
+        out_dir: out_dir.to_path_buf(),
         n_grains: sim.n_grains(),
         wall_s: st.wall_before,
     };
     let state = RunStateRef {
         sim: sim.state(),
         looped: st,
-        outputs: states,
+        outputs,
     };
-    checkpoint_file::write(path, &header, &state).map_err(io_err(path))
+    checkpoint_file::write(path, &header, &state)
 }

@@ -251,6 +251,8 @@ impl Simulation {
             ),
         };
         self.raw_step(gravity, plate_to);
+        // A relay's rebuilt contacts (`ContactHooks::contacts_rebuilt`) are stepped now.
+        self.hooks.contacts_rebuilt = false;
         self.steps += 1;
         self.t = self.steps as f64 * dt;
         self.check(self.steps, self.t)

@@ -61,7 +61,7 @@ fn shared_start(
 enum Task {
     Reuse(PathBuf),
     /// A finished run's live analysis whose log is not here (carried from another machine:
-    /// `scripts/study-scale.sh`): kept as it is.
+    /// `scripts/study-scale.sh`) or begins late (a run relay's): kept as it is.
     KeepLive(PathBuf),
     Run(Box<Scenario>, Vec<PathBuf>),
     Failed(String),
@@ -77,6 +77,15 @@ fn sparse_log_with_live_analysis(mcap: &Path, live: &Path) -> bool {
 
 /// Whether `out` holds the live analysis (`<name>.analysis/analysis.json`) and the summary of a
 /// finished run of `name` (neither stopped to be resumed nor failed).
+/// Whether the run `name` in `out` was carried by a run relay (its summary's `relays`): its log
+/// there begins where the relay was packed, its live analysis covers the whole run.
+fn relayed_run(out: &Path, name: &str) -> bool {
+    std::fs::read_to_string(out.join(format!("{name}.summary.json")))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .is_some_and(|v| v["relays"].as_array().is_some_and(|a| !a.is_empty()))
+}
+
 fn finished_live_analysis(out: &Path, name: &str) -> bool {
     let summary = out.join(format!("{name}.summary.json"));
     out.join(format!("{name}.analysis/analysis.json")).is_file()
@@ -155,7 +164,7 @@ pub fn validate(
                     checkpoint.display(),
                     checkpoint.display()
                 ))
-            } else if reuse && mcap.exists() {
+            } else if reuse && mcap.exists() && !relayed_run(out, &s.name) {
                 reused.push(s.name.clone());
                 Task::Reuse(mcap)
             } else if reuse && finished_live_analysis(out, &s.name) {
@@ -214,7 +223,7 @@ pub fn validate(
             }
             Task::KeepLive(live) => {
                 say(&format!(
-                    "validate {tier}: run {}/{n}: {}: keeping the live analysis in {} (the run's log is not here)",
+                    "validate {tier}: run {}/{n}: {}: keeping the live analysis in {} (the run's log is not here, or begins where a relay carried the run)",
                     k + 1,
                     s.name,
                     live.display()
@@ -321,4 +330,26 @@ pub fn validate(
         "tier": tier, "wall_s": wall_s, "checks": checks, "passed": passed, "reused": reused,
     });
     Validation::with_json(out, &json, checks, table, written, wall_s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::relayed_run;
+
+    #[test]
+    fn a_run_is_relayed_when_its_summary_lists_relays() {
+        let dir = std::env::temp_dir().join(format!("gs-relayed-run-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        assert!(!relayed_run(&dir, "a"), "no summary");
+        for (text, want) in [
+            (r#"{"relays": [8.0]}"#, true),
+            (r#"{"relays": []}"#, false),
+            (r#"{"name": "a"}"#, false),
+            ("not json", false),
+        ] {
+            std::fs::write(dir.join("a.summary.json"), text).unwrap();
+            assert_eq!(relayed_run(&dir, "a"), want, "{text}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
