@@ -27,9 +27,10 @@
 # grains, <name>.relay), a finished heap its gzipped copy (<name>.heap.json.gz), a finished run
 # its analysis, summary and time series (<folder>-<name>.tar.gz; the log stays behind). On a
 # machine without them (a new machine) the chain starts from these: the heap unzipped, the relay
-# unpacked into a checkpoint, the run's analysis unpacked (docs/long-runs.md, "Relays"). A run in
-# progress is not carried: it must finish on the machine that started it, or starts again.
-# Commit DIR after each session.
+# unpacked into a checkpoint, the run's analysis unpacked (docs/long-runs.md, "Relays"). A run
+# stopped in a chunk leaves its run relay (<folder>-<name>.run-relay, 2-3 MB at 47,000 grains):
+# a new machine goes on from it (the run's MCAP log then begins again there; its analysis and
+# time series are whole). Commit DIR after each session.
 # --chunk-steps N ends each step's chunk after N steps too (`--max-steps`; for tests).
 #
 # Exit: 0 all done and every check of item 3 passed; 1 all done, some check failed (the report
@@ -148,12 +149,15 @@ heap_step() {
 # The full tier's run at Gamma $2 (lambda 1) from heap $3, in folder $1, with the --set's after:
 # skipped when its analysis is there and its checkpoint is not. A finished run's analysis, summary
 # and time series are carried in $relays (<folder>-<name>.tar.gz; not its log) and put back on a
-# machine that has neither them nor the run's checkpoint (`validate --reuse` keeps them).
+# machine that has neither them nor the run's checkpoint (`validate --reuse` keeps them). A run
+# stopped in a chunk leaves its run relay there (<folder>-<name>.run-relay, `grainspread relay
+# pack`), from which a machine without the run's checkpoint goes on (its log begins again there).
 run_step() {
     local dir=$1 g=$2 heap=$3; shift 3
     local name=full_lambda_1_gamma_$g gs rc dt sub
-    local carried
+    local carried relay
     carried=$relays/$(basename "$dir")-$name.tar.gz
+    relay=$relays/$(basename "$dir")-$name.run-relay
     if [ ! -f "$dir/$name.analysis/analysis.json" ] && [ ! -f "$dir/$name.checkpoint" ] \
         && [ -f "$carried" ] && ! $dry; then
         mkdir -p "$dir" || exit 2
@@ -166,16 +170,26 @@ run_step() {
     fi
     case $g in 1.10) dt=0.04 sub=8 ;; 2.47) dt=0.03 sub=6 ;; esac
     gs=$(binary_of "$dir") || exit 2
+    if [ ! -f "$dir/$name.checkpoint" ] && [ -f "$relay" ] && ! $dry; then
+        echo "$(date -Is) chain: $name goes on from the run relay $relay"
+        "$gs" relay unpack "$relay" "$dir/$name.checkpoint" || exit $?
+    fi
     step "$dir" "$gs" run "$repo/validation/full/lambda_1_gamma_$g.ron" --out "$dir" \
         --set "start=HeapFile(\"$heap\")" --set solver.dt=$dt --set solver.substeps=$sub \
         --set solver.soft_ccd=0.1 --set solver.contact_damping=2 \
         --set output.grains_every_frames=8 --set output.scene_every_frames=80 "$@" "${sets[@]}"
     rc=$?
-    if [ "$rc" -eq 0 ] && ! $dry; then
-        mkdir -p "$relays" || exit 2
+    $dry && return 0
+    mkdir -p "$relays" || exit 2
+    if [ "$rc" -eq 0 ]; then
         tar -czf "$carried.partial" -C "$dir" "$name.analysis" "$name.summary.json" \
             "$name.timeseries.csv" && mv "$carried.partial" "$carried" || exit 1
+        rm -f "$relay"
         echo "$(date -Is) chain: $name's analysis is carried in $carried (commit it)"
+    elif [ -f "$dir/$name.checkpoint" ]; then
+        # Packed by the folder's binary, which wrote the checkpoint.
+        "$gs" relay pack "$dir/$name.checkpoint" "$relay" --force || exit $?
+        echo "$(date -Is) chain: $name is carried in $relay (commit it)"
     fi
     [ "$rc" -eq 0 ] || exit "$rc"
 }

@@ -2,7 +2,7 @@
 //! the full tier's checks) and 4 (Ly 5 and seed-2 heaps and runs, `compare`), on 400-grain heaps:
 //! it runs every step, a second call skips the finished ones, and a deadline too close to start
 //! anything stops it with exit 75; a preparation stopped on one machine goes on on another from
-//! the relay the chain left (what the repository carries).
+//! the relay the chain left (what the repository carries), and so does a run from its run relay.
 
 mod common;
 
@@ -174,4 +174,57 @@ fn a_preparation_stopped_on_a_lost_machine_goes_on_from_its_relay() {
     assert!(!before.is_empty());
     assert_eq!(checks(&report(&runs)), before);
     assert!(runs.join("ly5-vs-ly10/comparison.md").is_file());
+}
+
+#[test]
+fn a_run_stopped_on_a_lost_machine_goes_on_from_its_run_relay() {
+    let runs = common::temp_dir("study-chain-run-relay");
+    let relays = std::path::PathBuf::from(format!("{}-relays", runs.display()));
+    let _ = std::fs::remove_dir_all(&relays);
+    // The heap as the chain prepares it (same command, same settings), already there.
+    let heap = runs.join("study/study.heap.json");
+    let o = Command::new(env!("CARGO_BIN_EXE_grainspread"))
+        .arg("prepare")
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/study.ron"))
+        .arg("--out")
+        .arg(&heap)
+        .arg("--quiet")
+        .args(SMALL)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The Gamma 1.10 run (2 periods: 300 steps at dt 0.04) stops after 100 and leaves its run
+    // relay.
+    let mut args = vec!["--max-wall", "20m", "--chunk-steps", "100"];
+    args.extend(SMALL);
+    let (out, text) = chain_text(&runs, &args);
+    assert_eq!(out.status.code(), Some(75), "{text}");
+    let name = "full_lambda_1_gamma_1.10";
+    let relay = relays.join(format!("validation-full-{name}.run-relay"));
+    assert!(relay.is_file(), "{text}");
+    // The run's folder is lost; the next chain goes on from the relay, finishes the run (200
+    // steps left), carries its analysis, drops its relay, and stops in the next run.
+    let full = runs.join("validation-full");
+    std::fs::remove_dir_all(&full).unwrap();
+    let mut args = vec!["--max-wall", "20m", "--chunk-steps", "250"];
+    args.extend(SMALL);
+    let (out, text) = chain_text(&runs, &args);
+    assert_eq!(out.status.code(), Some(75), "{text}");
+    assert!(text.contains("goes on from the run relay"), "{text}");
+    assert!(text.contains("resuming"), "{text}");
+    assert!(!relay.exists(), "{text}");
+    assert!(relays
+        .join(format!("validation-full-{name}.tar.gz"))
+        .is_file());
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(full.join(format!("{name}.summary.json"))).unwrap())
+            .unwrap();
+    assert_eq!(summary["steps"], summary["steps_planned"], "{summary}");
+    assert_eq!(summary["relays"].as_array().map(|r| r.len()), Some(1));
+    assert!(full
+        .join(format!("{name}.analysis/analysis.json"))
+        .is_file());
+    assert!(relays
+        .join("validation-full-full_lambda_1_gamma_2.47.run-relay")
+        .is_file());
 }
