@@ -351,8 +351,9 @@ impl Output for McapRecorder {
         };
         let (earlier, from) = match AtomicFile::resume_source(&self.path, ours)? {
             Some((bytes, from)) => (messages_of(&bytes, want.flushed), Some(from)),
-            // Nothing was flushed (a relay's log begins anew here): the head is written again.
-            None if want.flushed == 0 => (Vec::new(), None),
+            // A relay's log begins anew here (nothing of it was flushed): the head is written
+            // again. A log that was moved or changed is refused (below), relayed or not.
+            None if want.flushed == 0 && want.relayed => (Vec::new(), None),
             None => {
                 return Err(super::changed_output(
                     &self.path,
