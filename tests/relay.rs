@@ -142,19 +142,6 @@ fn what_is_not_a_relay_is_refused_with_exit_code_2() {
     assert!(!dir.join("y.relay").exists());
 }
 
-/// Packs `ck` into `relay` (replacing it) and reads its grains back.
-fn pack_states(ck: &Path, relay: &Path) -> (f64, Vec<[f32; 13]>) {
-    let o = bin()
-        .args(["relay", "pack"])
-        .args([ck, relay])
-        .arg("--force")
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", text(&o));
-    let r = checkpoint_file::read(relay).unwrap();
-    grainspread::pipeline::prepare::relay::grain_states(&r).unwrap()
-}
-
 /// Stops the 300-grain preparation at step `stop` (stage `stage`), relays it, and checks the
 /// round trip and the next step; returns max |dx|, max |dv| and rms dv / rms v of that step.
 fn relay_step_at(stop: &str, stage: &str) -> (f32, f32, f64) {
@@ -166,47 +153,7 @@ fn relay_step_at(stop: &str, stage: &str) -> (f32, f32, f64) {
     let (ck_a, ck_b) = (dir.join("a.checkpoint"), dir.join("b.checkpoint"));
     let h = checkpoint_file::read(&ck_a).unwrap().header;
     assert_eq!(h.stage.as_deref(), Some(stage));
-    let packed = pack_states(&ck_a, &dir.join("a.relay"));
-    let o = bin()
-        .args(["relay", "unpack"])
-        .args([&dir.join("a.relay"), &ck_b])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", text(&o));
-    // The round trip: the same t, every grain's pose, v and w bit for bit.
-    let unpacked = pack_states(&ck_b, &dir.join("b0.relay"));
-    assert_eq!(packed.0, unpacked.0);
-    assert_eq!(packed.1.len(), 300);
-    assert!(packed.1 == unpacked.1, "the unpacked state differs");
-    // One step on from each: only the contacts' warm start and age differ.
-    for ck in [&ck_a, &ck_b] {
-        let o = bin()
-            .args([
-                "resume",
-                ck.to_str().unwrap(),
-                "--quiet",
-                "--max-steps",
-                "1",
-            ])
-            .output()
-            .unwrap();
-        assert_eq!(o.status.code(), Some(75), "{}", text(&o));
-    }
-    let (ta, sa) = pack_states(&ck_a, &dir.join("a1.relay"));
-    let (tb, sb) = pack_states(&ck_b, &dir.join("b1.relay"));
-    assert_eq!(ta, tb);
-    assert!(ta > packed.0);
-    let (mut dx, mut dv, mut vmax, mut dv2, mut v2) = (0.0f32, 0.0f32, 0.0f32, 0.0f64, 0.0f64);
-    for (p, q) in sa.iter().zip(&sb) {
-        for k in 0..3 {
-            dx = dx.max((p[k] - q[k]).abs());
-            dv = dv.max((p[7 + k] - q[7 + k]).abs());
-            vmax = vmax.max(p[7 + k].abs());
-            dv2 += ((p[7 + k] - q[7 + k]) as f64).powi(2);
-            v2 += (p[7 + k] as f64).powi(2);
-        }
-    }
-    let rms = (dv2 / v2).sqrt();
+    let (dx, dv, vmax, rms) = common::relay_round_trip_and_step(&dir, &ck_a, &ck_b, 300);
     eprintln!("{stage}: one step after the unpack: max |dx| = {dx:.2e} d, max |dv| = {dv:.2e} sqrt(g d) (max |v| {vmax:.2e}), rms dv / rms v = {rms:.3}");
     (dx, dv / vmax, rms)
 }

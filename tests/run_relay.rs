@@ -51,15 +51,6 @@ fn relay(action: &str, from: &Path, to: &Path, extra: &[&str]) -> Output {
         .unwrap()
 }
 
-/// Packs `ck` into `relay` (replacing it) and reads its grains back.
-fn pack_states(ck: &Path, relay_path: &Path) -> (f64, Vec<[f32; 13]>) {
-    let o = relay("pack", ck, relay_path, &["--force"]);
-    assert!(o.status.success(), "{}", text(&o));
-    let r = checkpoint_file::read(relay_path).unwrap();
-    assert_eq!(r.header.kind, "run-relay");
-    grainspread::pipeline::run_relay::grain_states(&r).unwrap()
-}
-
 fn csv_rows(path: &Path) -> Vec<Vec<f64>> {
     std::fs::read_to_string(path)
         .unwrap()
@@ -234,43 +225,7 @@ fn an_unpacked_run_relay_holds_the_packed_state_exactly_and_its_next_step_stays_
     let o = run(&sc, &a, &["--max-steps", "700"]);
     assert_eq!(o.status.code(), Some(75), "{}", text(&o));
     let (ck_a, ck_b) = (a.join("rs.checkpoint"), b.join("rs.checkpoint"));
-    let packed = pack_states(&ck_a, &dir.join("a.run-relay"));
-    let o = relay("unpack", &dir.join("a.run-relay"), &ck_b, &[]);
-    assert!(o.status.success(), "{}", text(&o));
-    // The round trip: the same t, every grain's pose, v and w bit for bit.
-    let unpacked = pack_states(&ck_b, &dir.join("b0.run-relay"));
-    assert_eq!(packed.0, unpacked.0);
-    assert_eq!(packed.1.len(), 300);
-    assert!(packed.1 == unpacked.1, "the unpacked state differs");
-    // One step on from each: only the contacts' warm start and age differ.
-    for ck in [&ck_a, &ck_b] {
-        let o = bin()
-            .args([
-                "resume",
-                ck.to_str().unwrap(),
-                "--quiet",
-                "--max-steps",
-                "1",
-            ])
-            .output()
-            .unwrap();
-        assert_eq!(o.status.code(), Some(75), "{}", text(&o));
-    }
-    let (ta, sa) = pack_states(&ck_a, &dir.join("a1.run-relay"));
-    let (tb, sb) = pack_states(&ck_b, &dir.join("b1.run-relay"));
-    assert_eq!(ta, tb);
-    assert!(ta > packed.0);
-    let (mut dx, mut dv, mut vmax, mut dv2, mut v2) = (0.0f32, 0.0f32, 0.0f32, 0.0f64, 0.0f64);
-    for (p, q) in sa.iter().zip(&sb) {
-        for k in 0..3 {
-            dx = dx.max((p[k] - q[k]).abs());
-            dv = dv.max((p[7 + k] - q[7 + k]).abs());
-            vmax = vmax.max(p[7 + k].abs());
-            dv2 += ((p[7 + k] - q[7 + k]) as f64).powi(2);
-            v2 += (p[7 + k] as f64).powi(2);
-        }
-    }
-    let rms = (dv2 / v2).sqrt();
+    let (dx, dv, vmax, rms) = common::relay_round_trip_and_step(&dir, &ck_a, &ck_b, 300);
     eprintln!("one step after the unpack: max |dx| = {dx:.2e} d, max |dv| = {dv:.2e} sqrt(g d) (max |v| {vmax:.2e}), rms dv / rms v = {rms:.3}");
     // The step's error is the contacts' (their warm start; a rebuilt contact closing faster than
     // 0.1 sqrt(g d) taken as an impact). Measured at t/T = 1.17: max |dx| 1.4e-3 d, max |dv|

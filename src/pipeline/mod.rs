@@ -6,6 +6,7 @@
 pub mod analyze;
 pub mod checkpoint;
 pub mod frame;
+pub mod grain_motion;
 pub mod jobs;
 pub mod overlap;
 pub mod prepare;

@@ -24,9 +24,9 @@
 //! File: the checkpoint layout (`io::checkpoint_file`) with `kind: "run-relay"` in its header.
 
 use super::checkpoint::{LoopState, RunState};
+use super::grain_motion::{self, SimMotion};
 use super::run::{standard_outputs, write_checkpoint_of};
 use super::simulation::Simulation;
-use super::watchdog::WatchdogState;
 use crate::dynamics::scene::Scene;
 use crate::geometry::Sphere;
 use crate::io::checkpoint_file::{self, Checkpoint, Header, Written};
@@ -38,20 +38,11 @@ use std::path::Path;
 /// The header's `kind` of a run relay.
 pub const KIND: &str = "run-relay";
 
-/// One grain as relayed: its pose (centre and orientation), v and w.
-type GrainMotion = (Pose, Vector, AngVector);
-
 /// What a run relay holds besides its header.
 #[derive(Serialize, Deserialize)]
 struct RunRelayState {
-    /// The simulation's time t (sqrt(d/g)), driven steps and phase.
-    t: f64,
-    steps: u64,
-    driven: bool,
-    watchdog: WatchdogState,
-    /// Each grain's radius, in d.
-    radii: Vec<f32>,
-    grains: Vec<GrainMotion>,
+    /// The grains' radii and motion, t, steps, phase, watchdog.
+    sim: SimMotion,
     /// The plate's bumps, plate frame, in d.
     bumps: Vec<Sphere>,
     looped: LoopState,
@@ -71,21 +62,29 @@ fn folder_of(path: &Path) -> &Path {
         .unwrap_or(Path::new("."))
 }
 
+/// Whether there is a share for each of the scenario's observers.
+fn same_count(
+    outputs: &[Box<dyn crate::output::Output>],
+    shares: &[Vec<u8>],
+) -> Result<(), String> {
+    if outputs.len() == shares.len() {
+        return Ok(());
+    }
+    Err(format!(
+        "it holds the shares of {} outputs, its scenario has {}",
+        shares.len(),
+        outputs.len()
+    ))
+}
+
 /// Writes the relay of the run checkpoint `checkpoint` (of scenario `s`; its outputs in the
 /// checkpoint's folder) to `out` (temporary file, then rename).
 pub fn pack(s: &Scenario, checkpoint: &Checkpoint, out: &Path) -> Result<Written, RelayError> {
     let bad = |what: String| RelayError(format!("{}: {what}", checkpoint.path.display()));
     let state: RunState = checkpoint.state().map_err(|e| bad(e.to_string()))?;
     let sim = Simulation::from_state(s, state.sim);
-    let bodies = &sim.scene.world.bodies;
     let outputs = standard_outputs(s, folder_of(&checkpoint.path));
-    if outputs.len() != state.outputs.len() {
-        return Err(bad(format!(
-            "it has {} outputs, its scenario {}",
-            state.outputs.len(),
-            outputs.len()
-        )));
-    }
+    same_count(&outputs, &state.outputs).map_err(bad)?;
     let carried = outputs
         .iter()
         .zip(&state.outputs)
@@ -93,20 +92,7 @@ pub fn pack(s: &Scenario, checkpoint: &Checkpoint, out: &Path) -> Result<Written
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| bad(e.to_string()))?;
     let relay = RunRelayState {
-        t: sim.t,
-        steps: sim.steps,
-        driven: sim.driven,
-        watchdog: sim.watchdog.state(),
-        radii: sim.scene.grains.iter().map(|g| g.radius).collect(),
-        grains: sim
-            .scene
-            .grains
-            .iter()
-            .map(|g| {
-                let rb = &bodies[g.body];
-                (*rb.position(), rb.linvel(), rb.angvel())
-            })
-            .collect(),
+        sim: SimMotion::of(&sim),
         bumps: sim.scene.bumps.clone(),
         looped: state.looped,
         outputs: carried,
@@ -133,17 +119,18 @@ pub fn unpack(s: &Scenario, relay: &Checkpoint, out: &Path) -> Result<Written, R
         )));
     }
     let mut r: RunRelayState = relay.state().map_err(|e| bad(e.to_string()))?;
-    if r.radii.len() != r.grains.len() {
+    let m = &r.sim;
+    if m.radii.len() != m.grains.len() {
         return Err(bad(format!(
             "it holds {} grains and {} radii",
-            r.grains.len(),
-            r.radii.len()
+            m.grains.len(),
+            m.radii.len()
         )));
     }
-    let spheres: Vec<Sphere> = r
+    let spheres: Vec<Sphere> = m
         .grains
         .iter()
-        .zip(&r.radii)
+        .zip(&m.radii)
         .map(|((pose, _, _), &radius)| {
             let c = pose.translation;
             Sphere {
@@ -153,49 +140,32 @@ pub fn unpack(s: &Scenario, relay: &Checkpoint, out: &Path) -> Result<Written, R
         })
         .collect();
     let mut sim = Simulation::from_scene(s, Scene::with_plate(s, &spheres, r.bumps.clone()));
-    if let Some(i) = (0..spheres.len()).find(|&i| sim.scene.grains[i].radius != r.radii[i]) {
-        return Err(bad(format!(
-            "grain {i}: radius {} d rebuilt as {} d",
-            r.radii[i], sim.scene.grains[i].radius
-        )));
+    if let Some(what) = m.radius_mismatch(&sim) {
+        return Err(bad(what));
     }
-    for (g, (pose, v, w)) in sim.scene.grains.iter().zip(&r.grains) {
-        let rb = &mut sim.scene.world.bodies[g.body];
-        rb.set_position(*pose, true);
-        rb.set_linvel(*v, true);
-        rb.set_angvel(*w, true);
-    }
+    m.restore(&mut sim);
     if let (Some(h), DriveMethod::KinematicPlate) = (sim.scene.plate_body, s.drive.method) {
         // The plate where the drive has it at t, moving as over the last step.
         let dt = s.solver.dt;
-        let (x, x0) = (sim.drive.position(r.t), sim.drive.position(r.t - dt));
+        let (x, x0) = (sim.drive.position(m.t), sim.drive.position(m.t - dt));
         let rb = &mut sim.scene.world.bodies[h];
         rb.set_translation(Vector::new(x as Real, 0.0, 0.0), true);
         rb.set_linvel(Vector::new(((x - x0) / dt) as Real, 0.0, 0.0), true);
     }
-    sim.t = r.t;
-    sim.steps = r.steps;
-    sim.driven = r.driven;
-    sim.watchdog.restore(&r.watchdog);
     sim.hooks.contacts_rebuilt = true;
     let dir = folder_of(out);
     std::fs::create_dir_all(dir)
         .map_err(|e| RelayError(format!("cannot create {}: {e}", dir.display())))?;
     let outputs = standard_outputs(s, dir);
-    if outputs.len() != r.outputs.len() {
-        return Err(bad(format!(
-            "it carries {} outputs, its scenario has {}",
-            r.outputs.len(),
-            outputs.len()
-        )));
-    }
+    same_count(&outputs, &r.outputs).map_err(bad)?;
     let shares = outputs
         .iter()
         .zip(&r.outputs)
         .map(|(o, carried)| o.uncarry(carried))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| RelayError(format!("cannot write into {}: {e}", dir.display())))?;
-    r.looped.summary.relays.push(r.t);
+    let t = r.sim.t;
+    r.looped.summary.relays.push(t);
     write_checkpoint_of(&sim, &relay.header.source_ron, shares, &r.looped, out, dir)
         .map_err(|e| RelayError(format!("cannot write {}: {e}", out.display())))
 }
@@ -205,15 +175,6 @@ pub fn unpack(s: &Scenario, relay: &Checkpoint, out: &Path) -> Result<Written, R
 /// time t, in sqrt(d/g).
 pub fn grain_states(relay: &Checkpoint) -> Result<(f64, Vec<[f32; 13]>), RelayError> {
     let r: RunRelayState = relay.state().map_err(|e| RelayError(e.to_string()))?;
-    let states = r
-        .grains
-        .iter()
-        .map(|(p, v, w)| {
-            let (c, q) = (p.translation, p.rotation);
-            [
-                c.x, c.y, c.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z, w.x, w.y, w.z,
-            ]
-        })
-        .collect();
-    Ok((r.t, states))
+    let states = grain_motion::rows(&r.sim.grains);
+    Ok((r.sim.t, states))
 }

@@ -174,3 +174,91 @@ pub fn prepare(
         .output()
         .unwrap()
 }
+
+/// How far apart two relayed states are (rows of `pipeline::grain_motion::rows`, grain by
+/// grain): max |dx| in d, max |dv| and max |v| in sqrt(g d), and rms dv / rms v.
+pub fn state_difference(a: &[[f32; 13]], b: &[[f32; 13]]) -> (f32, f32, f32, f64) {
+    let (mut dx, mut dv, mut vmax, mut dv2, mut v2) = (0.0f32, 0.0f32, 0.0f32, 0.0f64, 0.0f64);
+    for (p, q) in a.iter().zip(b) {
+        for k in 0..3 {
+            dx = dx.max((p[k] - q[k]).abs());
+            dv = dv.max((p[7 + k] - q[7 + k]).abs());
+            vmax = vmax.max(p[7 + k].abs());
+            dv2 += ((p[7 + k] - q[7 + k]) as f64).powi(2);
+            v2 += (p[7 + k] as f64).powi(2);
+        }
+    }
+    (dx, dv, vmax, (dv2 / v2).sqrt())
+}
+
+/// The grains of the relay at `path` (a preparation's or a run's), and its time t.
+pub fn relay_states(path: &std::path::Path) -> (f64, Vec<[f32; 13]>) {
+    let r = grainspread::io::checkpoint_file::read(path).unwrap();
+    if r.header.kind == grainspread::pipeline::run_relay::KIND {
+        grainspread::pipeline::run_relay::grain_states(&r).unwrap()
+    } else {
+        grainspread::pipeline::prepare::relay::grain_states(&r).unwrap()
+    }
+}
+
+/// `grainspread relay ACTION FROM TO --force`, which must succeed.
+pub fn relay_ok(action: &str, from: &std::path::Path, to: &std::path::Path) {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_grainspread"))
+        .args(["relay", action])
+        .args([from, to])
+        .arg("--force")
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+/// Relays the checkpoint `ck_a` (of `n` grains) to `ck_b` through relays in `dir`, checks the
+/// round trip (the same t, every grain's pose, v and w bit for bit), takes one step from each and
+/// returns how far apart they are then (`state_difference`).
+pub fn relay_round_trip_and_step(
+    dir: &std::path::Path,
+    ck_a: &std::path::Path,
+    ck_b: &std::path::Path,
+    n: usize,
+) -> (f32, f32, f32, f64) {
+    let pack = |ck: &std::path::Path, name: &str| {
+        let r = dir.join(name);
+        relay_ok("pack", ck, &r);
+        (r.clone(), relay_states(&r))
+    };
+    let (relay, packed) = pack(ck_a, "a.relay");
+    relay_ok("unpack", &relay, ck_b);
+    let (_, unpacked) = pack(ck_b, "b0.relay");
+    assert_eq!(packed.0, unpacked.0);
+    assert_eq!(packed.1.len(), n);
+    assert!(packed.1 == unpacked.1, "the unpacked state differs");
+    // One step on from each: only the contacts' warm start and age differ.
+    for ck in [ck_a, ck_b] {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_grainspread"))
+            .args([
+                "resume",
+                ck.to_str().unwrap(),
+                "--quiet",
+                "--max-steps",
+                "1",
+            ])
+            .output()
+            .unwrap();
+        assert_eq!(
+            o.status.code(),
+            Some(75),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    let (_, (ta, sa)) = pack(ck_a, "a1.relay");
+    let (_, (tb, sb)) = pack(ck_b, "b1.relay");
+    assert_eq!(ta, tb);
+    assert!(ta > packed.0);
+    state_difference(&sa, &sb)
+}

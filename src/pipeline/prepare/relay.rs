@@ -25,8 +25,8 @@ use crate::dynamics::scene::Scene;
 use crate::geometry::Sphere;
 use crate::io::checkpoint_file::{self, Checkpoint, Header, Written};
 use crate::io::heap_file;
+use crate::pipeline::grain_motion::{self, SimMotion};
 use crate::pipeline::simulation::Simulation;
-use crate::pipeline::watchdog::WatchdogState;
 use crate::scenario::Scenario;
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -35,21 +35,12 @@ use std::path::Path;
 /// The header's `kind` of a relay.
 pub const KIND: &str = "prepare-relay";
 
-/// One grain as relayed: its pose (centre and orientation), v and w.
-type GrainMotion = (Pose, Vector, AngVector);
-
 /// What a relay holds besides its header.
 #[derive(Serialize, Deserialize)]
 struct RelayState {
     st: PrepLoop,
-    /// The simulation's time, steps and phase (`Simulation::t`, `steps`, `driven`).
-    t: f64,
-    steps: u64,
-    driven: bool,
-    watchdog: WatchdogState,
-    /// Each grain's radius, in d (checked against the pouring lattice's on unpack).
-    radii: Vec<f32>,
-    grains: Vec<GrainMotion>,
+    /// The grains' radii and motion, t, steps, phase, watchdog.
+    sim: SimMotion,
     /// The x walls' translations, while they stand.
     walls: Option<[Vector; 2]>,
 }
@@ -62,26 +53,12 @@ pub fn pack(s: &Scenario, checkpoint: &Checkpoint, out: &Path) -> Result<Written
         .map_err(|e| PrepError::Checkpoint(e.to_string()))?;
     let sim = Simulation::from_state(&walled(s), state.sim);
     let bodies = &sim.scene.world.bodies;
-    let grains = sim
-        .scene
-        .grains
-        .iter()
-        .map(|g| {
-            let rb = &bodies[g.body];
-            (*rb.position(), rb.linvel(), rb.angvel())
-        })
-        .collect();
     let walls = state
         .st
         .walls
         .map(|hs| hs.map(|h| bodies[h].position().translation));
     let relay = RelayState {
-        t: sim.t,
-        steps: sim.steps,
-        driven: sim.driven,
-        watchdog: sim.watchdog.state(),
-        radii: sim.scene.grains.iter().map(|g| g.radius).collect(),
-        grains,
+        sim: SimMotion::of(&sim),
         walls,
         st: state.st,
     };
@@ -113,16 +90,16 @@ pub fn unpack(
     let mut r: RelayState = relay.state().map_err(|e| bad(e.to_string()))?;
     let n = heap_file::scenario_grain_count(s);
     let (lattice, _) = pour_lattice(s, n, r.st.gap);
-    if lattice.len() != r.grains.len() || r.radii.len() != r.grains.len() {
+    if lattice.len() != r.sim.grains.len() || r.sim.radii.len() != r.sim.grains.len() {
         return Err(bad(format!(
             "it holds {} grains; its scenario pours {}",
-            r.grains.len(),
+            r.sim.grains.len(),
             lattice.len()
         )));
     }
     let grains: Vec<Sphere> = lattice
         .iter()
-        .zip(&r.grains)
+        .zip(&r.sim.grains)
         .map(|(g, (pose, _, _))| {
             let c = pose.translation;
             Sphere {
@@ -133,11 +110,8 @@ pub fn unpack(
         .collect();
     let walled = walled(s);
     let mut sim = Simulation::from_scene(&walled, Scene::with_grains(&walled, &grains));
-    if let Some(i) = (0..grains.len()).find(|&i| sim.scene.grains[i].radius != r.radii[i]) {
-        return Err(bad(format!(
-            "grain {i} has radius {} d; its scenario's pouring lattice gives {} d",
-            r.radii[i], sim.scene.grains[i].radius
-        )));
+    if let Some(what) = r.sim.radius_mismatch(&sim) {
+        return Err(bad(format!("{what} (its scenario's pouring lattice)")));
     }
     // The walls as the preparation added them (the y walls stay when the x walls go).
     let walls = add_walls(&mut sim, r.st.gap, r.st.lattice_top);
@@ -155,16 +129,7 @@ pub fn unpack(
             r.st.walls = None;
         }
     }
-    for (g, (pose, v, w)) in sim.scene.grains.iter().zip(&r.grains) {
-        let rb = &mut sim.scene.world.bodies[g.body];
-        rb.set_position(*pose, true);
-        rb.set_linvel(*v, true);
-        rb.set_angvel(*w, true);
-    }
-    sim.t = r.t;
-    sim.steps = r.steps;
-    sim.driven = r.driven;
-    sim.watchdog.restore(&r.watchdog);
+    r.sim.restore(&mut sim);
     sim.hooks.contacts_rebuilt = true;
     let stage = relay.header.stage.clone().unwrap_or_default();
     let written = write_checkpoint(out, s, heap, &sim, &r.st, &stage)?;
@@ -178,15 +143,6 @@ pub fn grain_states(relay: &Checkpoint) -> Result<(f64, Vec<[f32; 13]>), PrepErr
     let r: RelayState = relay
         .state()
         .map_err(|e| PrepError::Checkpoint(e.to_string()))?;
-    let states = r
-        .grains
-        .iter()
-        .map(|(p, v, w)| {
-            let (c, q) = (p.translation, p.rotation);
-            [
-                c.x, c.y, c.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z, w.x, w.y, w.z,
-            ]
-        })
-        .collect();
+    let states = grain_motion::rows(&r.sim.grains);
     Ok((r.st.t, states))
 }
