@@ -75,8 +75,6 @@ fn sparse_log_with_live_analysis(mcap: &Path, live: &Path) -> bool {
             .is_ok_and(|s| s.output.grains_every_frames > 1)
 }
 
-/// Whether `out` holds the live analysis (`<name>.analysis/analysis.json`) and the summary of a
-/// finished run of `name` (neither stopped to be resumed nor failed).
 /// Whether the run `name` in `out` was carried by a run relay (its summary's `relays`): its log
 /// there begins where the relay was packed, its live analysis covers the whole run.
 fn relayed_run(out: &Path, name: &str) -> bool {
@@ -86,6 +84,8 @@ fn relayed_run(out: &Path, name: &str) -> bool {
         .is_some_and(|v| v["relays"].as_array().is_some_and(|a| !a.is_empty()))
 }
 
+/// Whether `out` holds the live analysis (`<name>.analysis/analysis.json`) and the summary of a
+/// finished run of `name` (neither stopped to be resumed nor failed).
 fn finished_live_analysis(out: &Path, name: &str) -> bool {
     let summary = out.join(format!("{name}.summary.json"));
     out.join(format!("{name}.analysis/analysis.json")).is_file()
