@@ -573,4 +573,24 @@ fn a_preparation_stopped_in_chunks_gives_the_heap_of_one_never_stopped() {
         ke("chunked.ke.csv") == ke("whole.ke.csv"),
         "the KE logs differ"
     );
+    // Each stage's wall time counts all its chunks: together they are nearly the whole
+    // preparation's (less the measures after the last stage), not only the chunks that ended a
+    // stage (which they were before: the study's shake, 4 sessions long, said 1,953 s).
+    for heap in [&chunked, &whole] {
+        let v: serde_json::Value = serde_json::from_slice(&std::fs::read(heap).unwrap()).unwrap();
+        let sum: f64 = v["report"]["stages"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s["wall_s"].as_f64().unwrap())
+            .sum();
+        let total = v["report"]["wall_s"].as_f64().unwrap();
+        eprintln!("{}: stages {sum:.3} s of {total:.3} s", heap.display());
+        assert!(
+            sum <= total * 1.001 && sum >= 0.8 * total,
+            "{}: the stages' wall times add up to {sum} s of the preparation's {total} s \
+             (stopped {stops} times, in stages {stages:?})",
+            heap.display()
+        );
+    }
 }

@@ -30,6 +30,8 @@ struct Prep<'a> {
     every: u64,
     last_checkpoint: Instant,
     wall0: Instant,
+    /// When this process began (or went on with) the current stage.
+    stage0: Instant,
     /// Steps taken by this process (for `--max-steps`).
     chunk_steps: u64,
 }
@@ -56,6 +58,9 @@ pub(super) struct PrepLoop {
     pub(super) lattice_top: f64,
     /// Wall seconds of the earlier chunks.
     pub(super) wall_before: f64,
+    /// Wall seconds of the current stage in the earlier chunks (so that a stage's `wall_s` in
+    /// the report is the whole stage's, not its last chunk's).
+    pub(super) stage_wall_before: f64,
 }
 
 /// A preparation's checkpoint, written by reference.
@@ -136,6 +141,7 @@ impl Prep<'_> {
             .map_or_else(|| path.to_path_buf(), |c| c.output.clone());
         let mut st = self.st.clone();
         st.wall_before += self.wall0.elapsed().as_secs_f64();
+        st.stage_wall_before += self.stage0.elapsed().as_secs_f64();
         write_checkpoint(path, &self.original, &output, &self.sim, &st, stage)
     }
 
@@ -194,15 +200,21 @@ impl Prep<'_> {
         Ok(Some(ke))
     }
 
-    fn finish_stage(&mut self, name: &'static str, steps: u64, converged: bool, wall0: Instant) {
+    /// Marks where this process begins (or goes on with) a stage, for the stage's wall time.
+    fn begin_stage(&mut self) {
+        self.stage0 = Instant::now();
+    }
+
+    fn finish_stage(&mut self, name: &'static str, steps: u64, converged: bool) {
         self.st.stages.push(StageReport {
             name,
             time: steps as f64 * self.dt(),
             steps,
             ke_end: self.ke(),
             converged,
-            wall_s: wall0.elapsed().as_secs_f64(),
+            wall_s: self.st.stage_wall_before + self.stage0.elapsed().as_secs_f64(),
         });
+        self.st.stage_wall_before = 0.0;
         self.st.k = 0;
         self.st.below_since = None;
     }
@@ -210,7 +222,7 @@ impl Prep<'_> {
     /// Relaxes until KE per grain < ke_threshold for steady_time, or relax_max_time.
     fn relax(&mut self, name: &'static str) -> Result<(), PrepError> {
         let p = self.sim.scenario.preparation.clone();
-        let wall0 = Instant::now();
+        self.begin_stage();
         let max_steps = (p.relax_max_time / self.dt()).ceil() as u64;
         self.progress.stage(name, max_steps);
         // From the checkpoint's step when resumed, else from 0.
@@ -240,14 +252,14 @@ impl Prep<'_> {
                 );
             }
         }
-        self.finish_stage(name, k, converged, wall0);
+        self.finish_stage(name, k, converged);
         Ok(())
     }
 
     /// Shakes the whole box: x_box(t) = a (1 - cos w t), body force -a w^2 cos(w t).
     fn shake(&mut self) -> Result<(), PrepError> {
         let p = self.sim.scenario.preparation.clone();
-        let wall0 = Instant::now();
+        self.begin_stage();
         let omega = (p.shake_gamma / p.shake_amplitude.max(1e-300)).sqrt();
         let period = 2.0 * std::f64::consts::PI / omega;
         let dt = self.dt();
@@ -273,7 +285,7 @@ impl Prep<'_> {
                 );
             }
         }
-        self.finish_stage("shake", n, true, wall0);
+        self.finish_stage("shake", n, true);
         Ok(())
     }
 
@@ -281,7 +293,7 @@ impl Prep<'_> {
     /// either, or when they reach the box ends.
     fn open(&mut self) -> Result<(), PrepError> {
         let p = self.sim.scenario.preparation.clone();
-        let wall0 = Instant::now();
+        self.begin_stage();
         let dt = self.dt();
         let end = self.sim.scenario.domain.lx / 2.0 - self.sim.scenario.drive.amplitude - 2.0;
         let total = ((end - self.st.wall_x).max(0.0) / p.wall_speed / dt).ceil() as u64;
@@ -310,7 +322,7 @@ impl Prep<'_> {
         }
         self.remove_walls();
         self.st.removed_at = Some(self.st.wall_x);
-        self.finish_stage("open", k, free, wall0);
+        self.finish_stage("open", k, free);
         Ok(())
     }
 
@@ -392,6 +404,7 @@ pub fn prepare(s: &Scenario, opts: &PrepOptions) -> Result<(HeapFile, Vec<KeSamp
         gap,
         lattice_top,
         wall_before: 0.0,
+        stage_wall_before: 0.0,
     };
     protocol(s, sim, st, opts)
 }
@@ -430,6 +443,7 @@ fn protocol(
         every,
         last_checkpoint: Instant::now(),
         wall0,
+        stage0: wall0,
         chunk_steps: 0,
     };
     let result = (|| {

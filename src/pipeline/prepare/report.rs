@@ -72,6 +72,8 @@ pub struct StageReport {
     /// Relaxations: the criterion was met (false: relax_max_time ended it). Open: the walls
     /// came free before reaching the box ends.
     pub converged: bool,
+    /// Wall seconds of the stage, all its chunks together (a stage stopped by `--max-wall` and
+    /// gone on with from its checkpoint or relay counts each chunk's share).
     pub wall_s: f64,
 }
 
