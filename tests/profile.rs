@@ -87,3 +87,29 @@ fn empty_plate_has_no_droplet() {
     assert_eq!(prof.width, 0.0);
     assert_eq!(prof.height, 0.0);
 }
+
+#[test]
+fn body_width_leaves_out_a_foot_of_loose_grains_that_w_counts() {
+    // bumps of top 0.5 in every cell; a body 30 d wide (tops 8.5) and on each side a foot 6 d
+    // long of loose grains, one in every other y cell (tops 1.5): the foot's bins average 1.0,
+    // 0.5 over the minimum, above the floor rule's 1.2 x 0.5 but below a body height of 1 d.
+    let bumps: Vec<([f64; 3], f64)> = (0..100)
+        .flat_map(|i| (0..10).map(move |j| ([-49.5 + i as f64, 0.5 + j as f64, 0.0], 0.5)))
+        .collect();
+    let grid = ProfileGrid::with_bumps(-50.0, 50.0, 10.0, 0.5, &bumps);
+    let (mut p, mut r) = heap(&grid, |x| if x.abs() < 15.0 { 8.5 } else { 0.0 });
+    for i in 0..6 {
+        for side in [-1.0f32, 1.0] {
+            let x = side * (15.5 + i as f32);
+            for j in (0..10).step_by(2) {
+                p.push([x, j as f32 + 0.5, 1.0]);
+                r.push(0.5);
+            }
+        }
+    }
+    let prof = grid.measure(&p, &r, 0.0);
+    assert_eq!(prof.width, 42.0, "W counts the foot");
+    assert_eq!(prof.body_width(1.0), 30.0, "W_body leaves it out");
+    assert_eq!(prof.body_width(0.4), 42.0, "a body height below the foot's keeps it");
+    assert_eq!(prof.body_width(9.0), 0.0, "no bin stands 9 d over the minimum");
+}

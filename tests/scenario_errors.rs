@@ -105,6 +105,12 @@ fn out_of_range_values_name_field_value_and_range() {
             "-1",
         ),
         (
+            "duration_periods: 20.0,",
+            "duration_periods: 20.0, analysis: (body_height: 0.0),",
+            "analysis.body_height",
+            "allowed: (0, 1000]",
+        ),
+        (
             "plate: Bumpy(lambda: 1.0)",
             "plate: Bumpy(lambda: -1.0)",
             "plate.lambda",

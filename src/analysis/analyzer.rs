@@ -64,6 +64,16 @@ pub struct Plateau {
     pub second_regime: bool,
 }
 
+/// The spreading fits to the body width W_body (a diagnostic; `Profile::body_width`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct BodySpreading {
+    /// `analysis.body_height`: the body's bins stand at least this over the profile's minimum, d.
+    pub body_height: f64,
+    /// W_body at the last frame, in d.
+    pub last_width: f64,
+    pub spreading: Spreading,
+}
+
 /// The study's scalar results of one run.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Report {
@@ -83,6 +93,10 @@ pub struct Report {
     /// The same fits to W by the peer's grain-centre rule (`centre_rule`).
     #[serde(default)]
     pub spreading_centre: Option<Spreading>,
+    /// The same fits to the body width W_body (`Profile::body_width`): a diagnostic that
+    /// leaves out the droplet's foot of loose grains, not the study's W.
+    #[serde(default)]
+    pub spreading_body: Option<BodySpreading>,
     /// Shape at the frame nearest 3 T and at the last frame.
     pub shape_at_3t: Option<(f64, Shape)>,
     pub shape_last: Option<(f64, Shape)>,
@@ -382,6 +396,7 @@ impl Analyzer {
         let t: Vec<f64> = self.rows.iter().map(|r| r.t_over_period).collect();
         let w: Vec<f64> = self.rows.iter().map(|r| r.width).collect();
         let wc: Vec<f64> = self.rows.iter().map(|r| r.width_centre).collect();
+        let wb = self.body_widths();
         let shape_at = |k: Option<usize>| {
             k.and_then(|k| shape::shape(&self.profiles[k]).map(|s| (self.rows[k].t_over_period, s)))
         };
@@ -398,6 +413,11 @@ impl Analyzer {
             last: self.rows.last().copied(),
             spreading: spreading_of_run(&t, &w, self.regimes()),
             spreading_centre: Some(spreading_of_run(&t, &wc, self.regimes())),
+            spreading_body: wb.last().map(|&last_width| BodySpreading {
+                body_height: self.options.body_height,
+                last_width,
+                spreading: spreading_of_run(&t, &wb, self.regimes()),
+            }),
             shape_at_3t: shape_at(self.nearest(3.0)),
             shape_last: shape_at(self.rows.len().checked_sub(1)),
             mu_plateau: self.plateau(|r| r.mu),
@@ -419,6 +439,14 @@ impl Analyzer {
                 .collect(),
             velocity_columns: self.velocity_columns(),
         }
+    }
+
+    /// W_body of every analysed frame, in d (`analysis.body_height`).
+    pub fn body_widths(&self) -> Vec<f64> {
+        self.profiles
+            .iter()
+            .map(|p| p.body_width(self.options.body_height))
+            .collect()
     }
 
     /// W/2 at the frame nearest `t_over_period` (0 with no frame): where the vertical velocity

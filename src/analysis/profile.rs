@@ -5,6 +5,10 @@
 //! over y. Bins whose height is within 1.2 x the profile's minimum are floor; the droplet spans
 //! between the innermost floor bins on each side of the highest bin. W = the span of the non-floor
 //! bins between them (count x cell width); H = the highest bin minus the profile's minimum.
+//!
+//! A diagnostic beside them (not the study's): the body width W_body, the span of the bins
+//! around the highest one that stand at least `analysis.body_height` d over the profile's
+//! minimum, which leaves out the droplet's foot of loose grains (less than a full layer).
 
 use serde::{Deserialize, Serialize};
 
@@ -28,6 +32,35 @@ pub struct Profile {
     pub width: f64,
     /// Centre of the droplet's span, in d.
     pub centre: f64,
+}
+
+impl Profile {
+    /// The body width W_body, in d: the contiguous bins around the highest one whose height
+    /// over the profile's minimum is at least `above` d (0 when the highest bin's is not).
+    pub fn body_width(&self, above: f64) -> f64 {
+        let zmin = self.z.iter().cloned().fold(f64::INFINITY, f64::min);
+        let Some(peak) = self
+            .z
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .map(|(i, _)| i)
+        else {
+            return 0.0;
+        };
+        let body = |v: f64| v - zmin >= above;
+        if !body(self.z[peak]) {
+            return 0.0;
+        }
+        let (mut lo, mut hi) = (peak, peak);
+        while lo > 0 && body(self.z[lo - 1]) {
+            lo -= 1;
+        }
+        while hi + 1 < self.z.len() && body(self.z[hi + 1]) {
+            hi += 1;
+        }
+        (hi - lo + 1) as f64 * self.cell
+    }
 }
 
 /// What the profile needs to know about the scene.

@@ -18,13 +18,14 @@ fn opt(v: Option<f64>) -> String {
 pub fn series_csv(a: &Analyzer) -> String {
     let mut s = String::from(
         "t,t_over_T,H,W,centre,phi,shape_index,parabola_rms,ke_trans,ke_rot,ke_period_mean,\
-         basal_fx,basal_abs_fx,basal_fz,mu,above_abs_fx,above_fz,mu_plate,H_centre,W_centre\n",
+         basal_fx,basal_abs_fx,basal_fz,mu,above_abs_fx,above_fz,mu_plate,H_centre,W_centre,W_body\n",
     );
-    for r in &a.rows {
+    let wb = a.body_widths();
+    for (r, w_body) in a.rows.iter().zip(wb) {
         let b = r.basal;
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.t,
             r.t_over_period,
             r.height,
@@ -45,6 +46,7 @@ pub fn series_csv(a: &Analyzer) -> String {
             opt(r.mu_plate),
             r.height_centre,
             r.width_centre,
+            w_body,
         );
     }
     s
@@ -208,6 +210,19 @@ pub fn plots(a: &Analyzer, rep: &Report, dir: &Path) -> io::Result<Vec<PathBuf>>
                 series_of(a, |r| Some(r.width_centre)),
                 Mark::Dashed,
                 1,
+            ),
+            Series::new(
+                format!(
+                    "W_body, >= {} d over the minimum (diagnostic)",
+                    a.options.body_height
+                ),
+                a.rows
+                    .iter()
+                    .zip(a.body_widths())
+                    .map(|(r, w)| (r.t_over_period, w))
+                    .collect(),
+                Mark::Points,
+                2,
             ),
         ],
         ..Default::default()

@@ -26,6 +26,11 @@ pub struct Analysis {
     /// one), in d: mu is measured on the grains above it, so that the bottom layer locked in the
     /// bumps' pockets counts as part of the base (see `analysis::basal_friction`).
     pub friction_cut: f64,
+    /// Height over the profile's minimum, in d, of the bins that make the droplet's body: the
+    /// diagnostic width W_body (`Profile::body_width`) and its exponents leave out the foot of
+    /// loose grains, less than a full layer (a layer's tops stand about 0.8 d over the bump
+    /// tops), that the study's floor rule counts in W. Not the study's measurement.
+    pub body_height: f64,
     /// Draw the plots (SVG and PNG).
     pub plots: bool,
 }
@@ -41,6 +46,7 @@ impl Default for Analysis {
             velocity_profiles_at: vec![0.25, 0.5, 0.75],
             profiles_at_periods: vec![0.0, 1.0, 3.0, 5.0, 10.0, 20.0, 30.0, 60.0, 120.0],
             friction_cut: 0.8,
+            body_height: 1.0,
             plots: true,
         }
     }

@@ -211,6 +211,7 @@ pub(crate) fn validate(s: &Scenario) -> Result<(), Invalid> {
         a.break_periods,
     )?;
     range("analysis.window_periods", a.window_periods, 0.0, true, 1e5)?;
+    range("analysis.body_height", a.body_height, 0.0, true, 1e3)?;
     for (i, &x) in a.velocity_profiles_at.iter().enumerate() {
         range(
             &format!("analysis.velocity_profiles_at[{i}]"),

@@ -2,7 +2,8 @@
 //! hard cases (`stability`), contact fidelity against the analytic reference (`contact_fidelity`),
 //! and the peer tier (our run of the peer's heap against the peer's own run, `validate --tier peer`).
 //! Shared by the tiers: `reference` (the study's findings), `checks` (one check, a run's checks and
-//! their table), `across` (the checks across runs), `series` (the CSV series read back).
+//! their table), `across` (the checks across runs), `series` (the CSV series read back),
+//! `width_rules` (the exponents by three width rules, a diagnostic).
 
 pub mod across;
 pub mod checks;
@@ -13,3 +14,4 @@ pub mod reference;
 pub mod series;
 pub mod stability;
 pub mod validate;
+pub mod width_rules;

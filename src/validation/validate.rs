@@ -322,7 +322,7 @@ pub fn validate(
         ] {
             let _ = writeln!(md, "![{fig}]({}.analysis/{fig}.svg)", r.name);
         }
-        md.push('\n');
+        let _ = writeln!(md, "\n{}", super::width_rules::width_rules_table(r));
     }
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     written.push(write_report(out, "validation.md", &md)?);
