@@ -62,14 +62,21 @@ fn solitary_grains_beyond_the_floor_do_not_count() {
     assert!((prof.centre - 5.0).abs() < 1e-9);
 }
 
-#[test]
-fn bumpy_floor_is_subtracted_and_thin_layers_are_floor() {
-    // bumps of top 0.5 in every cell: the floor is 0.5, and a bin only 10 % above it is floor.
+/// Bumps of radius 0.5 (tops at 0.5) in every cell of 100 x 10 d, and a block 30 d wide with its
+/// tops at 8.5 on them.
+fn block_on_unit_bumps() -> (ProfileGrid, Vec<[f32; 3]>, Vec<f32>) {
     let bumps: Vec<([f64; 3], f64)> = (0..100)
         .flat_map(|i| (0..10).map(move |j| ([-49.5 + i as f64, 0.5 + j as f64, 0.0], 0.5)))
         .collect();
     let grid = ProfileGrid::with_bumps(-50.0, 50.0, 10.0, 0.5, &bumps);
-    let (mut p, mut r) = heap(&grid, |x| if x.abs() < 15.0 { 8.5 } else { 0.0 });
+    let (p, r) = heap(&grid, |x| if x.abs() < 15.0 { 8.5 } else { 0.0 });
+    (grid, p, r)
+}
+
+#[test]
+fn bumpy_floor_is_subtracted_and_thin_layers_are_floor() {
+    // bumps of top 0.5 in every cell: the floor is 0.5, and a bin only 10 % above it is floor.
+    let (grid, mut p, mut r) = block_on_unit_bumps();
     // a skirt of grains whose tops are at 0.55 (within 1.2 x 0.5): still floor
     for k in 0..10 {
         p.push([16.5, k as f32 + 0.5, 0.05]);
@@ -93,11 +100,7 @@ fn body_width_leaves_out_a_foot_of_loose_grains_that_w_counts() {
     // bumps of top 0.5 in every cell; a body 30 d wide (tops 8.5) and on each side a foot 6 d
     // long of loose grains, one in every other y cell (tops 1.5): the foot's bins average 1.0,
     // 0.5 over the minimum, above the floor rule's 1.2 x 0.5 but below a body height of 1 d.
-    let bumps: Vec<([f64; 3], f64)> = (0..100)
-        .flat_map(|i| (0..10).map(move |j| ([-49.5 + i as f64, 0.5 + j as f64, 0.0], 0.5)))
-        .collect();
-    let grid = ProfileGrid::with_bumps(-50.0, 50.0, 10.0, 0.5, &bumps);
-    let (mut p, mut r) = heap(&grid, |x| if x.abs() < 15.0 { 8.5 } else { 0.0 });
+    let (grid, mut p, mut r) = block_on_unit_bumps();
     for i in 0..6 {
         for side in [-1.0f32, 1.0] {
             let x = side * (15.5 + i as f32);
@@ -110,6 +113,14 @@ fn body_width_leaves_out_a_foot_of_loose_grains_that_w_counts() {
     let prof = grid.measure(&p, &r, 0.0);
     assert_eq!(prof.width, 42.0, "W counts the foot");
     assert_eq!(prof.body_width(1.0), 30.0, "W_body leaves it out");
-    assert_eq!(prof.body_width(0.4), 42.0, "a body height below the foot's keeps it");
-    assert_eq!(prof.body_width(9.0), 0.0, "no bin stands 9 d over the minimum");
+    assert_eq!(
+        prof.body_width(0.4),
+        42.0,
+        "a body height below the foot's keeps it"
+    );
+    assert_eq!(
+        prof.body_width(9.0),
+        0.0,
+        "no bin stands 9 d over the minimum"
+    );
 }
