@@ -38,29 +38,38 @@ impl Profile {
     /// The body width W_body, in d: the contiguous bins around the highest one whose height
     /// over the profile's minimum is at least `above` d (0 when the highest bin's is not).
     pub fn body_width(&self, above: f64) -> f64 {
-        let zmin = self.z.iter().cloned().fold(f64::INFINITY, f64::min);
-        let Some(peak) = self
-            .z
-            .iter()
-            .enumerate()
-            .max_by(|a, b| a.1.total_cmp(b.1))
-            .map(|(i, _)| i)
-        else {
+        if self.z.is_empty() {
             return 0.0;
-        };
+        }
+        let zmin = self.z.iter().cloned().fold(f64::INFINITY, f64::min);
+        let peak = peak_of(&self.z);
         let body = |v: f64| v - zmin >= above;
         if !body(self.z[peak]) {
             return 0.0;
         }
-        let (mut lo, mut hi) = (peak, peak);
-        while lo > 0 && body(self.z[lo - 1]) {
-            lo -= 1;
-        }
-        while hi + 1 < self.z.len() && body(self.z[hi + 1]) {
-            hi += 1;
-        }
+        let (lo, hi) = span_around(&self.z, peak, body);
         (hi - lo + 1) as f64 * self.cell
     }
+}
+
+/// The index of the highest bin (the first of equal ones).
+fn peak_of(z: &[f64]) -> usize {
+    z.iter()
+        .enumerate()
+        .fold(0, |best, (i, &v)| if v > z[best] { i } else { best })
+}
+
+/// The first and last bin of the run of bins around `peak` for which `inside` holds (the peak
+/// itself is taken as inside).
+fn span_around(z: &[f64], peak: usize, inside: impl Fn(f64) -> bool) -> (usize, usize) {
+    let (mut lo, mut hi) = (peak, peak);
+    while lo > 0 && inside(z[lo - 1]) {
+        lo -= 1;
+    }
+    while hi + 1 < z.len() && inside(z[hi + 1]) {
+        hi += 1;
+    }
+    (lo, hi)
 }
 
 /// What the profile needs to know about the scene.
@@ -177,19 +186,9 @@ impl ProfileGrid {
 /// H, W and span of a binned profile z (bins of width `cell` from `x0`).
 pub fn profile_of(x0: f64, cell: f64, z: Vec<f64>) -> Profile {
     let zmin = z.iter().cloned().fold(f64::INFINITY, f64::min);
-    let peak = z
-        .iter()
-        .enumerate()
-        .fold(0, |best, (i, &v)| if v > z[best] { i } else { best });
+    let peak = peak_of(&z);
     let is_floor = |v: f64| v <= FLOOR_FACTOR * zmin;
-    let mut lo = peak;
-    while lo > 0 && !is_floor(z[lo - 1]) {
-        lo -= 1;
-    }
-    let mut hi = peak;
-    while hi + 1 < z.len() && !is_floor(z[hi + 1]) {
-        hi += 1;
-    }
+    let (lo, hi) = span_around(&z, peak, |v| !is_floor(v));
     let empty = is_floor(z[peak]);
     let width = if empty {
         0.0
