@@ -194,6 +194,36 @@ fn a_start_file_that_does_not_exist_is_refused_at_its_line() {
     }
 }
 
+/// `--set start=...` replaces the file's start before the start file is checked: a scenario whose
+/// start path is relative to another folder runs from anywhere with an absolute override, and a
+/// missing file named by the override is refused naming the override.
+#[test]
+fn a_start_set_on_the_command_line_replaces_the_file_s_before_it_is_checked() {
+    let dir = common::temp_dir("setstart");
+    let text = quick_with(&[("start: Generated", "start: HeapFile(\"nope.heap.json\")")]);
+    let p = dir.join("start.ron");
+    std::fs::write(&p, &text).unwrap();
+    let data = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/validation/peer/quarter/settled-quarter.data.gz"
+    );
+    let good = format!("start=LammpsData(\"{data}\")");
+    let o = bin(&["check", p.to_str().unwrap(), "--set", &good]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains(data));
+    let bad = "start=HeapFile(\"gone.heap.json\")";
+    let o = bin(&["check", p.to_str().unwrap(), "--set", bad]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains(&format!("--set {bad}"))
+            && e.contains("field `start`")
+            && e.contains("\"gone.heap.json\" does not exist")
+            && !e.contains("default value"),
+        "{e}"
+    );
+}
+
 #[test]
 fn a_time_step_beyond_the_derived_limit_is_refused_naming_the_limit() {
     let s = parse_str(grainspread::scenario::QUICK_RON, "q").unwrap();

@@ -24,10 +24,20 @@ pub fn load(path: &Path) -> Result<(Scenario, String), ExitCode> {
 }
 
 /// A scenario file with the command line's `--set` overrides applied (checked like the file);
-/// the text returned records them at its end.
+/// the text returned records them at its end. The `start` file is checked after the overrides,
+/// so that `--set start=...` may replace one the file names (relative to another folder).
 pub fn load_with(path: &Path, sets: &[String]) -> Result<(Scenario, String), ExitCode> {
-    let (s, text) = load(path)?;
+    let (s, text) = scenario::parse_file(path).map_err(report_scenario_error)?;
     let s = scenario::overrides::apply(&s, sets).map_err(report_scenario_error)?;
+    let start_set = sets.iter().rev().find(|set| {
+        set.split_once('=')
+            .is_some_and(|(field, _)| field.trim() == "start")
+    });
+    match start_set {
+        Some(set) => scenario::check_start_file(&s, "", &format!("--set {set}")),
+        None => scenario::check_start_file(&s, &text, &path.display().to_string()),
+    }
+    .map_err(report_scenario_error)?;
     Ok((s, scenario::overrides::annotated_source(&text, sets)))
 }
 

@@ -38,8 +38,17 @@ impl fmt::Display for ScenarioError {
 
 impl std::error::Error for ScenarioError {}
 
-/// Reads, parses and validates a scenario file.
+/// Reads, parses and validates a scenario file, and checks that a `start` file it names exists.
 pub fn load_file(path: &Path) -> Result<(Scenario, String), ScenarioError> {
+    let (scenario, text) = parse_file(path)?;
+    check_start_file(&scenario, &text, &path.display().to_string())?;
+    Ok((scenario, text))
+}
+
+/// Reads, parses and validates a scenario file, but leaves its `start` file unchecked: for
+/// callers that apply `--set` overrides first (one may name another start), then call
+/// [`check_start_file`].
+pub fn parse_file(path: &Path) -> Result<(Scenario, String), ScenarioError> {
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
         file: file.clone(),
@@ -49,13 +58,13 @@ pub fn load_file(path: &Path) -> Result<(Scenario, String), ScenarioError> {
         message: format!("cannot read the scenario: {e}"),
     })?;
     let scenario = parse_str(&text, &file)?;
-    start_file_exists(&scenario, &text, &file)?;
     Ok((scenario, text))
 }
 
-/// A `start` that names a file (heap or LAMMPS data) must name one that exists: refused here,
-/// at the scenario's `start` line, before anything runs.
-fn start_file_exists(s: &Scenario, text: &str, file: &str) -> Result<(), ScenarioError> {
+/// A `start` that names a file (heap or LAMMPS data) must name one that exists: refused before
+/// anything runs, at the `start` line of `text` (the scenario's source; `file` names it: the
+/// scenario file, or the `--set start=...` that put the start there).
+pub fn check_start_file(s: &Scenario, text: &str, file: &str) -> Result<(), ScenarioError> {
     use super::Start;
     let (kind, path) = match &s.start {
         Start::HeapFile(p) => ("heap file", p),
@@ -69,14 +78,21 @@ fn start_file_exists(s: &Scenario, text: &str, file: &str) -> Result<(), Scenari
     let cwd = std::env::current_dir()
         .map(|d| d.display().to_string())
         .unwrap_or_default();
+    let message = format!(
+        "the {kind} \"{path}\" does not exist (paths are relative to the working directory {cwd})"
+    );
+    // Not in `text` (an override's): the field goes in the message, as `overrides` names it.
+    let (field, message) = if line > 0 {
+        ("start".to_string(), message)
+    } else {
+        (String::new(), format!("field `start`: {message}"))
+    };
     Err(ScenarioError {
         file: file.to_string(),
         line,
         col,
-        field: "start".into(),
-        message: format!(
-            "the {kind} \"{path}\" does not exist (paths are relative to the working directory {cwd})"
-        ),
+        field,
+        message,
     })
 }
 

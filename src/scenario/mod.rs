@@ -14,7 +14,9 @@ mod validate;
 
 pub use analysis::Analysis;
 pub use derived::Derived;
-pub use load::{check_for_preparation, load_file, parse_str, ScenarioError};
+pub use load::{
+    check_for_preparation, check_start_file, load_file, parse_file, parse_str, ScenarioError,
+};
 pub use preparation::{Preparation, Start};
 
 /// The range checks of a scenario built in code (a file's are run by `parse_str`): Err gives the

@@ -29,9 +29,16 @@ pub fn width_rules_table(r: &Report) -> String {
             r.last.map(|l| l.width_centre),
         ),
         (
-            format!(
-                "W_body, bins >= {} d over the profile's minimum (no foot)",
-                body.map_or(f64::NAN, |b| b.body_height)
+            body.map_or(
+                "W_body (not in this analysis, written before W_body was: \
+                 `grainspread analyze` of the log adds it)"
+                    .to_string(),
+                |b| {
+                    format!(
+                        "W_body, bins >= {} d over the profile's minimum (no foot)",
+                        b.body_height
+                    )
+                },
             ),
             body.map(|b| &b.spreading),
             body.map(|b| b.last_width),
