@@ -134,7 +134,8 @@ def main():
           "`../shared/peer/lammps/`; 22 T, 2,356 s on 1 rank)",
           "- ours: `RAYON_NUM_THREADS=1 grainspread run validation/peer/quarter_gamma_1.10.ron --out $HOME/grainspread-runs/peer-2.47/ours-dt003 "
           "--set name='\"peer_quarter_gamma_2.47\"' --set drive.omega=1.5716 --set duration_periods=22 --set solver.dt=0.03 "
-          "--set solver.substeps=6 --set solver.soft_ccd=0.1 --set solver.contact_damping=2` (22 T, 991 s on 1 thread)", "",
+          "--set solver.substeps=6 --set solver.soft_ccd=0.1 --set solver.contact_damping=2` (22 T, 991 s on 1 thread), and "
+          "the same without the four solver settings (the defaults, dt 0.01 / 4 substeps; `--out .../ours-dt001`)", "",
           "| Gamma | run | periods | W(t0) (d) | W gain 5 T -> 18 T (d) | m | m, W(t0) - 1 d | m, W(t0) + 1 d |",
           "|---|---|---|---|---|---|---|---|"]
     for g, label, means in rows:
