@@ -33,13 +33,13 @@ pub fn expand(file: SweepFile, max_points: Option<usize>) -> Result<Plan, SweepE
             });
         }
     }
-    let (base, base_text) = scenario::load_file(&file.base).map_err(|e| SweepError {
+    // The start file is checked per point below, after the sets (one may name another start).
+    let (base, base_text) = scenario::parse_file(&file.base).map_err(|e| SweepError {
         file: fname.clone(),
         line: 0,
         col: 0,
         message: format!("field `base`: {e}"),
     })?;
-    let _ = base_text;
     let refuse = |w: &Written, field: &str, value: &str, e: scenario::ScenarioError| SweepError {
         file: fname.clone(),
         line: w.line,
@@ -119,6 +119,21 @@ pub fn expand(file: SweepFile, max_points: Option<usize>) -> Result<Plan, SweepE
                     index + 1,
                     sets.join(", ")
                 ),
+            });
+        }
+        let start_missing = if s.start == base.start {
+            scenario::check_start_file(&base, &base_text, &file.base.display().to_string())
+                .map_err(|e| format!("field `base`: {e}"))
+        } else {
+            scenario::check_start_file(&s, "", "")
+                .map_err(|e| format!("point {} ({}): {}", index + 1, sets.join(", "), e.message))
+        };
+        if let Err(message) = start_missing {
+            return Err(SweepError {
+                file: fname.clone(),
+                line: 0,
+                col: 0,
+                message,
             });
         }
         if let Some(other) = points.iter().find(|p| p.name == name) {
