@@ -181,7 +181,12 @@ fn every_bad_sweep_is_refused_with_exit_2_naming_file_field_and_value() {
             // A start set by an axis is checked after the sets, naming the point.
             r#"(base: "base.ron", combine: Product, axes: { start: [HeapFile("gone.heap.json")] })"#,
             &[],
-            &["bad.ron", "point 1", "field `start`", "\"gone.heap.json\" does not exist"],
+            &[
+                "bad.ron",
+                "point 1",
+                "field `start`",
+                "\"gone.heap.json\" does not exist",
+            ],
         ),
         (
             r#"(base: "base.ron", combine: Product, axes: { }"#,
