@@ -369,3 +369,31 @@ fn progress_without_a_terminal_is_a_line_every_tenth_of_a_stage() {
     assert_eq!(code, 0, "{quiet}");
     assert!(!quiet.contains("progress "), "{quiet}");
 }
+
+/// A resumed run's progress starts at its checkpoint's step with no ETA yet: the estimate counts
+/// only the steps done since, not the jump to the checkpoint's step (which once read "ETA 27
+/// seconds" for a stage 1.5 h from its end).
+#[test]
+fn a_resumed_stage_starts_at_its_checkpoint_with_no_eta_yet() {
+    let dir = common::temp_dir("resumed-progress");
+    std::fs::write(dir.join("tiny.ron"), common::TINY).unwrap();
+    let args = ["run", "tiny.ron", "--out", "out"];
+    let (code, _, err) =
+        common::grainspread_in(&dir, &[&args[..], &["--max-steps", "100"]].concat());
+    assert_eq!(code, 75, "{err}");
+    let (code, _, err) = common::grainspread_in(&dir, &args);
+    assert_eq!(code, 0, "{err}");
+    let drive: Vec<&str> = err
+        .lines()
+        .filter(|l| l.starts_with("progress drive: "))
+        .collect();
+    let first = drive.first().copied().unwrap_or_default();
+    assert!(
+        first.contains("(100/") && first.ends_with("| ETA -"),
+        "{err}"
+    );
+    assert!(
+        drive.last().is_some_and(|l| l.contains(" 100 % (")),
+        "{err}"
+    );
+}

@@ -310,7 +310,8 @@ impl Prep<'_> {
                 self.progress.update(
                     k,
                     format!(
-                        "walls at +/-{:.1} d, {touching} grains touching",
+                        "walls at +/-{:.1} d (at most +/-{end:.1} d; the stage ends when none \
+                         touches), {touching} grains touching",
                         self.st.wall_x
                     ),
                 );
