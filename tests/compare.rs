@@ -218,3 +218,28 @@ fn the_candidate_is_judged_against_the_noise_of_the_reference() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--periods 41"));
 }
+
+/// Runs of one scenario in different folders (the chain's Ly 10, Ly 5 and seed-2 runs are all
+/// `full_lambda_1_gamma_1.10`) keep their parent folder's name in the table and the legends.
+#[test]
+fn runs_with_the_same_name_are_told_apart_by_their_folders() {
+    let root = common::temp_dir("compare-labels");
+    let reference = folder(&root.join("validation-full"), "run", |_| 1.0, 0.8);
+    let candidate = folder(&root.join("ly5"), "run", |_| 1.01, 0.8);
+    let out = Command::new(env!("CARGO_BIN_EXE_grainspread"))
+        .args(["--out", root.to_str().unwrap(), "compare", "--quiet"])
+        .arg("--reference")
+        .arg(&reference)
+        .arg("--candidate")
+        .arg(&candidate)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    assert!(
+        text.contains("compare: ly5/run against validation-full/run over 40 periods"),
+        "{text}"
+    );
+    let md = std::fs::read_to_string(root.join("comparison/comparison.md")).unwrap();
+    assert!(md.contains("# ly5/run against validation-full/run"), "{md}");
+}

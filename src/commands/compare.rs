@@ -22,13 +22,6 @@ pub fn compare_cmd(
             ExitCode::from(2)
         })
     };
-    let label = |p: &Path| {
-        p.file_name().map_or("run".into(), |s| {
-            s.to_string_lossy()
-                .trim_end_matches(".analysis")
-                .to_string()
-        })
-    };
     let r = match read("reference", reference) {
         Ok(r) => r,
         Err(c) => return c,
@@ -64,8 +57,12 @@ pub fn compare_cmd(
         eprintln!("error: the runs cover no whole period: nothing to compare");
         return ExitCode::from(2);
     }
+    let mut folders = vec![reference, candidate];
+    folders.extend(noise.map(|p| p.as_path()));
+    let labels = labels(&folders);
     let relabel = |mut a: RunAnalysis, p: &Path| {
-        a.label = label(p);
+        let i = folders.iter().position(|f| *f == p).unwrap_or(0);
+        a.label = labels[i].clone();
         a
     };
     let cmp = compare_runs(
@@ -98,4 +95,33 @@ pub fn compare_cmd(
             ExitCode::from(1)
         }
     }
+}
+
+/// The runs' labels in the table and the figures' legends: each analysis folder's name less
+/// `.analysis`, with its parent folder's name before it (`ly5/full_lambda_1_gamma_1.10`) where
+/// two folders have the same name, as the chain's runs do (one scenario, three folders).
+pub fn labels(folders: &[&Path]) -> Vec<String> {
+    let stem = |p: &Path| {
+        p.file_name().map_or("run".into(), |s| {
+            s.to_string_lossy()
+                .trim_end_matches(".analysis")
+                .to_string()
+        })
+    };
+    let stems: Vec<String> = folders.iter().map(|p| stem(p)).collect();
+    let unique = (1..stems.len()).all(|i| !stems[..i].contains(&stems[i]));
+    if unique {
+        return stems;
+    }
+    folders
+        .iter()
+        .zip(stems)
+        .map(|(p, s)| {
+            let parent = p
+                .parent()
+                .and_then(|q| q.file_name())
+                .map(|q| q.to_string_lossy().to_string());
+            parent.map_or(s.clone(), |q| format!("{q}/{s}"))
+        })
+        .collect()
 }
