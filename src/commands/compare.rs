@@ -60,15 +60,14 @@ pub fn compare_cmd(
     let mut folders = vec![reference, candidate];
     folders.extend(noise.map(|p| p.as_path()));
     let labels = labels(&folders);
-    let relabel = |mut a: RunAnalysis, p: &Path| {
-        let i = folders.iter().position(|f| *f == p).unwrap_or(0);
+    let relabel = |mut a: RunAnalysis, i: usize| {
         a.label = labels[i].clone();
         a
     };
     let cmp = compare_runs(
-        relabel(r, reference),
-        relabel(c, candidate),
-        n.map(|a| relabel(a, noise.unwrap())),
+        relabel(r, 0),
+        relabel(c, 1),
+        n.map(|a| relabel(a, 2)),
         periods,
     );
     println!(
