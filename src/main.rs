@@ -191,6 +191,10 @@ enum Command {
         #[arg(long, default_value = "validation/stability.md")]
         table: PathBuf,
     },
+    /// The plate contact isolated: 1, 3 and 10 layers of grains on the vibrated plate at three
+    /// Gamma, in grainspread and (with --lammps) the peer from one data file; writes
+    /// validation/peer/basal/basal.md, .json and figures beside it.
+    BenchBasal(grainspread::commands::bench_basal::BasalArgs),
     /// Contact fidelity: every single-collision case against the soft-sphere reference for a
     /// grid of dt x substeps x hook modes, with the cost on a dense heap; writes
     /// validation/contact_fidelity.md and validation/contact_fidelity.svg/.png.
@@ -422,5 +426,8 @@ fn main() -> ExitCode {
             periods,
             table,
         }) => bench::bench_periodic_cmd(scenario, grains, periods, table),
+        Some(Command::BenchBasal(args)) => {
+            grainspread::commands::bench_basal::bench_basal_cmd(args, &cli.out)
+        }
     }
 }

@@ -99,6 +99,18 @@ fn out_of_range_values_name_field_value_and_range() {
             "allowed: [0, 10]",
         ),
         (
+            "substeps: 4,",
+            "substeps: 4, plate_impact_speed: 11.0,",
+            "solver.plate_impact_speed",
+            "allowed: [0, 10]",
+        ),
+        (
+            "box: (lx: 300.0,",
+            "box: (x_walls: 160.0, lx: 300.0,",
+            "box.x_walls",
+            "160",
+        ),
+        (
             "duration_periods: 20.0",
             "duration_periods: -1.0",
             "duration_periods",

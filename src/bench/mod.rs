@@ -3,6 +3,7 @@
 //! scale, the peer) and writes the cost and outcome side by side as generated tables.
 
 pub mod analysis_bench;
+pub mod basal;
 pub mod contact_bench;
 pub mod peer_bench;
 pub mod periodic_bench;

@@ -5,6 +5,7 @@
 
 pub mod analyze;
 pub mod bench;
+pub mod bench_basal;
 pub mod bench_scale;
 pub mod chunks;
 pub mod compare;

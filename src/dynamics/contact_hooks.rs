@@ -48,6 +48,9 @@ pub struct ContactHooks {
     /// Least approach speed |v_n| of a new contact treated as an impact, in sqrt(g d) (0: all;
     /// `Solver::impact_speed`).
     pub impact_speed: f64,
+    /// The same for grain/plate contacts, the larger of the two applying to them
+    /// (`Solver::plate_impact_speed`).
+    pub plate_impact_speed: f64,
     /// The contacts were rebuilt without their history (a relay's unpack,
     /// `pipeline::prepare::relay`): on this one step a contact closing slower than
     /// [`REBUILT_IMPACT_SPEED`] is taken as a lasting one (no restitution, plain mu_p, no
@@ -168,6 +171,7 @@ impl ContactHooks {
             timer: None,
             full_grain_grain: true,
             impact_speed: 0.0,
+            plate_impact_speed: 0.0,
             contacts_rebuilt: false,
         }
     }
@@ -309,6 +313,14 @@ impl ContactHooks {
             }
         }
         let n = *m.normal;
+        let impact_speed = if matches!(
+            (k1, k2),
+            (ColliderKind::Grain, ColliderKind::Plate) | (ColliderKind::Plate, ColliderKind::Grain)
+        ) {
+            self.impact_speed.max(self.plate_impact_speed)
+        } else {
+            self.impact_speed
+        };
         let mut fresh = false;
         let slide = law.mu_p * (1.0 + law.e_n) * TANGENTIAL_MASS_RATIO;
         for c in m.solver_contacts.iter_mut() {
@@ -323,7 +335,7 @@ impl ContactHooks {
             }
             let v = vel(b1, c.anchor1) - vel(b2, c.anchor2);
             let v_n = v.dot(n);
-            if (v_n.abs() as f64) < self.impact_speed {
+            if (v_n.abs() as f64) < impact_speed {
                 continue;
             }
             fresh = true;

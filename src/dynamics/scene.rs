@@ -197,6 +197,30 @@ impl Scene {
         } else {
             vec![-SLAB_HALF, ly + SLAB_HALF]
         };
+        // The x walls (`box.x_walls`): on the plate body, reaching past the periodic seam.
+        if let Some(xw) = s.domain.x_walls {
+            for sign in [-1.0, 1.0] {
+                let mut wall = ColliderBuilder::cuboid(
+                    SLAB_HALF as Real,
+                    slab_half_y as Real,
+                    lz as Real,
+                )
+                .translation(Vector::new(
+                    (sign * (xw + SLAB_HALF)) as Real,
+                    (ly / 2.0) as Real,
+                    (lz / 2.0) as Real,
+                ))
+                .user_data(ColliderKind::Wall as u128)
+                .active_hooks(plate_hooks);
+                // y-invariant like the slab: only the real part of a seam grain touches it.
+                if periodic_y {
+                    wall = wall.collision_groups(periodic::slab_groups());
+                }
+                world
+                    .colliders
+                    .insert_with_parent(wall.build(), plate_body, &mut world.bodies);
+            }
+        }
         for y in walls {
             let wall = ColliderBuilder::cuboid(half_x as Real, SLAB_HALF as Real, lz as Real)
                 .translation(Vector::new(0.0, y as Real, (lz / 2.0) as Real))

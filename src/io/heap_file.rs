@@ -228,6 +228,9 @@ pub fn preparation_hash(s: &Scenario) -> String {
         if s.solver.impact_speed == base.impact_speed {
             m.remove("impact_speed");
         }
+        if s.solver.plate_impact_speed == base.plate_impact_speed {
+            m.remove("plate_impact_speed");
+        }
     }
     let key = serde_json::json!({
         "heap_format": VERSION,

@@ -88,6 +88,7 @@ impl Simulation {
             hooks: ContactHooks {
                 full_grain_grain: scenario.solver.hook_pairs == HookPairs::All,
                 impact_speed: scenario.solver.impact_speed,
+                plate_impact_speed: scenario.solver.plate_impact_speed,
                 ..ContactHooks::new(&scenario.contacts)
                     .with_mode(scenario.solver.hook_mode)
                     .with_dt(scenario.solver.dt)

@@ -134,6 +134,11 @@ pub struct Domain {
     pub lz: f64,
     /// How the box ends in y (see README, "Periodic boundary in y").
     pub y_boundary: YBoundary,
+    /// Frictionless walls across x with their faces at x = -x_walls and +x_walls (plate frame),
+    /// in d, carried by the plate (they move with it); none if left out (the droplet's box is
+    /// free in x). For scenes that must hold their grains in x, as `bench-basal`'s layers.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub x_walls: Option<f64>,
 }
 
 /// The y boundary of the box.
@@ -153,6 +158,7 @@ impl Default for Domain {
             ly: 10.0,
             lz: 30.0,
             y_boundary: YBoundary::default(),
+            x_walls: None,
         }
     }
 }
@@ -341,6 +347,11 @@ pub struct Solver {
     /// cap). A slower new contact (a resting contact that bore no load for a step, as under a
     /// drive) keeps Coulomb's mu_p. Default 0: every new contact is an impact.
     pub impact_speed: f64,
+    /// The same least approach speed for grain/plate contacts only, in sqrt(g d) (the larger of
+    /// the two applies to them; default 0). Under a drive the basal grains' contacts with the
+    /// bumps lose and regain load from step to step; below this speed such a contact keeps
+    /// mu_p and gets no rigid-impact outcome (measured by `bench-basal`, docs/contact-model.md).
+    pub plate_impact_speed: f64,
 }
 
 /// Which contact pairs run the contact hook.
@@ -384,6 +395,7 @@ impl Default for Solver {
             hook_mode: HookMode::Full,
             hook_pairs: HookPairs::All,
             impact_speed: 0.0,
+            plate_impact_speed: 0.0,
         }
     }
 }

@@ -69,6 +69,16 @@ pub(crate) fn validate(s: &Scenario) -> Result<(), Invalid> {
     range("box.lx", s.domain.lx, 0.0, true, 1e5)?;
     range("box.ly", s.domain.ly, 2.5 * g.diameter_max, false, 1e4)?;
     range("box.lz", s.domain.lz, 0.0, true, 1e5)?;
+    if let Some(xw) = s.domain.x_walls {
+        // The grains between the walls must stay inside the box while the walls move.
+        range(
+            "box.x_walls",
+            xw,
+            g.diameter_max,
+            false,
+            (s.domain.lx / 2.0 - s.drive.amplitude.abs() - g.diameter_max).max(g.diameter_max),
+        )?;
+    }
     match &g.heap {
         Heap::Count(n) => {
             if *n == 0 || *n > 5_000_000 {
@@ -165,6 +175,7 @@ pub(crate) fn validate(s: &Scenario) -> Result<(), Invalid> {
     range("solver.allowed_overlap", v.allowed_overlap, 0.0, false, 0.1)?;
     range("solver.soft_ccd", v.soft_ccd, 0.0, false, 1.0)?;
     range("solver.impact_speed", v.impact_speed, 0.0, false, 10.0)?;
+    range("solver.plate_impact_speed", v.plate_impact_speed, 0.0, false, 10.0)?;
     range(
         "solver.prediction_distance",
         v.prediction_distance,

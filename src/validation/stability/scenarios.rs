@@ -17,6 +17,7 @@ pub fn base(name: &str, grains: u64) -> Scenario {
         lz: 30.0,
         // The hard cases were measured with walls (before the periodic boundary landed).
         y_boundary: crate::scenario::YBoundary::Walls,
+        x_walls: None,
     };
     s.grains.heap = Heap::Count(grains);
     s

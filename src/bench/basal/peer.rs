@@ -1,0 +1,183 @@
+//! The peer's side of `bench-basal`: LAMMPS (`pair_style granular`, the study's contact) on
+//! the layer's data file, with the repository's copy of the peer's `in.common` and `params.in`
+//! and an input written here (`in.basal`): the plate moved as x = a sin(w t) (`fix move
+//! wiggle`) with the frictionless x walls that hold the layer (`fix wall/gran/region` on a
+//! block moving with the plate), dt 1e-4, and three outputs read back:
+//!
+//! - `grains.dump`: every grain (id radius x y z vx vy vz omegax omegay omegaz) at the phase
+//!   bins' centres;
+//! - `contacts.dump`: every pair in contact at the same instants (ids, F_n, |F_t| from
+//!   `compute pair/local force p4`; the grain/plate ones are those with a plate atom);
+//! - `basal_force.txt`: the force on the plate's spheres averaged over windows of
+//!   [`FORCE_WINDOW`] steps (`fix ave/time`), whose opposite is the plate's force on the grains.
+
+use super::stats::{Accum, Grain, Measure, PHASES};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The peer's time step, in sqrt(d/g).
+pub const DT: f64 = 1e-4;
+
+/// Steps per window of the plate's force: 100 steps = 0.01, our default step, so that
+/// <|F_x|> is taken at the same time resolution on both sides.
+pub const FORCE_WINDOW: u64 = 100;
+
+/// The input written beside the data file (units d = m = g = 1).
+pub fn input(m: &Measure, walls: f64, nrun: u64, nsnap: u64) -> String {
+    format!(
+        "# grainspread bench-basal: the layer on the vibrated plate (written by grainspread)\n\
+         include in.common\n\
+         fix wig base move wiggle {a} NULL NULL {period}\n\
+         # the frictionless x walls, moving with the plate (x = a sin(w t), as the base; fix\n\
+         # wall/gran's own wiggle is a (1 - cos(w t))): e_n grain/grain with m_eff 1, mu 0\n\
+         variable gn_w equal 2*sqrt(v_kn)*abs(ln(v_en_gg))/sqrt(PI^2+ln(v_en_gg)^2)\n\
+         variable xw equal {a}*sin(2*PI*time/{period})\n\
+         region xwalls block {lo} {walls} INF INF INF INF side in move v_xw NULL NULL units box\n\
+         fix xw grains wall/gran/region hooke/history ${{kn}} NULL ${{gn_w}} NULL 0 0 region xwalls\n\
+         timestep {DT}\n\
+         compute fb base reduce sum fx fy fz\n\
+         fix fav all ave/time 1 {FORCE_WINDOW} {FORCE_WINDOW} c_fb[1] c_fb[3] file basal_force.txt\n\
+         compute pl all pair/local force p4\n\
+         compute pp all property/local patom1 patom2\n\
+         dump dc all local {nsnap} contacts.dump c_pp[1] c_pp[2] c_pl[1] c_pl[2]\n\
+         dump dg grains custom {nsnap} grains.dump id radius x y z vx vy vz omegax omegay omegaz\n\
+         dump_modify dg sort id\n\
+         thermo_style custom step time v_kepg cpu\n\
+         thermo {thermo}\n\
+         run {nrun}\n",
+        a = m.amplitude,
+        period = m.period,
+        lo = -walls,
+        thermo = (nrun / 20).max(1),
+    )
+}
+
+fn on_path(name: &str) -> Option<PathBuf> {
+    std::env::var_os("PATH").and_then(|p| {
+        std::env::split_paths(&p)
+            .map(|d| d.join(name))
+            .find(|f| f.is_file())
+    })
+}
+
+/// `lmp` and `mpirun`, or what is missing.
+pub fn find() -> Result<(PathBuf, PathBuf), String> {
+    let hint = "(install the peer: apt-get install lammps openmpi-bin)";
+    let lmp = on_path("lmp").ok_or(format!("`lmp` is not on PATH {hint}"))?;
+    let mpirun = on_path("mpirun").ok_or(format!("`mpirun` is not on PATH {hint}"))?;
+    Ok((lmp, mpirun))
+}
+
+/// Runs LAMMPS in `work` (the data file `data.layer` and the peer's inputs copied there) on
+/// `ranks` MPI ranks; returns the measurements and LAMMPS' loop time in s.
+#[allow(clippy::too_many_arguments)]
+pub fn run(
+    inputs: &Path,
+    work: &Path,
+    m: &Measure,
+    walls: f64,
+    periods: f64,
+    grains: u64,
+    mu_p: f64,
+    density: f64,
+    ranks: usize,
+) -> Result<(Accum, f64), String> {
+    let (lmp, mpirun) = find()?;
+    for f in ["in.common", "params.in"] {
+        std::fs::copy(inputs.join(f), work.join(f))
+            .map_err(|e| format!("{}: {e}", inputs.join(f).display()))?;
+    }
+    let nsnap = (m.period / PHASES as f64 / DT).round() as u64;
+    let nrun = nsnap * (periods * PHASES as f64).round() as u64;
+    std::fs::write(work.join("in.basal"), input(m, walls, nrun, nsnap))
+        .map_err(|e| format!("{}: {e}", work.display()))?;
+    let log = work.join("log.basal");
+    let out = Command::new(&mpirun)
+        .args(["-np", &ranks.to_string(), "--allow-run-as-root"])
+        .arg(&lmp)
+        .args(["-in", "in.basal", "-var", "data", "data.layer", "-log"])
+        .arg(&log)
+        .args(["-screen", "none"])
+        .current_dir(work)
+        .output()
+        .map_err(|e| format!("cannot run {}: {e}", mpirun.display()))?;
+    let text = std::fs::read_to_string(&log).unwrap_or_default();
+    let loop_s = match crate::bench::peer_bench::loop_time(&text) {
+        Some((x, n)) if n == nrun && out.status.success() => x,
+        _ => {
+            let lammps_error = text
+                .lines()
+                .find(|l| l.starts_with("ERROR"))
+                .unwrap_or("(no ERROR line in its log)");
+            return Err(format!(
+                "LAMMPS did not finish {nrun} steps in {} (exit {}): {lammps_error}",
+                work.display(),
+                out.status
+            ));
+        }
+    };
+    // Snapshot k is at step k nsnap, time k nsnap dt: its bin is the one of k / PHASES.
+    let mut acc = Accum::default();
+    let snap_time = |step: u64| step as f64 * DT * (m.period / PHASES as f64) / (nsnap as f64 * DT);
+    for (step, atoms) in read_dump(&work.join("grains.dump"), 11)? {
+        let g: Vec<Grain> = atoms
+            .iter()
+            .map(|a| Grain {
+                r: a[1],
+                x: [a[2], a[3], a[4]],
+                v: [a[5], a[6], a[7]],
+                w: [a[8], a[9], a[10]],
+                m: crate::geometry::grain_mass(density, a[1] as f32) as f64,
+            })
+            .collect();
+        acc.snapshot(m, snap_time(step), &g);
+    }
+    for (step, rows) in read_dump(&work.join("contacts.dump"), 4)? {
+        let t = snap_time(step);
+        for r in rows {
+            let (i, j) = (r[0] as u64, r[1] as u64);
+            // Grains are atoms 1..=grains, plate spheres after them.
+            if (i > grains) == (j > grains) || r[2] <= 0.0 {
+                continue;
+            }
+            let ratio = r[3] / (mu_p * r[2]);
+            acc.contact(m, t, ratio, ratio >= super::stats::SLIDING, false, false);
+        }
+    }
+    let force = std::fs::read_to_string(work.join("basal_force.txt"))
+        .map_err(|e| format!("{}: {e}", work.join("basal_force.txt").display()))?;
+    for line in force.lines().filter(|l| !l.starts_with('#')) {
+        let w: Vec<f64> = line.split_whitespace().filter_map(|v| v.parse().ok()).collect();
+        if w.len() < 3 {
+            continue;
+        }
+        // The window's middle; the plate's force on the grains is minus the grains' on it.
+        let t = (w[0] - (FORCE_WINDOW as f64 - 1.0) / 2.0) * DT;
+        acc.force(m, t, -w[1], -w[2]);
+    }
+    Ok((acc, loop_s))
+}
+
+/// The frames of a LAMMPS dump (custom or local): (timestep, rows of at least `cols` numbers).
+fn read_dump(path: &Path, cols: usize) -> Result<Vec<(u64, Vec<Vec<f64>>)>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut out: Vec<(u64, Vec<Vec<f64>>)> = Vec::new();
+    let mut lines = text.lines().enumerate().peekable();
+    while let Some((k, l)) = lines.next() {
+        if l.starts_with("ITEM: TIMESTEP") {
+            let step = lines
+                .next()
+                .and_then(|(_, s)| s.trim().parse().ok())
+                .ok_or(format!("{}:{}: no timestep", path.display(), k + 2))?;
+            out.push((step, Vec::new()));
+        } else if l.starts_with("ITEM:") {
+            continue;
+        } else if let Some(f) = out.last_mut() {
+            let row: Vec<f64> = l.split_whitespace().filter_map(|v| v.parse().ok()).collect();
+            if row.len() >= cols && l.split_whitespace().count() == row.len() {
+                f.1.push(row);
+            }
+        }
+    }
+    Ok(out)
+}
