@@ -39,8 +39,8 @@ pub struct BasalArgs {
     /// Periods measured.
     #[arg(long, default_value_t = 5.0)]
     pub measured: f64,
-    /// Run the peer (LAMMPS: `lmp` and `mpirun` on PATH) and write its summaries beside the
-    /// table; without it the peer's side is read from the shipped `basal_peer.json`.
+    /// Run the peer (LAMMPS: `lmp` and `mpirun` on PATH) and write its summaries to
+    /// --peer-summaries; without it the peer's side is read from there.
     #[arg(long)]
     pub lammps: bool,
     /// The folder of the peer's `in.common` and `params.in`.
@@ -52,6 +52,9 @@ pub struct BasalArgs {
     /// Where the table goes (figures, JSON and the peer's summaries beside it).
     #[arg(long, default_value = "validation/peer/basal/basal.md")]
     pub table: PathBuf,
+    /// The peer's summaries: written with --lammps, compared with otherwise.
+    #[arg(long, default_value = "validation/peer/basal/basal_peer.json")]
+    pub peer_summaries: PathBuf,
 }
 
 /// Runs the command; `out` holds the working files (`<out>/basal-work/`).
@@ -105,7 +108,7 @@ pub fn bench_basal_cmd(a: BasalArgs, out: &std::path::Path) -> ExitCode {
     let shipped = if plan.lammps {
         Vec::new()
     } else {
-        match basal::shipped_peer(&dir) {
+        match basal::shipped_peer(&a.peer_summaries) {
             Ok(r) => r,
             Err(e) => {
                 eprintln!("error: {e}");
@@ -125,10 +128,14 @@ pub fn bench_basal_cmd(a: BasalArgs, out: &std::path::Path) -> ExitCode {
     if plan.lammps {
         let peer: Vec<&Run> = runs.iter().filter(|r| r.code == "peer").collect();
         let json = serde_json::to_string_pretty(&peer).unwrap_or_default();
-        if let Err(e) = std::fs::create_dir_all(&dir)
-            .and_then(|_| crate::output::atomic_file::AtomicFile::write_all(&dir.join("basal_peer.json"), json.as_bytes()))
+        let p = &a.peer_summaries;
+        if let Err(e) = p
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .map_or(Ok(()), std::fs::create_dir_all)
+            .and_then(|_| crate::output::atomic_file::AtomicFile::write_all(p, json.as_bytes()))
         {
-            eprintln!("error: cannot write {}: {e}", dir.join("basal_peer.json").display());
+            eprintln!("error: cannot write {}: {e}", p.display());
             return ExitCode::from(1);
         }
     } else {

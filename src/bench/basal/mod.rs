@@ -5,7 +5,7 @@
 //! grainspread (the scenario's model and solver, [`ours`]) and, with `--lammps`, by the peer
 //! (LAMMPS, the study's soft contact, [`peer`]); both are measured the same way ([`stats`]) over
 //! the periods after a transient. Without `--lammps` the peer's side is read from the summaries
-//! a `--lammps` run shipped (`basal_peer.json` beside the table). The report compares, per case,
+//! a `--lammps` run shipped (`validation/peer/basal/basal_peer.json`, `--peer-summaries`). The report compares, per case,
 //! the mean over the seeds of each side; a quantity passes when ours lies within
 //! max(5 % of the peer's, the peer's seed-to-seed difference) of the peer's.
 
@@ -193,9 +193,8 @@ pub fn run_all(s: &Scenario, plan: &Plan, mut log: impl FnMut(&str)) -> Result<V
     Ok(runs)
 }
 
-/// The peer's runs shipped beside the table (`basal_peer.json`).
-pub fn shipped_peer(dir: &Path) -> Result<Vec<Run>, String> {
-    let p = dir.join("basal_peer.json");
+/// The peer's runs a `--lammps` run shipped (`basal_peer.json`).
+pub fn shipped_peer(p: &Path) -> Result<Vec<Run>, String> {
     let text = std::fs::read_to_string(&p).map_err(|e| {
         format!(
             "{}: {e} (run with --lammps where `lmp` is on PATH to make the peer's side)",

@@ -2,7 +2,9 @@
 //! file, stepped directly (no log), measured every step.
 //!
 //! The plate's force on the grains is the momentum balance of each step (as
-//! `analysis::basal_friction`): F = dP/dt + M g z_hat, lab frame. A grain/plate contact is each
+//! `analysis::basal_friction`): F = (dP - J_walls)/dt + M g z_hat, lab frame, J_walls the x
+//! walls' impulse on the grains (normal: they are frictionless), so that it is the force of the
+//! plate's spheres and slab alone, as the peer's (the force on its plate atoms). A grain/plate contact is each
 //! point of a grain/bump solver manifold with a normal impulse this step. Its |F_t| / (mu_p F_n)
 //! is the ratio of its friction impulse to mu_p times its normal impulse in the step's last
 //! substep (rapier keeps no total of the friction impulse; the cap applies per substep); it
@@ -50,14 +52,9 @@ pub fn run(
         sim.step().map_err(|e| e.to_string())?;
         let (p1, _) = sim.lab_momentum();
         let t_mid = sim.t - dt / 2.0;
-        acc.force(
-            m,
-            t_mid,
-            (p1[0] - p0[0]) / dt,
-            (p1[2] - p0[2]) / dt + mass,
-        );
         let w = &sim.scene.world;
         now.clear();
+        let mut wall_x = 0.0;
         for pair in w.narrow_phase.contact_pairs() {
             let (Some(c1), Some(c2)) = (
                 w.colliders.get(pair.collider1),
@@ -69,12 +66,20 @@ pub fn run(
                 ColliderKind::from_user_data(c1.user_data),
                 ColliderKind::from_user_data(c2.user_data),
             );
-            let plate = matches!(
-                kinds,
-                (ColliderKind::Grain, ColliderKind::Plate) | (ColliderKind::Plate, ColliderKind::Grain)
-            );
-            if !plate || !pair.has_any_active_contact() {
+            if !pair.has_any_active_contact() {
                 continue;
+            }
+            // The x walls (frictionless: their impulse is normal, along x from the wall to the
+            // grain) push the layer too; their part is taken out of the momentum balance.
+            match kinds {
+                (ColliderKind::Grain, ColliderKind::Wall) | (ColliderKind::Wall, ColliderKind::Grain) => {
+                    let (g, wl) = if kinds.0 == ColliderKind::Grain { (c1, c2) } else { (c2, c1) };
+                    let dir = (g.translation().x - wl.translation().x).signum() as f64;
+                    wall_x += dir * pair.total_impulse_magnitude() as f64;
+                    continue;
+                }
+                (ColliderKind::Grain, ColliderKind::Plate) | (ColliderKind::Plate, ColliderKind::Grain) => {}
+                _ => continue,
             }
             let key = (pair.collider1, pair.collider2);
             let new = !loaded.contains(&key);
@@ -111,6 +116,12 @@ pub fn run(
             }
         }
         std::mem::swap(&mut loaded, &mut now);
+        acc.force(
+            m,
+            t_mid,
+            (p1[0] - p0[0] - wall_x) / dt,
+            (p1[2] - p0[2]) / dt + mass,
+        );
         if sim.t - last_tick >= m.period {
             last_tick = sim.t;
             tick(sim.t / m.period);
