@@ -28,45 +28,38 @@ fn the_lammps_path_without_lmp_says_so_and_exits_2() {
     assert!(!dir.join("t.md").exists());
 }
 
+/// `bench-basal ARGS --table DIR/t.md` with --out DIR: its exit code and stderr.
+fn basal(dir: &std::path::Path, args: &[&str]) -> (Option<i32>, String) {
+    let o = bin()
+        .arg("--out")
+        .arg(dir)
+        .arg("bench-basal")
+        .args(args)
+        .arg("--table")
+        .arg(dir.join("t.md"))
+        .output()
+        .unwrap();
+    (o.status.code(), String::from_utf8_lossy(&o.stderr).to_string())
+}
+
 #[test]
 fn layers_that_do_not_fit_the_box_exit_2_naming_the_field() {
     let dir = common::temp_dir("basal-fit");
-    let o = bin()
-        .args(["--out"])
-        .arg(&dir)
-        .args(["bench-basal", "--layers", "60", "--table"])
-        .arg(dir.join("t.md"))
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
+    let (code, err) = basal(&dir, &["--layers", "60"]);
+    assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("--layers 60") && err.contains("box.lz"), "{err}");
-    let o = bin()
-        .args(["--out"])
-        .arg(&dir)
-        .args(["bench-basal", "--length", "3", "--table"])
-        .arg(dir.join("t.md"))
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
+    let (code, err) = basal(&dir, &["--length", "3"]);
+    assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("--length 3"), "{err}");
+    assert!(!dir.join("t.md").exists());
 }
 
 #[test]
 fn without_the_shipped_peer_it_says_where_it_looked() {
     let dir = common::temp_dir("basal-noref");
-    let o = bin()
-        .args(["--out"])
-        .arg(&dir)
-        .args(["bench-basal", "--table"])
-        .arg(dir.join("t.md"))
-        .arg("--peer-summaries")
-        .arg(dir.join("none.json"))
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
+    let none = dir.join("none.json").display().to_string();
+    let (code, err) = basal(&dir, &["--peer-summaries", &none]);
+    assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("none.json") && err.contains("--lammps"), "{err}");
 }
 
