@@ -39,7 +39,10 @@ fn basal(dir: &std::path::Path, args: &[&str]) -> (Option<i32>, String) {
         .arg(dir.join("t.md"))
         .output()
         .unwrap();
-    (o.status.code(), String::from_utf8_lossy(&o.stderr).to_string())
+    (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr).to_string(),
+    )
 }
 
 #[test]
@@ -47,7 +50,10 @@ fn layers_that_do_not_fit_the_box_exit_2_naming_the_field() {
     let dir = common::temp_dir("basal-fit");
     let (code, err) = basal(&dir, &["--layers", "60"]);
     assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("--layers 60") && err.contains("box.lz"), "{err}");
+    assert!(
+        err.contains("--layers 60") && err.contains("box.lz"),
+        "{err}"
+    );
     let (code, err) = basal(&dir, &["--length", "3"]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("--length 3"), "{err}");
@@ -60,7 +66,10 @@ fn without_the_shipped_peer_it_says_where_it_looked() {
     let none = dir.join("none.json").display().to_string();
     let (code, err) = basal(&dir, &["--peer-summaries", &none]);
     assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("none.json") && err.contains("--lammps"), "{err}");
+    assert!(
+        err.contains("none.json") && err.contains("--lammps"),
+        "{err}"
+    );
 }
 
 /// One short case of our side against the shipped peer: the table, its JSON and its figures
@@ -72,8 +81,18 @@ fn a_short_case_is_compared_with_the_shipped_peer() {
         .args(["--quiet", "--out"])
         .arg(&dir)
         .args([
-            "bench-basal", "--layers", "1", "--gamma", "1.10", "--seed", "1", "--transient", "0.5",
-            "--measured", "1", "--table",
+            "bench-basal",
+            "--layers",
+            "1",
+            "--gamma",
+            "1.10",
+            "--seed",
+            "1",
+            "--transient",
+            "0.5",
+            "--measured",
+            "1",
+            "--table",
         ])
         .arg(dir.join("short.md"))
         .output()
@@ -84,7 +103,9 @@ fn a_short_case_is_compared_with_the_shipped_peer() {
     let rows = md.lines().filter(|l| l.starts_with("| 1 | 1.10 |")).count();
     assert_eq!(rows, 10, "{md}");
     assert_eq!(
-        md.lines().filter(|l| l.ends_with("| pass |") || l.ends_with("| **fail** |")).count(),
+        md.lines()
+            .filter(|l| l.ends_with("| pass |") || l.ends_with("| **fail** |"))
+            .count(),
         7,
         "{md}"
     );
@@ -92,7 +113,13 @@ fn a_short_case_is_compared_with_the_shipped_peer() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("short.json")).unwrap()).unwrap();
     assert_eq!(json["runs"].as_array().unwrap().len(), 2);
     for kind in ["slip", "sliding", "friction", "temperature"] {
-        assert!(dir.join(format!("short_1layers_{kind}.png")).is_file(), "{kind}");
-        assert!(dir.join(format!("short_1layers_{kind}.svg")).is_file(), "{kind}");
+        assert!(
+            dir.join(format!("short_1layers_{kind}.png")).is_file(),
+            "{kind}"
+        );
+        assert!(
+            dir.join(format!("short_1layers_{kind}.svg")).is_file(),
+            "{kind}"
+        );
     }
 }

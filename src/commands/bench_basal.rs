@@ -80,9 +80,17 @@ pub fn bench_basal_cmd(a: BasalArgs, out: &std::path::Path) -> ExitCode {
         return ExitCode::from(2);
     }
     let plan = Plan {
-        layers: if a.layers.is_empty() { vec![1, 3, 10] } else { a.layers.clone() },
+        layers: if a.layers.is_empty() {
+            vec![1, 3, 10]
+        } else {
+            a.layers.clone()
+        },
         gammas,
-        seeds: if a.seeds.is_empty() { vec![1, 2] } else { a.seeds.clone() },
+        seeds: if a.seeds.is_empty() {
+            vec![1, 2]
+        } else {
+            a.seeds.clone()
+        },
         length: a.length,
         margin: a.margin,
         transient: a.transient,
@@ -179,13 +187,21 @@ pub fn bench_basal_cmd(a: BasalArgs, out: &std::path::Path) -> ExitCode {
     if code != ExitCode::SUCCESS {
         return code;
     }
-    let stem = a.table.file_stem().map_or("basal".into(), |s| s.to_string_lossy().to_string());
+    let stem = a
+        .table
+        .file_stem()
+        .map_or("basal".into(), |s| s.to_string_lossy().to_string());
     let json = serde_json::json!({ "runs": runs, "rows": rows });
     if let Err(e) = crate::output::atomic_file::AtomicFile::write_all(
         &dir.join(format!("{stem}.json")),
-        serde_json::to_string_pretty(&json).unwrap_or_default().as_bytes(),
+        serde_json::to_string_pretty(&json)
+            .unwrap_or_default()
+            .as_bytes(),
     ) {
-        eprintln!("error: cannot write the JSON beside {}: {e}", a.table.display());
+        eprintln!(
+            "error: cannot write the JSON beside {}: {e}",
+            a.table.display()
+        );
         return ExitCode::from(1);
     }
     match basal::report::plots(&runs, &dir, &stem) {

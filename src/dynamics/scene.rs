@@ -200,18 +200,15 @@ impl Scene {
         // The x walls (`box.x_walls`): on the plate body, reaching past the periodic seam.
         if let Some(xw) = s.domain.x_walls {
             for sign in [-1.0, 1.0] {
-                let mut wall = ColliderBuilder::cuboid(
-                    SLAB_HALF as Real,
-                    slab_half_y as Real,
-                    lz as Real,
-                )
-                .translation(Vector::new(
-                    (sign * (xw + SLAB_HALF)) as Real,
-                    (ly / 2.0) as Real,
-                    (lz / 2.0) as Real,
-                ))
-                .user_data(ColliderKind::Wall as u128)
-                .active_hooks(plate_hooks);
+                let mut wall =
+                    ColliderBuilder::cuboid(SLAB_HALF as Real, slab_half_y as Real, lz as Real)
+                        .translation(Vector::new(
+                            (sign * (xw + SLAB_HALF)) as Real,
+                            (ly / 2.0) as Real,
+                            (lz / 2.0) as Real,
+                        ))
+                        .user_data(ColliderKind::Wall as u128)
+                        .active_hooks(plate_hooks);
                 // y-invariant like the slab: only the real part of a seam grain touches it.
                 if periodic_y {
                     wall = wall.collision_groups(periodic::slab_groups());

@@ -175,7 +175,13 @@ pub(crate) fn validate(s: &Scenario) -> Result<(), Invalid> {
     range("solver.allowed_overlap", v.allowed_overlap, 0.0, false, 0.1)?;
     range("solver.soft_ccd", v.soft_ccd, 0.0, false, 1.0)?;
     range("solver.impact_speed", v.impact_speed, 0.0, false, 10.0)?;
-    range("solver.plate_impact_speed", v.plate_impact_speed, 0.0, false, 10.0)?;
+    range(
+        "solver.plate_impact_speed",
+        v.plate_impact_speed,
+        0.0,
+        false,
+        10.0,
+    )?;
     range(
         "solver.prediction_distance",
         v.prediction_distance,

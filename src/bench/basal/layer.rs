@@ -90,7 +90,10 @@ impl LayerBox {
             ));
         }
         if !(self.margin >= 4.0) {
-            return Err(format!("--margin {}: at least 4 d (the walls and the drive's amplitude)", self.margin));
+            return Err(format!(
+                "--margin {}: at least 4 d (the walls and the drive's amplitude)",
+                self.margin
+            ));
         }
         if self.lattice_top() >= lz {
             return Err(format!(
@@ -132,7 +135,8 @@ impl LayerBox {
         let (nx, ny) = self.columns();
         let n = self.grain_count();
         let mut sizes = Pcg64::seed_from_u64(geometry_seed ^ 0x6c61_7965_7273);
-        let mut kicks = Pcg64::seed_from_u64(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ 0x6b69_636b);
+        let mut kicks =
+            Pcg64::seed_from_u64(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ 0x6b69_636b);
         let x0 = -(nx as f64 - 1.0) * LATTICE / 2.0;
         let sy = self.ly / ny as f64;
         let mut grains = Vec::with_capacity(n);
@@ -198,7 +202,12 @@ mod tests {
                 let mut dy = dx[1].abs();
                 dy = dy.min(b.ly - dy);
                 let r2 = dx[0] * dx[0] + dy * dy + dx[2] * dx[2];
-                assert!(r2.sqrt() >= (a.diameter + o.diameter) / 2.0, "{} {}", a.id, o.id);
+                assert!(
+                    r2.sqrt() >= (a.diameter + o.diameter) / 2.0,
+                    "{} {}",
+                    a.id,
+                    o.id
+                );
             }
         }
         assert!(b.check(5.0).unwrap_err().contains("box.lz"));

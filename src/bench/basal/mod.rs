@@ -143,7 +143,8 @@ pub fn run_all(s: &Scenario, plan: &Plan, mut log: impl FnMut(&str)) -> Result<V
                     s.seed,
                     seed,
                 );
-                std::fs::write(&data, d.to_text()).map_err(|e| format!("{}: {e}", data.display()))?;
+                std::fs::write(&data, d.to_text())
+                    .map_err(|e| format!("{}: {e}", data.display()))?;
                 let grains = b.grain_count();
                 let t0 = std::time::Instant::now();
                 log(&format!(
@@ -161,10 +162,15 @@ pub fn run_all(s: &Scenario, plan: &Plan, mut log: impl FnMut(&str)) -> Result<V
                     wall_s: t0.elapsed().as_secs_f64(),
                     summary: acc.summary(),
                 });
-                log(&format!("  ours: done in {:.0} s", t0.elapsed().as_secs_f64()));
+                log(&format!(
+                    "  ours: done in {:.0} s",
+                    t0.elapsed().as_secs_f64()
+                ));
                 if plan.lammps {
                     let t0 = std::time::Instant::now();
-                    log(&format!("peer: {layers} layers, Gamma {gamma:.2}, seed {seed} ..."));
+                    log(&format!(
+                        "peer: {layers} layers, Gamma {gamma:.2}, seed {seed} ..."
+                    ));
                     let (acc, loop_s) = peer::run(
                         &plan.peer_inputs,
                         &dir,
@@ -185,7 +191,10 @@ pub fn run_all(s: &Scenario, plan: &Plan, mut log: impl FnMut(&str)) -> Result<V
                         wall_s: loop_s,
                         summary: acc.summary(),
                     });
-                    log(&format!("  peer: done in {:.0} s", t0.elapsed().as_secs_f64()));
+                    log(&format!(
+                        "  peer: done in {:.0} s",
+                        t0.elapsed().as_secs_f64()
+                    ));
                 }
             }
         }

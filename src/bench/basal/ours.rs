@@ -31,7 +31,8 @@ pub fn run(
 ) -> Result<Accum, String> {
     let mut s = s.clone();
     s.start = Start::LammpsData(data.display().to_string());
-    let (mut sim, _) = start::simulation(&s, work, &Default::default()).map_err(|e| e.to_string())?;
+    let (mut sim, _) =
+        start::simulation(&s, work, &Default::default()).map_err(|e| e.to_string())?;
     let mu_p = sim.scenario.contacts.grain_plate.mu_p;
     let dt = sim.scenario.solver.dt;
     sim.start_drive();
@@ -72,13 +73,19 @@ pub fn run(
             // The x walls (frictionless: their impulse is normal, along x from the wall to the
             // grain) push the layer too; their part is taken out of the momentum balance.
             match kinds {
-                (ColliderKind::Grain, ColliderKind::Wall) | (ColliderKind::Wall, ColliderKind::Grain) => {
-                    let (g, wl) = if kinds.0 == ColliderKind::Grain { (c1, c2) } else { (c2, c1) };
+                (ColliderKind::Grain, ColliderKind::Wall)
+                | (ColliderKind::Wall, ColliderKind::Grain) => {
+                    let (g, wl) = if kinds.0 == ColliderKind::Grain {
+                        (c1, c2)
+                    } else {
+                        (c2, c1)
+                    };
                     let dir = (g.translation().x - wl.translation().x).signum() as f64;
                     wall_x += dir * pair.total_impulse_magnitude() as f64;
                     continue;
                 }
-                (ColliderKind::Grain, ColliderKind::Plate) | (ColliderKind::Plate, ColliderKind::Grain) => {}
+                (ColliderKind::Grain, ColliderKind::Plate)
+                | (ColliderKind::Plate, ColliderKind::Grain) => {}
                 _ => continue,
             }
             let key = (pair.collider1, pair.collider2);

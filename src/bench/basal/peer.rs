@@ -147,7 +147,10 @@ pub fn run(
     let force = std::fs::read_to_string(work.join("basal_force.txt"))
         .map_err(|e| format!("{}: {e}", work.join("basal_force.txt").display()))?;
     for line in force.lines().filter(|l| !l.starts_with('#')) {
-        let w: Vec<f64> = line.split_whitespace().filter_map(|v| v.parse().ok()).collect();
+        let w: Vec<f64> = line
+            .split_whitespace()
+            .filter_map(|v| v.parse().ok())
+            .collect();
         if w.len() < 3 {
             continue;
         }
@@ -173,7 +176,10 @@ fn read_dump(path: &Path, cols: usize) -> Result<Vec<(u64, Vec<Vec<f64>>)>, Stri
         } else if l.starts_with("ITEM:") {
             continue;
         } else if let Some(f) = out.last_mut() {
-            let row: Vec<f64> = l.split_whitespace().filter_map(|v| v.parse().ok()).collect();
+            let row: Vec<f64> = l
+                .split_whitespace()
+                .filter_map(|v| v.parse().ok())
+                .collect();
             if row.len() >= cols && l.split_whitespace().count() == row.len() {
                 f.1.push(row);
             }

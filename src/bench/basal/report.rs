@@ -16,9 +16,21 @@ type Quantity = (&'static str, &'static str, fn(&Summary) -> f64);
 
 /// The quantities counted as pass or fail.
 pub const COMPARED: [Quantity; 7] = [
-    ("bottom layer slip, rms of <v_x - v_plate>", "sqrt(g d)", |s| s.slip_rms),
-    ("grain/plate contacts sliding (friction >= 0.99 of its cap)", "share", |s| s.sliding),
-    ("friction mobilised at the plate, <|F_t|/(mu_p F_n)>", "", |s| s.mobilised),
+    (
+        "bottom layer slip, rms of <v_x - v_plate>",
+        "sqrt(g d)",
+        |s| s.slip_rms,
+    ),
+    (
+        "grain/plate contacts sliding (friction >= 0.99 of its cap)",
+        "share",
+        |s| s.sliding,
+    ),
+    (
+        "friction mobilised at the plate, <|F_t|/(mu_p F_n)>",
+        "",
+        |s| s.mobilised,
+    ),
     ("basal friction mu = <|F_x|>/<F_z>", "", |s| s.mu_plate),
     ("KE per grain, translational", "m g d", |s| s.ke_t),
     ("KE per grain, rotational", "m g d", |s| s.ke_r),
@@ -27,9 +39,21 @@ pub const COMPARED: [Quantity; 7] = [
 
 /// Reported only (never counted): what explains a difference.
 pub const REPORTED: [Quantity; 3] = [
-    ("grain/plate contacts above Coulomb (|F_t| > 1.01 mu_p F_n)", "share", |s| s.above_coulomb),
-    ("grain/plate pairs new this step (ours only)", "share", |s| s.new_pairs),
-    ("grain/plate contacts with the hook's raised cap (ours only)", "share", |s| s.raised_cap),
+    (
+        "grain/plate contacts above Coulomb (|F_t| > 1.01 mu_p F_n)",
+        "share",
+        |s| s.above_coulomb,
+    ),
+    (
+        "grain/plate pairs new this step (ours only)",
+        "share",
+        |s| s.new_pairs,
+    ),
+    (
+        "grain/plate contacts with the hook's raised cap (ours only)",
+        "share",
+        |s| s.raised_cap,
+    ),
 ];
 
 /// One row of the comparison.
@@ -68,13 +92,19 @@ fn mean_spread(v: &[f64]) -> (f64, f64) {
 pub fn rows(runs: &[Run]) -> Vec<Row> {
     let mut cases: Vec<(u32, f64)> = Vec::new();
     for r in runs.iter().filter(|r| r.code == "ours") {
-        if !cases.iter().any(|c| c.0 == r.layers && (c.1 - r.gamma).abs() < 1e-9) {
+        if !cases
+            .iter()
+            .any(|c| c.0 == r.layers && (c.1 - r.gamma).abs() < 1e-9)
+        {
             cases.push((r.layers, r.gamma));
         }
     }
     let mut out = Vec::new();
     for (layers, gamma) in cases {
-        let (o, p) = (seeds(runs, "ours", layers, gamma), seeds(runs, "peer", layers, gamma));
+        let (o, p) = (
+            seeds(runs, "ours", layers, gamma),
+            seeds(runs, "peer", layers, gamma),
+        );
         if p.is_empty() {
             continue;
         }
@@ -115,7 +145,10 @@ pub fn markdown(runs: &[Run], rows: &[Row], command: &str, setup: &str) -> Strin
     let mut s = String::new();
     let counted: Vec<&Row> = rows.iter().filter(|r| r.pass.is_some()).collect();
     let passed = counted.iter().filter(|r| r.pass == Some(true)).count();
-    let _ = writeln!(s, "# The plate contact, isolated: grains on the vibrated plate against the peer\n");
+    let _ = writeln!(
+        s,
+        "# The plate contact, isolated: grains on the vibrated plate against the peer\n"
+    );
     let _ = writeln!(s, "Made by `{command}`.\n");
     let _ = writeln!(s, "{setup}\n");
     let _ = writeln!(
@@ -142,7 +175,11 @@ pub fn markdown(runs: &[Run], rows: &[Row], command: &str, setup: &str) -> Strin
             num(r.ours),
             num(r.ours_spread),
             r.diff * 100.0,
-            if r.pass.is_some() { num(r.tolerance) } else { "-".into() },
+            if r.pass.is_some() {
+                num(r.tolerance)
+            } else {
+                "-".into()
+            },
             match r.pass {
                 Some(true) => "pass",
                 Some(false) => "**fail**",
@@ -173,18 +210,48 @@ pub fn plots(runs: &[Run], dir: &Path, stem_prefix: &str) -> std::io::Result<Vec
     gammas.dedup();
     type Curve = fn(&Summary) -> Vec<(f64, f64)>;
     let kinds: [(&str, &str, &str, Curve); 4] = [
-        ("slip", "bottom layer <v_x - v_plate> (sqrt(g d))", "phase t/T", |s| {
-            (0..=PHASES).map(|k| (k as f64 / PHASES as f64, s.slip[k % PHASES])).collect()
-        }),
-        ("sliding", "share of grain/plate contacts sliding", "phase t/T", |s| {
-            (0..=PHASES).map(|k| (k as f64 / PHASES as f64, s.sliding_phase[k % PHASES])).collect()
-        }),
-        ("friction", "<F_x> / <F_z> of the plate's force", "phase t/T", |s| {
-            (0..=PHASES).map(|k| (k as f64 / PHASES as f64, s.mu_phase[k % PHASES])).collect()
-        }),
-        ("temperature", "height z (d)", "granular temperature T_g (g d)", |s| {
-            s.tg_profile.iter().filter(|p| p.2 >= 50).map(|p| (p.1, p.0)).collect()
-        }),
+        (
+            "slip",
+            "bottom layer <v_x - v_plate> (sqrt(g d))",
+            "phase t/T",
+            |s| {
+                (0..=PHASES)
+                    .map(|k| (k as f64 / PHASES as f64, s.slip[k % PHASES]))
+                    .collect()
+            },
+        ),
+        (
+            "sliding",
+            "share of grain/plate contacts sliding",
+            "phase t/T",
+            |s| {
+                (0..=PHASES)
+                    .map(|k| (k as f64 / PHASES as f64, s.sliding_phase[k % PHASES]))
+                    .collect()
+            },
+        ),
+        (
+            "friction",
+            "<F_x> / <F_z> of the plate's force",
+            "phase t/T",
+            |s| {
+                (0..=PHASES)
+                    .map(|k| (k as f64 / PHASES as f64, s.mu_phase[k % PHASES]))
+                    .collect()
+            },
+        ),
+        (
+            "temperature",
+            "height z (d)",
+            "granular temperature T_g (g d)",
+            |s| {
+                s.tg_profile
+                    .iter()
+                    .filter(|p| p.2 >= 50)
+                    .map(|p| (p.1, p.0))
+                    .collect()
+            },
+        ),
     ];
     for &l in &layers {
         for (stem, y_label, x_label, curve) in &kinds {
@@ -200,16 +267,20 @@ pub fn plots(runs: &[Run], dir: &Path, stem_prefix: &str) -> std::io::Result<Vec
                     if rs.is_empty() {
                         continue;
                     }
-                    let curves: Vec<Vec<(f64, f64)>> = rs.iter().map(|r| curve(&r.summary)).collect();
+                    let curves: Vec<Vec<(f64, f64)>> =
+                        rs.iter().map(|r| curve(&r.summary)).collect();
                     let n = curves.iter().map(|c| c.len()).min().unwrap_or(0);
                     let pts = (0..n)
                         .map(|k| {
-                            let x = curves.iter().map(|c| c[k].0).sum::<f64>() / curves.len() as f64;
-                            let y = curves.iter().map(|c| c[k].1).sum::<f64>() / curves.len() as f64;
+                            let x =
+                                curves.iter().map(|c| c[k].0).sum::<f64>() / curves.len() as f64;
+                            let y =
+                                curves.iter().map(|c| c[k].1).sum::<f64>() / curves.len() as f64;
                             (x, y)
                         })
                         .collect();
-                    fig.series.push(Series::new(format!("{code} Gamma {g:.2}"), pts, mark, gi));
+                    fig.series
+                        .push(Series::new(format!("{code} Gamma {g:.2}"), pts, mark, gi));
                 }
             }
             files.extend(fig.save(dir, &format!("{stem_prefix}_{l}layers_{stem}"))?);

@@ -141,7 +141,15 @@ impl Accum {
 
     /// One grain/plate contact at time t: |F_t| / (mu_p F_n); whether it slides (its friction
     /// at its cap); whether the pair is new; whether its friction cap was raised above mu_p.
-    pub fn contact(&mut self, m: &Measure, t: f64, ratio: f64, sliding: bool, new: bool, raised: bool) {
+    pub fn contact(
+        &mut self,
+        m: &Measure,
+        t: f64,
+        ratio: f64,
+        sliding: bool,
+        new: bool,
+        raised: bool,
+    ) {
         let Some(b) = m.bin(t) else { return };
         self.contacts[b] += 1;
         self.mobilised[b] += ratio;
@@ -164,12 +172,24 @@ impl Accum {
     pub fn summary(&self) -> Summary {
         let per = |s: &[f64; PHASES], n: &[u64; PHASES]| -> Vec<f64> {
             (0..PHASES)
-                .map(|b| if n[b] > 0 { s[b] / n[b] as f64 } else { f64::NAN })
+                .map(|b| {
+                    if n[b] > 0 {
+                        s[b] / n[b] as f64
+                    } else {
+                        f64::NAN
+                    }
+                })
                 .collect()
         };
         let share = |s: &[u64; PHASES], n: &[u64; PHASES]| -> Vec<f64> {
             (0..PHASES)
-                .map(|b| if n[b] > 0 { s[b] as f64 / n[b] as f64 } else { f64::NAN })
+                .map(|b| {
+                    if n[b] > 0 {
+                        s[b] as f64 / n[b] as f64
+                    } else {
+                        f64::NAN
+                    }
+                })
                 .collect()
         };
         let total = |s: &[u64; PHASES]| s.iter().sum::<u64>() as f64;
@@ -178,7 +198,11 @@ impl Accum {
         let fx = per(&self.fx, &self.f_n);
         let fz = per(&self.fz, &self.f_n);
         let mu_phase = fx.iter().zip(&fz).map(|(a, b)| a / b).collect();
-        let slip_rms = (slip.iter().filter(|v| v.is_finite()).map(|v| v * v).sum::<f64>()
+        let slip_rms = (slip
+            .iter()
+            .filter(|v| v.is_finite())
+            .map(|v| v * v)
+            .sum::<f64>()
             / slip.iter().filter(|v| v.is_finite()).count().max(1) as f64)
             .sqrt();
         let tg_profile: Vec<(f64, f64, u64)> = self
@@ -288,9 +312,27 @@ mod tests {
             };
             let vp = m.plate_velocity(t);
             // One bottom grain riding the plate, one above at rest in the lab, one out of the centre.
-            a.snapshot(&m, t, &[g(vp, 0.8), g(0.0, 1.8), Grain { x: [20.0, 0.0, 0.8], ..g(5.0, 0.8) }]);
+            a.snapshot(
+                &m,
+                t,
+                &[
+                    g(vp, 0.8),
+                    g(0.0, 1.8),
+                    Grain {
+                        x: [20.0, 0.0, 0.8],
+                        ..g(5.0, 0.8)
+                    },
+                ],
+            );
             a.force(&m, t, if k < 8 { 0.3 } else { -0.3 }, 1.0);
-            a.contact(&m, t, if k % 2 == 0 { 1.0 } else { 0.5 }, k % 2 == 0, k == 0, false);
+            a.contact(
+                &m,
+                t,
+                if k % 2 == 0 { 1.0 } else { 0.5 },
+                k % 2 == 0,
+                k == 0,
+                false,
+            );
         }
         let s = a.summary();
         assert!(s.slip_rms < 1e-12, "{}", s.slip_rms);
