@@ -52,6 +52,14 @@ fn on_path(name: &str) -> Option<PathBuf> {
     })
 }
 
+/// `lmp` and `mpirun` on PATH, or which of them is missing and how to install it.
+pub fn lammps_binaries() -> Result<(PathBuf, PathBuf), String> {
+    let hint = "(install the peer: apt-get install lammps openmpi-bin)";
+    let lmp = on_path("lmp").ok_or(format!("`lmp` is not on PATH {hint}"))?;
+    let mpirun = on_path("mpirun").ok_or(format!("`mpirun` is not on PATH {hint}"))?;
+    Ok((lmp, mpirun))
+}
+
 /// LAMMPS' "Loop time of X on P procs for N steps" from its log: (X, N).
 pub fn loop_time(log: &str) -> Option<(f64, u64)> {
     let line = log.lines().rev().find(|l| l.starts_with("Loop time of "))?;
@@ -64,11 +72,7 @@ pub fn loop_time(log: &str) -> Option<(f64, u64)> {
 impl Peer {
     /// Finds `lmp`, `mpirun` and the peer's inputs; the error says what is missing.
     pub fn find(inputs: &Path) -> Result<Peer, String> {
-        let lmp = on_path("lmp")
-            .ok_or("`lmp` is not on PATH (install the peer: apt-get install lammps openmpi-bin)")?;
-        let mpirun = on_path("mpirun").ok_or(
-            "`mpirun` is not on PATH (install the peer: apt-get install lammps openmpi-bin)",
-        )?;
+        let (lmp, mpirun) = lammps_binaries()?;
         for f in ["in.vibrate", "in.common", "params.in"] {
             if !inputs.join(f).is_file() {
                 return Err(format!(

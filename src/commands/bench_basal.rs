@@ -63,8 +63,11 @@ pub fn bench_basal_cmd(a: BasalArgs, out: &std::path::Path) -> ExitCode {
         Ok(v) => v,
         Err(code) => return code,
     };
-    let or = |v: Vec<f64>, d: &[f64]| if v.is_empty() { d.to_vec() } else { v };
-    let gammas = or(a.gammas.clone(), &[0.62, 1.10, 2.47]);
+    let gammas = if a.gammas.is_empty() {
+        vec![0.62, 1.10, 2.47]
+    } else {
+        a.gammas.clone()
+    };
     if let Some(g) = gammas.iter().find(|g| !(**g > 0.0 && g.is_finite())) {
         eprintln!("error: --gamma {g}: must be > 0");
         return ExitCode::from(2);
@@ -101,6 +104,7 @@ pub fn bench_basal_cmd(a: BasalArgs, out: &std::path::Path) -> ExitCode {
         ranks: a.ranks,
         work: out.join("basal-work"),
     };
+    // Every layer count fits before anything runs.
     for &l in &plan.layers {
         if let Err(e) = basal::layer_box(&s, &plan, l) {
             eprintln!("error: {}: {e}", a.scenario.display());

@@ -197,6 +197,17 @@ impl ContactHooks {
             _ => &self.grain_plate,
         }
     }
+
+    /// The least approach speed of a new contact treated as an impact for a pair of collider
+    /// kinds, in sqrt(g d): `impact_speed`, or for grain/plate pairs the larger of it and
+    /// `plate_impact_speed` (the pair kinds as in [`Self::law`]).
+    pub fn impact_speed(&self, a: ColliderKind, b: ColliderKind) -> f64 {
+        use ColliderKind::*;
+        match (a, b) {
+            (Grain, Grain) | (Wall, _) | (_, Wall) => self.impact_speed,
+            _ => self.impact_speed.max(self.plate_impact_speed),
+        }
+    }
 }
 
 impl PhysicsHooks for ContactHooks {
@@ -313,14 +324,7 @@ impl ContactHooks {
             }
         }
         let n = *m.normal;
-        let impact_speed = if matches!(
-            (k1, k2),
-            (ColliderKind::Grain, ColliderKind::Plate) | (ColliderKind::Plate, ColliderKind::Grain)
-        ) {
-            self.impact_speed.max(self.plate_impact_speed)
-        } else {
-            self.impact_speed
-        };
+        let impact_speed = self.impact_speed(k1, k2);
         let mut fresh = false;
         let slide = law.mu_p * (1.0 + law.e_n) * TANGENTIAL_MASS_RATIO;
         for c in m.solver_contacts.iter_mut() {

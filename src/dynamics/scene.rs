@@ -197,18 +197,20 @@ impl Scene {
         } else {
             vec![-SLAB_HALF, ly + SLAB_HALF]
         };
+        // A frictionless wall: a box of half sizes `half`, centred at `at` (plate frame).
+        let wall_col = |half: [f64; 3], at: [f64; 3]| {
+            ColliderBuilder::cuboid(half[0] as Real, half[1] as Real, half[2] as Real)
+                .translation(Vector::new(at[0] as Real, at[1] as Real, at[2] as Real))
+                .user_data(ColliderKind::Wall as u128)
+                .active_hooks(plate_hooks)
+        };
         // The x walls (`box.x_walls`): on the plate body, reaching past the periodic seam.
         if let Some(xw) = s.domain.x_walls {
             for sign in [-1.0, 1.0] {
-                let mut wall =
-                    ColliderBuilder::cuboid(SLAB_HALF as Real, slab_half_y as Real, lz as Real)
-                        .translation(Vector::new(
-                            (sign * (xw + SLAB_HALF)) as Real,
-                            (ly / 2.0) as Real,
-                            (lz / 2.0) as Real,
-                        ))
-                        .user_data(ColliderKind::Wall as u128)
-                        .active_hooks(plate_hooks);
+                let mut wall = wall_col(
+                    [SLAB_HALF, slab_half_y, lz],
+                    [sign * (xw + SLAB_HALF), ly / 2.0, lz / 2.0],
+                );
                 // y-invariant like the slab: only the real part of a seam grain touches it.
                 if periodic_y {
                     wall = wall.collision_groups(periodic::slab_groups());
@@ -219,10 +221,7 @@ impl Scene {
             }
         }
         for y in walls {
-            let wall = ColliderBuilder::cuboid(half_x as Real, SLAB_HALF as Real, lz as Real)
-                .translation(Vector::new(0.0, y as Real, (lz / 2.0) as Real))
-                .user_data(ColliderKind::Wall as u128)
-                .active_hooks(plate_hooks);
+            let wall = wall_col([half_x, SLAB_HALF, lz], [0.0, y, lz / 2.0]);
             world.colliders.insert(wall.build());
         }
         Scene {

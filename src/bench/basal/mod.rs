@@ -62,12 +62,17 @@ pub struct Run {
     pub summary: Summary,
 }
 
-/// The measurement of a case.
-pub fn measure(s: &Scenario, plan: &Plan, gamma: f64) -> Measure {
+/// The scenario driven at `gamma` (its omega follows from the amplitude).
+fn at_gamma(s: &Scenario, gamma: f64) -> Scenario {
     let mut s2 = s.clone();
     s2.drive.gamma = Some(gamma);
     s2.drive.omega = None;
-    let der = Derived::of(&s2);
+    s2
+}
+
+/// The measurement of a case.
+pub fn measure(s: &Scenario, plan: &Plan, gamma: f64) -> Measure {
+    let der = Derived::of(&at_gamma(s, gamma));
     let lambda = match s.plate {
         crate::scenario::Plate::Bumpy { lambda } => lambda,
         crate::scenario::Plate::Smooth => 0.0,
@@ -105,10 +110,11 @@ pub fn layer_box(s: &Scenario, plan: &Plan, layers: u32) -> Result<LayerBox, Str
     Ok(b)
 }
 
-/// Runs every case: ours always, the peer with `plan.lammps`.
+/// Runs every case: ours always, the peer with `plan.lammps` (each layer count checked by
+/// [`layer_box`] as it comes; `bench-basal` checks them all before).
 pub fn run_all(s: &Scenario, plan: &Plan, mut log: impl FnMut(&str)) -> Result<Vec<Run>, String> {
     if plan.lammps {
-        peer::find()?;
+        crate::bench::peer_bench::lammps_binaries()?;
         for f in ["in.common", "params.in"] {
             if !plan.peer_inputs.join(f).is_file() {
                 return Err(format!(
@@ -118,18 +124,13 @@ pub fn run_all(s: &Scenario, plan: &Plan, mut log: impl FnMut(&str)) -> Result<V
             }
         }
     }
-    for &l in &plan.layers {
-        layer_box(s, plan, l)?;
-    }
     let mut runs = Vec::new();
     let periods = plan.transient + plan.measured;
     for &layers in &plan.layers {
         let b = layer_box(s, plan, layers)?;
         for &gamma in &plan.gammas {
             let m = measure(s, plan, gamma);
-            let mut s2 = s.clone();
-            s2.drive.gamma = Some(gamma);
-            s2.drive.omega = None;
+            let mut s2 = at_gamma(s, gamma);
             s2.domain.y_boundary = crate::scenario::YBoundary::Periodic;
             s2.domain.x_walls = Some(b.walls());
             s2.domain.lx = b.lx();

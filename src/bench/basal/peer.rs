@@ -12,7 +12,7 @@
 //!   [`FORCE_WINDOW`] steps (`fix ave/time`), whose opposite is the plate's force on the grains.
 
 use super::stats::{Accum, Grain, Measure, PHASES};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 /// The peer's time step, in sqrt(d/g).
@@ -52,22 +52,6 @@ pub fn input(m: &Measure, walls: f64, nrun: u64, nsnap: u64) -> String {
     )
 }
 
-fn on_path(name: &str) -> Option<PathBuf> {
-    std::env::var_os("PATH").and_then(|p| {
-        std::env::split_paths(&p)
-            .map(|d| d.join(name))
-            .find(|f| f.is_file())
-    })
-}
-
-/// `lmp` and `mpirun`, or what is missing.
-pub fn find() -> Result<(PathBuf, PathBuf), String> {
-    let hint = "(install the peer: apt-get install lammps openmpi-bin)";
-    let lmp = on_path("lmp").ok_or(format!("`lmp` is not on PATH {hint}"))?;
-    let mpirun = on_path("mpirun").ok_or(format!("`mpirun` is not on PATH {hint}"))?;
-    Ok((lmp, mpirun))
-}
-
 /// Runs LAMMPS in `work` (the data file `data.layer` and the peer's inputs copied there) on
 /// `ranks` MPI ranks; returns the measurements and LAMMPS' loop time in s.
 #[allow(clippy::too_many_arguments)]
@@ -82,7 +66,7 @@ pub fn run(
     density: f64,
     ranks: usize,
 ) -> Result<(Accum, f64), String> {
-    let (lmp, mpirun) = find()?;
+    let (lmp, mpirun) = crate::bench::peer_bench::lammps_binaries()?;
     for f in ["in.common", "params.in"] {
         std::fs::copy(inputs.join(f), work.join(f))
             .map_err(|e| format!("{}: {e}", inputs.join(f).display()))?;
@@ -118,7 +102,7 @@ pub fn run(
     };
     // Snapshot k is at step k nsnap, time k nsnap dt: its bin is the one of k / PHASES.
     let mut acc = Accum::default();
-    let snap_time = |step: u64| step as f64 * DT * (m.period / PHASES as f64) / (nsnap as f64 * DT);
+    let snap_time = |step: u64| step as f64 / nsnap as f64 * (m.period / PHASES as f64);
     for (step, atoms) in read_dump(&work.join("grains.dump"), 11)? {
         let g: Vec<Grain> = atoms
             .iter()
@@ -165,7 +149,7 @@ pub fn run(
 fn read_dump(path: &Path, cols: usize) -> Result<Vec<(u64, Vec<Vec<f64>>)>, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut out: Vec<(u64, Vec<Vec<f64>>)> = Vec::new();
-    let mut lines = text.lines().enumerate().peekable();
+    let mut lines = text.lines().enumerate();
     while let Some((k, l)) = lines.next() {
         if l.starts_with("ITEM: TIMESTEP") {
             let step = lines
