@@ -199,6 +199,13 @@ pub fn markdown(runs: &[Run], rows: &[Row], command: &str, setup: &str) -> Strin
 }
 
 /// The figures, per layer count: slip, sliding share and <F_x>/<F_z> against the phase, and
+/// A per-bin series as (phase t/T, value) over one closed period (bin 0 again at t/T = 1).
+fn over_phase(v: &[f64]) -> Vec<(f64, f64)> {
+    (0..=PHASES)
+        .map(|k| (k as f64 / PHASES as f64, v[k % PHASES]))
+        .collect()
+}
+
 /// the granular temperature against height; peer solid, ours dashed, one colour per Gamma.
 pub fn plots(runs: &[Run], dir: &Path, stem_prefix: &str) -> std::io::Result<Vec<PathBuf>> {
     let mut files = Vec::new();
@@ -214,31 +221,19 @@ pub fn plots(runs: &[Run], dir: &Path, stem_prefix: &str) -> std::io::Result<Vec
             "slip",
             "bottom layer <v_x - v_plate> (sqrt(g d))",
             "phase t/T",
-            |s| {
-                (0..=PHASES)
-                    .map(|k| (k as f64 / PHASES as f64, s.slip[k % PHASES]))
-                    .collect()
-            },
+            |s| over_phase(&s.slip),
         ),
         (
             "sliding",
             "share of grain/plate contacts sliding",
             "phase t/T",
-            |s| {
-                (0..=PHASES)
-                    .map(|k| (k as f64 / PHASES as f64, s.sliding_phase[k % PHASES]))
-                    .collect()
-            },
+            |s| over_phase(&s.sliding_phase),
         ),
         (
             "friction",
             "<F_x> / <F_z> of the plate's force",
             "phase t/T",
-            |s| {
-                (0..=PHASES)
-                    .map(|k| (k as f64 / PHASES as f64, s.mu_phase[k % PHASES]))
-                    .collect()
-            },
+            |s| over_phase(&s.mu_phase),
         ),
         (
             "temperature",
