@@ -198,7 +198,6 @@ pub fn markdown(runs: &[Run], rows: &[Row], command: &str, setup: &str) -> Strin
     s
 }
 
-/// The figures, per layer count: slip, sliding share and <F_x>/<F_z> against the phase, and
 /// A per-bin series as (phase t/T, value) over one closed period (bin 0 again at t/T = 1).
 fn over_phase(v: &[f64]) -> Vec<(f64, f64)> {
     (0..=PHASES)
@@ -206,6 +205,7 @@ fn over_phase(v: &[f64]) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// The figures, per layer count: slip, sliding share and <F_x>/<F_z> against the phase, and
 /// the granular temperature against height; peer solid, ours dashed, one colour per Gamma.
 pub fn plots(runs: &[Run], dir: &Path, stem_prefix: &str) -> std::io::Result<Vec<PathBuf>> {
     let mut files = Vec::new();
