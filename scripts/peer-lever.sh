@@ -13,4 +13,4 @@ cd "$top"
 start=$(date +%s)
 RAYON_NUM_THREADS=1 "$gs" run validation/peer/quarter_gamma_1.10.ron --set "$2" --out "$out/validation-peer"
 echo "run wall s: $(( $(date +%s) - start ))"
-"$gs" --out "$out" validate --tier peer --reuse
+"$gs" --out "$out" validate --tier peer --reuse --only gamma1.10-s1

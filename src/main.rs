@@ -116,6 +116,10 @@ enum Command {
         /// `--only gamma_1.10,gamma_2.47`; the checks across runs use those runs only.
         #[arg(long, value_delimiter = ',')]
         only: Vec<String>,
+        /// Peer tier only: make the peer's references of the selected cases with LAMMPS (`lmp`
+        /// and `mpirun` on PATH; 2 ranks) into validation/peer/quarter/, instead of comparing.
+        #[arg(long)]
+        lammps: bool,
     },
     /// Set a candidate run beside a reference run, period by period (H, W, phi and the exponents
     /// m and n), with the noise of the reference from a second realisation of it (another heap
@@ -360,7 +364,8 @@ fn main() -> ExitCode {
             reuse,
             jobs,
             only,
-        }) => validate::validate_cmd(tier, root, reuse, jobs, &only, &cli.out, !cli.quiet),
+            lammps,
+        }) => validate::validate_cmd(tier, root, reuse, jobs, &only, lammps, &cli.out, !cli.quiet),
         Some(Command::BenchContacts {
             grains,
             steps,

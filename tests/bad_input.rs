@@ -3,7 +3,7 @@
 
 mod common;
 use common::quick_with;
-use grainspread::output::mcap_check::{open_mcap, McapError};
+use grainspread::io::mcap_check::{open_mcap, McapError};
 use grainspread::scenario::parse_str;
 use std::path::Path;
 use std::process::{Command, Output};

@@ -4,7 +4,7 @@
 //! record by record) and `grainspread recover` turns it into a complete log.
 
 mod common;
-use grainspread::output::mcap_check::{open_mcap, McapError};
+use grainspread::io::mcap_check::{open_mcap, McapError};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};

@@ -118,12 +118,26 @@ fn tiny_root(dir: &Path, peer_hw: &str) {
     let mut s = common::small("peer_tiny", 100, 3.0);
     s.start = grainspread::scenario::Start::LammpsData(gz.display().to_string());
     std::fs::write(dir.join("peer/quarter_gamma_1.10.ron"), s.to_ron()).unwrap();
-    std::fs::write(q.join("gamma1.10-HW.csv"), peer_hw).unwrap();
+    let mut e = flate2::write::GzEncoder::new(
+        std::fs::File::create(q.join("gamma1.10-s1-HW.csv.gz")).unwrap(),
+        flate2::Compression::default(),
+    );
+    e.write_all(peer_hw.as_bytes()).unwrap();
+    e.finish().unwrap();
 }
 
 fn validate(dir: &Path, extra: &[&str]) -> (i32, String) {
     let mut args = vec![
-        "--quiet", "--out", "out", "validate", "--tier", "peer", "--root", "root",
+        "--quiet",
+        "--out",
+        "out",
+        "validate",
+        "--tier",
+        "peer",
+        "--root",
+        "root",
+        "--only",
+        "gamma1.10-s1",
     ];
     args.extend_from_slice(extra);
     let (code, out, err) = common::grainspread_in(dir, &args);
@@ -152,10 +166,10 @@ fn the_peer_tier_compares_period_means_of_our_run_with_the_peer_file() {
     tiny_root(&root, &same);
     let (_, out) = validate(&dir, &["--reuse"]);
     let md = std::fs::read_to_string(dir.join("out/validation-peer/validation.md")).unwrap();
-    assert!(md.contains("| W period means, centre rule: mean |difference| over 20 periods | peer | 0.0 % (largest 0.0 %) | <= 3 % | pass |"), "{md}\n{out}");
-    assert!(md.contains("| H period means, centre rule: mean |difference| over 20 periods | peer | 0.0 % (largest 0.0 %) | <= 3 % | pass |"), "{md}");
+    assert!(md.contains("| Gamma 1.10: W period means, centre rule, seeds a side 1: mean |difference| over 20 periods | peer | 0.0 % (largest 0.0 %) | <= 3 % | pass |"), "{md}\n{out}");
+    assert!(md.contains("| Gamma 1.10: H period means, centre rule, seeds a side 1: mean |difference| over 20 periods | peer | 0.0 % (largest 0.0 %) | <= 3 % | pass |"), "{md}");
     // 3 periods: no W gain from 5 T to 18 T, which fails.
-    assert!(md.contains("| - d (-) | within 10 % | FAIL |"), "{md}");
+    assert!(md.contains("| - d (- d; seeds: ours , peer ) | +/- - d: max(10 % of the peer's, 2 x the noise - d) | FAIL |"), "{md}");
     // The peer 1/0.95 as wide: ours 5 % narrower in every period.
     tiny_root(&root, &wider);
     let (code, out) = validate(&dir, &["--reuse"]);
@@ -168,10 +182,90 @@ fn the_peer_tier_compares_period_means_of_our_run_with_the_peer_file() {
     for f in [
         "peer.csv",
         "validation.json",
-        "peer_width.svg",
-        "peer_width.png",
-        "peer_height.svg",
+        "peer_width_gamma1.10.svg",
+        "peer_width_gamma1.10.png",
+        "peer_height_gamma1.10.svg",
     ] {
         assert!(dir.join("out/validation-peer").join(f).is_file(), "{f}");
     }
+}
+
+#[test]
+fn the_peer_tier_names_a_missing_reference_and_an_empty_selection_and_exits_2() {
+    let dir = common::temp_dir("peer-tier-bad");
+    let root = dir.join("root");
+    tiny_root(&root, "t,t_over_T,H,W\n0,0,1,1\n");
+    std::fs::remove_file(root.join("peer/quarter/gamma1.10-s1-HW.csv.gz")).unwrap();
+    let (code, out) = validate(&dir, &[]);
+    assert_eq!(code, 2, "{out}");
+    assert!(
+        out.contains("gamma1.10-s1-HW.csv.gz does not exist")
+            && out.contains("--lammps --only gamma1.10-s1"),
+        "{out}"
+    );
+    let (code, _, err) = common::grainspread_in(
+        &dir,
+        &[
+            "--quiet", "--out", "out", "validate", "--tier", "peer", "--root", "root", "--only",
+            "gamma9",
+        ],
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("selects none") && err_has(&err), "{err}");
+    // --lammps is the peer tier's only.
+    let (code, _, err) = common::grainspread_in(
+        &dir,
+        &["--quiet", "validate", "--tier", "quick", "--lammps"],
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--lammps is for --tier peer"), "{err}");
+}
+
+fn err_has(s: &str) -> bool {
+    s.contains("gamma0.62-s1, gamma0.62-s2, gamma1.10-s1")
+}
+
+#[test]
+fn velocity_noise_kicks_every_grain_of_a_data_file_start_by_the_kicks_the_peer_gets() {
+    let dir = common::temp_dir("peer-kicks");
+    let root = dir.join("root");
+    tiny_root(&root, "t,t_over_T,H,W\n0,0,1,1\n");
+    let (mut s, _) =
+        grainspread::scenario::load_file(&root.join("peer/quarter_gamma_1.10.ron")).unwrap();
+    let (plain, _) =
+        grainspread::pipeline::start::simulation(&s, &dir, &Default::default()).unwrap();
+    s.velocity_noise = 1e-3;
+    s.seed = 2;
+    let (kicked, _) =
+        grainspread::pipeline::start::simulation(&s, &dir, &Default::default()).unwrap();
+    let n = plain.scene.grains.len();
+    let kicks = grainspread::pipeline::start::velocity_kicks(n, 1e-3, 2);
+    let mut largest: f64 = 0.0;
+    for (k, (a, b)) in plain
+        .scene
+        .grains
+        .iter()
+        .zip(&kicked.scene.grains)
+        .enumerate()
+    {
+        let va = plain.scene.world.bodies[a.body].linvel();
+        let vb = kicked.scene.world.bodies[b.body].linvel();
+        for c in 0..3 {
+            let d = (vb[c] - va[c]) as f64;
+            assert!(
+                (d - kicks[k][c]).abs() < 1e-7,
+                "grain {k}: {d} against {}",
+                kicks[k][c]
+            );
+            assert!(kicks[k][c].abs() <= 1e-3);
+            largest = largest.max(d.abs());
+        }
+    }
+    // The kicks fill their range: the largest of 3 n draws is close to its bound.
+    assert!(largest > 0.9e-3, "{largest}");
+    // Another seed, other kicks.
+    assert_ne!(
+        kicks,
+        grainspread::pipeline::start::velocity_kicks(n, 1e-3, 3)
+    );
 }

@@ -2,9 +2,9 @@
 //! collision mid-box, momentum of a free cluster, and a settled heap without a seam.
 
 mod common;
+use grainspread::analysis::frame::Frame;
 use grainspread::dynamics::scene::Scene;
 use grainspread::geometry::Sphere;
-use grainspread::pipeline::frame::Frame;
 use grainspread::pipeline::simulation::{SettleReport, Simulation};
 use grainspread::scenario::{Scenario, YBoundary};
 use rapier3d::prelude::*;
@@ -290,7 +290,7 @@ fn free_cluster_across_the_seam_conserves_momentum() {
 /// Volume fraction of the slab |y - yc| < half (periodic) inside the window |x| < xw,
 /// z0 < z < z1, from plane cuts every 0.05 d (disk areas of spheres centred in the window).
 fn slab_fraction(
-    f: &grainspread::pipeline::frame::Frame,
+    f: &grainspread::analysis::frame::Frame,
     ly: f64,
     yc: f64,
     half: f64,
@@ -321,7 +321,7 @@ fn slab_fraction(
 /// Overlaps of touching pairs with both centres in the window: (pair midpoint y, overlap, crosses
 /// the seam).
 fn overlaps(
-    f: &grainspread::pipeline::frame::Frame,
+    f: &grainspread::analysis::frame::Frame,
     ly: f64,
     xw: f64,
     z: (f64, f64),

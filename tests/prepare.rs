@@ -250,6 +250,19 @@ fn heaps_that_do_not_match_the_run_are_refused_and_the_hash_follows_the_preparat
     for other in [p, q, r, t] {
         assert_ne!(heap_file::preparation_hash(&other), base);
     }
+    // A solver field at its default stays out of the key (so a field added with a default leaves
+    // every key alone): the default solver's key holds just the fields every key always held.
+    let key = heap_file::preparation_key(&s);
+    let mut fields: Vec<&str> = key["solver"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(|k| k.as_str())
+        .collect();
+    fields.sort();
+    let mut always = heap_file::ALWAYS_KEYED.to_vec();
+    always.sort();
+    assert_eq!(fields, always);
     // The study's values are the defaults, and say so.
     assert_eq!(Preparation::default().protocol_label(), "study");
     assert_eq!(Preparation::default().gap(47_000, 10.0), 150.0);

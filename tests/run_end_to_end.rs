@@ -5,9 +5,9 @@
 mod common;
 use foxglove::messages::PointCloud;
 use foxglove::Decode;
+use grainspread::analysis::frame::Frame;
 use grainspread::output::mcap_recorder::{GRAINS_TOPIC, METRICS_TOPIC, PLATE_TOPIC, SCENE_TOPIC};
 use grainspread::output::{Output, RunInfo, Sample};
-use grainspread::pipeline::frame::Frame;
 use grainspread::pipeline::run::{run_with, standard_outputs, RunOptions};
 use grainspread::pipeline::simulation::Simulation;
 use grainspread::scenario::Scenario;

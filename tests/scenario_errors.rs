@@ -118,6 +118,18 @@ fn out_of_range_values_name_field_value_and_range() {
         ),
         (
             "duration_periods: 20.0,",
+            "duration_periods: 20.0, velocity_noise: -1e-4,",
+            "velocity_noise",
+            "allowed: [0, 1]",
+        ),
+        (
+            "duration_periods: 20.0,",
+            "duration_periods: 20.0, velocity_noise: 1e-4,",
+            "velocity_noise",
+            "settles the kicks away",
+        ),
+        (
+            "duration_periods: 20.0,",
             "duration_periods: 20.0, analysis: (body_height: 0.0),",
             "analysis.body_height",
             "allowed: (0, 1000]",

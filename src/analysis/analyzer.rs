@@ -2,7 +2,7 @@
 //!
 //! It is fed frames (lab frame) and the plate force of the interval before each frame, in time
 //! order. The live run feeds it from the simulation (`output::analysis_output`), `grainspread
-//! analyze` from an MCAP log (`output::mcap_reader`): one code path for both.
+//! analyze` from an MCAP log (`io::mcap_reader`): one code path for both.
 
 use super::basal_friction::{mu_of, mu_plate_of, BasalForce};
 use super::centre_rule;
@@ -11,8 +11,8 @@ use super::profile::{Profile, ProfileGrid};
 use super::shape::{self, Shape};
 use super::spreading::{spreading_of_run, Regimes, Spreading};
 use super::velocity_field::{centre_of_mass_vx, VelocityField};
+use crate::analysis::frame::Frame;
 use crate::geometry::Sphere;
-use crate::pipeline::frame::Frame;
 use crate::scenario::{Analysis, Derived, Plate, Scenario};
 use serde::{Deserialize, Serialize};
 

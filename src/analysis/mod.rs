@@ -5,6 +5,8 @@ pub mod analyzer;
 pub mod basal_friction;
 pub mod centre_rule;
 pub mod fit;
+pub mod frame;
+pub mod overlap;
 pub mod packing;
 pub mod profile;
 pub mod shape;

@@ -4,12 +4,12 @@
 
 use crate::analysis::analyzer::Analyzer;
 use crate::analysis::basal_friction::BasalForce;
+use crate::analysis::frame::Frame;
 use crate::analysis::profile::ProfileGrid;
 use crate::geometry::{grain_mass, heap, plate};
 use crate::output::mcap_recorder::McapRecorder;
 use crate::output::{Output, RunInfo, Sample};
 use crate::pipeline::analyze::analyze_log;
-use crate::pipeline::frame::Frame;
 use crate::scenario::{self, Derived, Heap, Scenario};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;

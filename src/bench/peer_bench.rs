@@ -8,6 +8,8 @@
 //! (`in.vibrate`: the plate moved as x = a sin(w t)) on 2 MPI ranks.
 
 use super::scale_bench::{timed_run, ScaleRow};
+pub use crate::io::lammps_run::lammps_binaries;
+use crate::io::lammps_run::run_input;
 use crate::scenario::{Derived, Scenario, Start};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -44,31 +46,6 @@ pub struct PeerRow {
     pub ratio: f64,
 }
 
-fn on_path(name: &str) -> Option<PathBuf> {
-    std::env::var_os("PATH").and_then(|p| {
-        std::env::split_paths(&p)
-            .map(|d| d.join(name))
-            .find(|f| f.is_file())
-    })
-}
-
-/// `lmp` and `mpirun` on PATH, or which of them is missing and how to install it.
-pub fn lammps_binaries() -> Result<(PathBuf, PathBuf), String> {
-    let hint = "(install the peer: apt-get install lammps openmpi-bin)";
-    let lmp = on_path("lmp").ok_or(format!("`lmp` is not on PATH {hint}"))?;
-    let mpirun = on_path("mpirun").ok_or(format!("`mpirun` is not on PATH {hint}"))?;
-    Ok((lmp, mpirun))
-}
-
-/// LAMMPS' "Loop time of X on P procs for N steps" from its log: (X, N).
-pub fn loop_time(log: &str) -> Option<(f64, u64)> {
-    let line = log.lines().rev().find(|l| l.starts_with("Loop time of "))?;
-    let w: Vec<&str> = line.split_whitespace().collect();
-    let x = w.get(3)?.parse().ok()?;
-    let n = w.get(8)?.parse().ok()?;
-    Some((x, n))
-}
-
 impl Peer {
     /// Finds `lmp`, `mpirun` and the peer's inputs; the error says what is missing.
     pub fn find(inputs: &Path) -> Result<Peer, String> {
@@ -96,38 +73,19 @@ impl Peer {
             std::fs::copy(self.inputs.join(f), work.join(f))
                 .map_err(|e| format!("{}: {e}", self.inputs.join(f).display()))?;
         }
-        let log = work.join("log.vibrate");
-        let out = Command::new(&self.mpirun)
-            .args(["-np", &PEER_RANKS.to_string(), "--allow-run-as-root"])
-            .arg(&self.lmp)
-            .args(["-in", "in.vibrate", "-var", "data"])
-            .arg(data)
-            .args(["-var", "w", &format!("{omega}")])
-            .args(["-var", "nrun", &nrun.to_string()])
-            .args(["-var", "nthermo", &nrun.max(1).to_string()])
-            .arg("-log")
-            .arg(&log)
-            .args(["-screen", "none"])
-            .current_dir(work)
-            .output()
-            .map_err(|e| format!("cannot run {}: {e}", self.mpirun.display()))?;
-        let text = std::fs::read_to_string(&log).unwrap_or_default();
-        match loop_time(&text) {
-            Some((x, n)) if n == nrun && out.status.success() => Ok(x),
-            _ => Err(format!(
-                "LAMMPS did not finish {nrun} steps on {} (exit {}): {}{}",
-                data.display(),
-                out.status,
-                String::from_utf8_lossy(&out.stderr)
-                    .lines()
-                    .last()
-                    .unwrap_or(""),
-                text.lines()
-                    .rev()
-                    .find(|l| l.starts_with("ERROR"))
-                    .unwrap_or("")
-            )),
-        }
+        run_input(
+            work,
+            "in.vibrate",
+            &[
+                ("data", data.display().to_string()),
+                ("w", format!("{omega}")),
+                ("nrun", nrun.to_string()),
+                ("nthermo", nrun.max(1).to_string()),
+            ],
+            PEER_RANKS,
+            nrun,
+        )
+        .map_err(|e| format!("{e} (data {})", data.display()))
     }
 
     /// Both codes on the largest benchmark heap and on the peer's own heap at Gamma 1.10 and 2.47,
@@ -286,17 +244,5 @@ fn row(
         ours_dt,
         ours_per_time_unit: ours,
         ratio: peer / ours,
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::loop_time;
-
-    #[test]
-    fn reads_the_loop_time_of_a_lammps_log() {
-        let log = "Step Time\n0 0\nLoop time of 5.8141 on 2 procs for 2000 steps with 54447 atoms\n\nPerformance: 2.97 tau/day\n";
-        assert_eq!(loop_time(log), Some((5.8141, 2000)));
-        assert_eq!(loop_time("no loop here\n"), None);
     }
 }

@@ -8,9 +8,9 @@
 //! never part of the figures. The table (`validation/scale.md`), its JSON and a plot of cost
 //! against grains are written; with `--lammps` the peer runs the same heaps too (`peer_bench`).
 
+use crate::analysis::overlap::OverlapCounts;
+use crate::io::atomic_file::AtomicFile;
 use crate::io::heap_file::{self, HeapFile};
-use crate::output::atomic_file::AtomicFile;
-use crate::pipeline::overlap::OverlapCounts;
 use crate::pipeline::process_stats::{peak_mem_mib, process_cpu_s, reset_peak_mem};
 use crate::pipeline::run::{run_with, standard_outputs, RunOptions};
 use crate::pipeline::simulation::Simulation;

@@ -15,13 +15,13 @@
 
 use crate::analysis::analyzer::Report;
 use crate::analysis::spreading::period_means;
+use crate::io::atomic_file::AtomicFile;
 use crate::io::heap_file::HeapFile;
 use crate::output::analysis_output::AnalysisOutput;
-use crate::output::atomic_file::AtomicFile;
 use crate::output::summary::RunSummary;
 use crate::output::Output;
 use crate::pipeline::run::{run_with, RunOptions};
-use crate::pipeline::simulation::Simulation;
+pub use crate::pipeline::start::settled_heap;
 use crate::plot::{Figure, Mark, Series};
 use crate::scenario::{Scenario, Start};
 use serde::Serialize;
@@ -98,17 +98,6 @@ fn max_rel(a: &[(f64, f64)], b: &[(f64, f64)]) -> Option<f64> {
 pub fn read_series(path: &Path) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), String> {
     let s = crate::validation::series::RunSeries::read(path)?;
     Ok((s.t_over_period, s.height, s.width))
-}
-
-/// The scenario's quickly settled heap (`settle` section), as a heap file (in memory).
-pub fn settled_heap(base: &Scenario) -> Result<HeapFile, String> {
-    let mut sim = Simulation::new(base);
-    sim.settle(|_, _| {}).map_err(|e| e.to_string())?;
-    Ok(sim.heap_file(
-        base,
-        "quick settling (settle section), in memory".into(),
-        serde_json::Value::Null,
-    ))
 }
 
 /// Runs every setting for the base scenario's `duration_periods`; outputs in `work` (removed

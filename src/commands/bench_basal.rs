@@ -145,7 +145,7 @@ pub fn bench_basal_cmd(a: BasalArgs, out: &std::path::Path) -> ExitCode {
             .parent()
             .filter(|d| !d.as_os_str().is_empty())
             .map_or(Ok(()), std::fs::create_dir_all)
-            .and_then(|_| crate::output::atomic_file::AtomicFile::write_all(p, json.as_bytes()))
+            .and_then(|_| crate::io::atomic_file::AtomicFile::write_all(p, json.as_bytes()))
         {
             eprintln!("error: cannot write {}: {e}", p.display());
             return ExitCode::from(1);
@@ -196,7 +196,7 @@ pub fn bench_basal_cmd(a: BasalArgs, out: &std::path::Path) -> ExitCode {
         .file_stem()
         .map_or("basal".into(), |s| s.to_string_lossy().to_string());
     let json = serde_json::json!({ "runs": runs, "rows": rows });
-    if let Err(e) = crate::output::atomic_file::AtomicFile::write_all(
+    if let Err(e) = crate::io::atomic_file::AtomicFile::write_all(
         &dir.join(format!("{stem}.json")),
         serde_json::to_string_pretty(&json)
             .unwrap_or_default()

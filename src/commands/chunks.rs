@@ -2,45 +2,10 @@
 //! `--max-steps`, ...), and the checkpointing they give.
 
 use crate::pipeline::checkpoint::{self, Checkpointing};
+pub use crate::pipeline::chunk_flags::Chunks;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
-
-/// Checkpoints and limits of a run (docs/long-runs.md).
-#[derive(clap::Args, Clone)]
-pub struct Chunks {
-    /// Stop at the next step after this wall time (e.g. 2h30m, 45m, 90s), write a checkpoint
-    /// and exit with code 75; running the same command again goes on.
-    #[arg(long, value_name = "DURATION")]
-    pub max_wall: Option<String>,
-    /// Stop after this many steps of this process (like LAMMPS' `run N`), write a checkpoint
-    /// and exit with code 75: chunk ends that do not depend on the machine's speed.
-    #[arg(long, value_name = "STEPS")]
-    pub max_steps: Option<u64>,
-    /// Write a checkpoint every this many minutes of wall time (0: only at stops and at the
-    /// scenario's `output.checkpoint_every_periods`).
-    #[arg(long, default_value_t = 10.0, value_name = "MINUTES")]
-    pub checkpoint_every_minutes: f64,
-    /// Start over even if --out holds a checkpoint of this run (replaces its outputs).
-    #[arg(long)]
-    pub restart: bool,
-    /// Resume a checkpoint written by another build of grainspread (the resumed run is then
-    /// not promised to equal the uninterrupted one).
-    #[arg(long)]
-    pub allow_other_build: bool,
-}
-
-impl Default for Chunks {
-    fn default() -> Chunks {
-        Chunks {
-            max_wall: None,
-            max_steps: None,
-            checkpoint_every_minutes: 10.0,
-            restart: false,
-            allow_other_build: false,
-        }
-    }
-}
 
 /// The checkpointing of a run from the command line's flags; the error is bad input.
 pub fn checkpointing(

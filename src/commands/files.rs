@@ -47,7 +47,7 @@ pub fn export_cmd(input: PathBuf, out: &Path) -> ExitCode {
 /// `grainspread recover`: rewrites what the cut-short MCAP log `input` holds into a complete,
 /// indexed MCAP file.
 pub fn recover_cmd(input: &Path, output: Option<PathBuf>, force: bool) -> ExitCode {
-    use crate::output::mcap_check;
+    use crate::io::mcap_check;
     let output = output.unwrap_or_else(|| {
         let name = input.to_string_lossy();
         match name.strip_suffix(".partial") {

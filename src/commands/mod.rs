@@ -15,7 +15,7 @@ pub mod relay;
 pub mod run;
 pub mod validate;
 
-use crate::output::atomic_file::AtomicFile;
+use crate::io::atomic_file::AtomicFile;
 use crate::scenario::{self, Scenario, ScenarioError};
 use std::path::Path;
 use std::process::ExitCode;

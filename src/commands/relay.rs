@@ -144,8 +144,7 @@ fn unpack_run(s: &Scenario, c: &checkpoint_file::Checkpoint, out: &Path, force: 
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    let outputs = crate::pipeline::run::output_paths(s, dir);
-    if let Err(e) = crate::output::preflight::check_outputs(&outputs, force) {
+    if let Err(e) = crate::pipeline::run::check_outputs(s, dir, force) {
         eprintln!("error: {e}");
         return ExitCode::from(2);
     }

@@ -13,10 +13,34 @@ pub fn validate_cmd(
     reuse: bool,
     jobs: usize,
     only: &[String],
+    lammps: bool,
     out: &Path,
     progress: bool,
 ) -> ExitCode {
     let dir = out.join(format!("validation-{tier}"));
+    if lammps {
+        if tier != "peer" {
+            eprintln!("error: --lammps is for --tier peer (the tier {tier} has no peer run)");
+            return ExitCode::from(2);
+        }
+        return match crate::validation::peer::make_references(&root, &dir, only, |m| {
+            eprintln!("{m}")
+        }) {
+            Ok(v) => {
+                print!("{}", v.table);
+                println!(
+                    "{:.0} s; the references are in {}",
+                    v.wall_s,
+                    root.join("peer/quarter").display()
+                );
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(2)
+            }
+        };
+    }
     match crate::validation::validate::validate(
         &root,
         &tier,

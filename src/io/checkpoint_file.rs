@@ -109,7 +109,7 @@ pub fn write_with_level<S: Serialize>(
     let raw = bincode::serialize(state).map_err(io::Error::other)?;
     let payload = zstd::bulk::compress(&raw, level)?;
     let bytes = layout(header, &payload)?;
-    crate::output::atomic_file::AtomicFile::write_all(path, &bytes)?;
+    crate::io::atomic_file::AtomicFile::write_all(path, &bytes)?;
     Ok(Written {
         bytes: bytes.len() as u64,
         raw_bytes: raw.len() as u64,
@@ -235,6 +235,6 @@ pub fn rewrite_header(path: &Path, header: &Header) -> Result<(), CheckpointErro
         error,
     };
     let bytes = layout(header, &c.payload).map_err(io)?;
-    crate::output::atomic_file::AtomicFile::write_all(path, &bytes).map_err(io)?;
+    crate::io::atomic_file::AtomicFile::write_all(path, &bytes).map_err(io)?;
     Ok(())
 }

@@ -8,7 +8,7 @@ use super::heap_file::HeapFile;
 use super::lammps_data::{self, LammpsData};
 use super::lammps_dump::{frame_of, DumpAtom, DumpFrame};
 use super::mcap_frames;
-use crate::output::atomic_file::AtomicFile;
+use crate::io::atomic_file::AtomicFile;
 use crate::scenario::{parse_str, Derived};
 use std::path::{Path, PathBuf};
 
@@ -44,7 +44,7 @@ pub fn export(input: &Path, out_dir: &Path) -> Result<Vec<PathBuf>, ExportError>
         .unwrap_or_default();
     if bytes.starts_with(b"\x89MCAP") {
         // A truncated (killed run) or damaged log is refused, never half exported.
-        let file = crate::output::mcap_check::open_mcap(input)
+        let file = crate::io::mcap_check::open_mcap(input)
             .map_err(|e| ExportError::Input(e.to_string()))?;
         return export_mcap(&file.bytes, &shown, out_dir);
     }

@@ -194,47 +194,48 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
     h
 }
 
+/// The `Solver` fields that entered every heap key from the first cached heap on (at any
+/// value); every other field enters the key only when it is not at its default.
+pub const ALWAYS_KEYED: [&str; 6] = [
+    "dt",
+    "substeps",
+    "contact_stiffness",
+    "allowed_overlap",
+    "hooks",
+    "hook_mode",
+];
+
 /// The cache key of a scenario's prepared heap: FNV-1a 64 of the JSON of everything the heap
 /// depends on (heap format version, seed, grains, box, plate, drive amplitude (it sets the plate's
 /// extent), contacts, solver (at the settling step, `Scenario::settle_dt`), preparation), as 16
 /// hex digits. The run's name, drive frequency, duration, output, the driven run's time step and
 /// the quick-settle settings do not enter: runs at other Gamma share a heap.
 pub fn preparation_hash(s: &Scenario) -> String {
+    format!(
+        "{:016x}",
+        fnv1a64(preparation_key(s).to_string().as_bytes())
+    )
+}
+
+/// The fields `preparation_hash` hashes, as JSON.
+pub fn preparation_key(s: &Scenario) -> serde_json::Value {
     // The preparation steps at the settling step: the driven run's solver.dt does not enter.
     let mut solver = s.solver.clone();
     solver.dt = s.settle_dt();
-    // Solver fields added after heaps were cached enter only when set (keys of earlier heaps hold).
+    // The solver fields of the first cached heaps always enter; any other enters only when it
+    // differs from its default, so that a field added with a default leaves every key as it was.
     let mut solver = serde_json::to_value(&solver).unwrap_or_default();
-    let base = crate::scenario::Solver::default();
-    if let Some(m) = solver.as_object_mut() {
-        if s.solver.prediction_distance == base.prediction_distance {
-            m.remove("prediction_distance");
-        }
-        if s.solver.soft_ccd == base.soft_ccd {
-            m.remove("soft_ccd");
-        }
-        if s.solver.hook_pairs == base.hook_pairs {
-            m.remove("hook_pairs");
-        }
-        if s.solver.stabilization_iterations == base.stabilization_iterations {
-            m.remove("stabilization_iterations");
-        }
-        if s.solver.pgs_iterations == base.pgs_iterations {
-            m.remove("pgs_iterations");
-        }
-        if s.solver.contact_damping == base.contact_damping {
-            m.remove("contact_damping");
-        }
-        if s.solver.impact_speed == base.impact_speed {
-            m.remove("impact_speed");
-        }
-        if s.solver.plate_impact_speed == base.plate_impact_speed {
-            m.remove("plate_impact_speed");
+    let base = serde_json::to_value(crate::scenario::Solver::default()).unwrap_or_default();
+    if let (Some(m), Some(base)) = (solver.as_object_mut(), base.as_object()) {
+        for (field, default) in base {
+            if !ALWAYS_KEYED.contains(&field.as_str()) && m.get(field) == Some(default) {
+                m.remove(field);
+            }
         }
     }
-    let key = serde_json::json!({
+    serde_json::json!({
         "heap_format": VERSION,
-        "protocol_code": crate::pipeline::prepare::PROTOCOL_CODE_VERSION,
+        "protocol_code": crate::scenario::preparation::PROTOCOL_CODE_VERSION,
         "seed": s.seed,
         "grains": s.grains,
         "box": s.domain,
@@ -243,8 +244,7 @@ pub fn preparation_hash(s: &Scenario) -> String {
         "contacts": s.contacts,
         "solver": solver,
         "preparation": s.preparation,
-    });
-    format!("{:016x}", fnv1a64(key.to_string().as_bytes()))
+    })
 }
 
 /// Where `start: Prepared` caches the heap of `s` under an output folder.

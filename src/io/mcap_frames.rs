@@ -1,8 +1,8 @@
 //! Frames read back from a grainspread MCAP log (`/grains` point clouds, `/plate` poses,
 //! the plate spheres of the first `/scene`, and the scenario from the `scenario` metadata).
 
+use super::mcap_reader::{GRAINS_TOPIC, PLATE_TOPIC, SCENE_TOPIC};
 use crate::geometry::Sphere;
-use crate::output::mcap_recorder::{GRAINS_TOPIC, PLATE_TOPIC, SCENE_TOPIC};
 use foxglove::messages::{PointCloud, PoseInFrame, SceneUpdate};
 use foxglove::Decode;
 use std::collections::BTreeMap;
@@ -88,9 +88,9 @@ pub fn read(bytes: &[u8]) -> Result<Log, String> {
         }
     }
     let bumps = scene.map_or_else(Vec::new, |(t, s)| {
-        crate::output::mcap_reader::plate_spheres(&s, plate_x.get(&t).copied().unwrap_or(0.0))
+        crate::io::mcap_reader::plate_spheres(&s, plate_x.get(&t).copied().unwrap_or(0.0))
     });
-    let scenario_ron = crate::output::mcap_reader::scenario_ron_of(bytes)
+    let scenario_ron = crate::io::mcap_reader::scenario_ron_of(bytes)
         .ok_or("no `scenario` metadata with `scenario_ron`: not a grainspread log")?;
     Ok(Log {
         scenario_ron,

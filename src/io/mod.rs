@@ -1,9 +1,13 @@
 //! Files that carry grains in and out of grainspread: prepared heaps (our format), LAMMPS data
 //! files (import and export) and LAMMPS text dumps (export), and frames read back from an MCAP log.
 
+pub mod atomic_file;
 pub mod checkpoint_file;
 pub mod export;
 pub mod heap_file;
 pub mod lammps_data;
 pub mod lammps_dump;
+pub mod lammps_run;
+pub mod mcap_check;
 pub mod mcap_frames;
+pub mod mcap_reader;

@@ -1,10 +1,10 @@
 //! Writes an analyzer's results: JSON for scalars and fits, CSV for series, SVG and PNG plots
 //! (one figure per file, named after what it shows), all in one folder.
 
-use super::atomic_file::AtomicFile;
 use crate::analysis::analyzer::{Analyzer, Report};
 use crate::analysis::fit::poly_eval;
 use crate::analysis::shape;
+use crate::io::atomic_file::AtomicFile;
 use crate::plot::{velocity_map, Figure, Mark, Series};
 use std::fmt::Write as _;
 use std::io;

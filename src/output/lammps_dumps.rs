@@ -1,9 +1,9 @@
 //! `<name>.dumps/<name>.<frame>.dump`: every logged frame as a LAMMPS text dump (grains type 1,
 //! plate spheres type 2, lab frame), for OVITO and LAMMPS tools. On with `output.lammps_dump`.
 
-use super::atomic_file::AtomicFile;
 use super::{Output, RunInfo, Sample};
 use crate::geometry::Sphere;
+use crate::io::atomic_file::AtomicFile;
 use crate::io::lammps_dump::frame_of;
 use crate::scenario::Domain;
 use std::io;

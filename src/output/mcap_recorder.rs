@@ -11,9 +11,9 @@
 //!
 //! The resolved scenario is stored as metadata `scenario` and as the attachment `scenario.ron`.
 
-use super::atomic_file::AtomicFile;
 use super::{Output, RunInfo, Sample};
 use crate::geometry::Sphere;
+use crate::io::atomic_file::AtomicFile;
 use foxglove::messages::{
     packed_element_field::NumericType, Color, PackedElementField, PointCloud, Pose, PoseInFrame,
     Quaternion, SceneEntity, SceneUpdate, SpherePrimitive, Timestamp, Vector3,
@@ -30,11 +30,7 @@ use std::io::{self, BufWriter};
 use std::path::PathBuf;
 use std::sync::Arc;
 
-/// Topic names, shared with readers and tests.
-pub const GRAINS_TOPIC: &str = "/grains";
-pub const PLATE_TOPIC: &str = "/plate";
-pub const METRICS_TOPIC: &str = "/metrics";
-pub const SCENE_TOPIC: &str = "/scene";
+pub use crate::io::mcap_reader::{GRAINS_TOPIC, METRICS_TOPIC, PLATE_TOPIC, SCENE_TOPIC};
 /// Bytes per point in `/grains`: ten f32 fields.
 pub const POINT_STRIDE: u32 = 40;
 /// Field names of `/grains`, in order.

@@ -3,10 +3,7 @@
 
 pub mod analysis_files;
 pub mod analysis_output;
-pub mod atomic_file;
 pub mod lammps_dumps;
-pub mod mcap_check;
-pub mod mcap_reader;
 pub mod mcap_recorder;
 pub mod preflight;
 pub mod prep_log;
@@ -15,9 +12,9 @@ pub mod summary;
 pub mod timeseries_csv;
 
 use crate::analysis::basal_friction::BasalForce;
+use crate::analysis::frame::Frame;
 use crate::analysis::profile::Profile;
 use crate::geometry::Sphere;
-use crate::pipeline::frame::Frame;
 use crate::scenario::{Derived, Scenario};
 use std::io;
 use std::path::PathBuf;

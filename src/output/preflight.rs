@@ -1,7 +1,7 @@
 //! Before a run writes anything: existing outputs are not replaced unless asked (`--force`),
 //! and the output folder must be writable. Both are the user's input, refused with exit code 2.
 
-use super::atomic_file::AtomicFile;
+use crate::io::atomic_file::AtomicFile;
 use std::fmt;
 use std::path::{Path, PathBuf};
 
@@ -46,6 +46,23 @@ impl std::error::Error for Refused {}
 /// temporary file is created and removed there, and an existing file is refused unless `force`.
 pub fn check_outputs(outputs: &[PathBuf], force: bool) -> Result<(), Refused> {
     check(outputs, force, true)
+}
+
+/// Checks that output folders may be written: an existing one (or a file of its name) is
+/// refused unless `force`; a file of its name is refused always.
+pub fn check_folders(folders: &[PathBuf], force: bool) -> Result<(), Refused> {
+    for p in folders {
+        if p.exists() && !p.is_dir() {
+            return Err(Refused::Unwritable {
+                path: p.clone(),
+                error: std::io::Error::other("a file has this name, where a folder goes"),
+            });
+        }
+        if p.exists() && !force {
+            return Err(Refused::Exists(p.clone()));
+        }
+    }
+    Ok(())
 }
 
 /// As `check_outputs`, without refusing an existing `<output>.partial` (`recover` reads it).

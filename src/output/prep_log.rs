@@ -1,8 +1,8 @@
 //! The preparation's kinetic-energy log: `<heap>.ke.csv` and its plot `<heap>.ke.svg` / `.png`.
 
-use super::atomic_file::AtomicFile;
-use crate::pipeline::prepare::KeSample;
+use crate::io::atomic_file::AtomicFile;
 use plotters::prelude::*;
+use serde::Serialize;
 use std::io;
 use std::path::{Path, PathBuf};
 
@@ -151,4 +151,16 @@ pub fn write(
     std::fs::rename(&tmp, &png_path)?;
     files.push(png_path);
     Ok(files)
+}
+
+/// One sample of the kinetic-energy log.
+#[derive(Debug, Clone, Serialize)]
+pub struct KeSample {
+    /// Preparation time since the pour began, in sqrt(d/g).
+    pub t: f64,
+    pub stage: &'static str,
+    /// Kinetic energy per grain (translation + rotation, box frame), in m g d.
+    pub ke_per_grain: f64,
+    /// Position of the right wall's face, in d (NaN once removed).
+    pub wall_x: f64,
 }

@@ -1,9 +1,22 @@
 //! `<name>.summary.json` and the closing lines printed after a run.
 
-use crate::pipeline::overlap::Overlaps;
-use crate::pipeline::simulation::SettleReport;
+use crate::analysis::overlap::Overlaps;
 use serde::{Deserialize, Serialize};
 use std::fmt;
+
+/// How the settling went.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct SettleReport {
+    /// Simulated settling time, in sqrt(d/g).
+    pub time: f64,
+    pub steps: u64,
+    /// Kinetic energy per grain at the end, in m g d.
+    pub ke_per_grain: f64,
+    /// Whether the threshold was reached (else max_time ended it).
+    pub converged: bool,
+    /// Deepest overlaps while settling, in d.
+    pub max_overlap: Overlaps,
+}
 
 /// H and W at one instant.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, Default)]

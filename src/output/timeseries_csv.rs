@@ -1,7 +1,7 @@
 //! `<name>.timeseries.csv`: t, t/T, H, W, kinetic energy per grain, plate position, per sample.
 
-use super::atomic_file::AtomicFile;
 use super::{Output, RunInfo, Sample};
+use crate::io::atomic_file::AtomicFile;
 use serde::{Deserialize, Serialize};
 use std::fs::File;
 use std::io::{self, BufWriter, Write};

@@ -4,9 +4,9 @@
 use crate::analysis::analyzer::{Analyzer, Report};
 use crate::analysis::fit::{self, LineFit};
 use crate::geometry::plate;
+use crate::io::atomic_file::AtomicFile;
+use crate::io::mcap_reader::{read_log, LogError};
 use crate::output::analysis_files;
-use crate::output::atomic_file::AtomicFile;
-use crate::output::mcap_reader::{read_log, LogError};
 use crate::plot::{Figure, Mark, Series};
 use serde::Serialize;
 use std::io;

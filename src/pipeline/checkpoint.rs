@@ -11,9 +11,9 @@
 
 use super::simulation::{SimState, SimStateRef};
 use crate::analysis::basal_friction::BasalForceMeter;
+use crate::analysis::overlap::Overlaps;
 use crate::io::checkpoint_file::{self, Checkpoint, CheckpointError, Header};
 use crate::output::summary::RunSummary;
-use crate::pipeline::overlap::Overlaps;
 use crate::scenario::Scenario;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};

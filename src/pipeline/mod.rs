@@ -5,10 +5,9 @@
 
 pub mod analyze;
 pub mod checkpoint;
-pub mod frame;
+pub mod chunk_flags;
 pub mod grain_motion;
 pub mod jobs;
-pub mod overlap;
 pub mod prepare;
 pub mod process_stats;
 pub mod run;

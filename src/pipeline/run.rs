@@ -3,11 +3,12 @@
 use super::checkpoint::{Checkpointing, LoopState, RunState, RunStateRef};
 use super::simulation::{SimError, Simulation};
 use crate::analysis::basal_friction::AboveCut;
+use crate::io::atomic_file::AtomicFile;
 use crate::io::checkpoint_file::{self, Header};
 use crate::output::analysis_output::AnalysisOutput;
-use crate::output::atomic_file::AtomicFile;
 use crate::output::lammps_dumps::LammpsDumps;
 use crate::output::mcap_recorder::McapRecorder;
+use crate::output::preflight::{self, Refused};
 use crate::output::progress::Progress;
 use crate::output::summary::{RunSummary, Shape};
 use crate::output::timeseries_csv::TimeseriesCsv;
@@ -77,23 +78,76 @@ fn io_err(path: &Path) -> impl FnOnce(io::Error) -> RunError + '_ {
 /// Kept here for the benches that name it so.
 pub use super::simulation::profile_grid;
 
-/// The standard observers: MCAP log and time series, in `out_dir`.
-pub fn standard_outputs(s: &Scenario, out_dir: &Path) -> Vec<Box<dyn Output>> {
-    let mut v: Vec<Box<dyn Output>> = vec![
-        Box::new(AnalysisOutput::new(
-            out_dir.join(format!("{}.analysis", s.name)),
-        )),
-        Box::new(McapRecorder::new(out_dir.join(format!("{}.mcap", s.name)))),
-        Box::new(TimeseriesCsv::new(
-            out_dir.join(format!("{}.timeseries.csv", s.name)),
-        )),
-    ];
-    if s.output.lammps_dump {
-        v.push(Box::new(LammpsDumps::new(
-            out_dir.join(format!("{}.dumps", s.name)),
-        )));
+/// What one of a run's outputs is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunFileKind {
+    /// `<name>.analysis/` (a folder): the study's measurements.
+    Analysis,
+    /// `<name>.mcap`: the log.
+    Mcap,
+    /// `<name>.timeseries.csv`.
+    Timeseries,
+    /// `<name>.dumps/` (a folder), with `output.lammps_dump`.
+    Dumps,
+    /// `<name>.summary.json`, written by the run itself when it ends.
+    Summary,
+}
+
+/// One output of a run, where it goes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunFile {
+    pub kind: RunFileKind,
+    pub path: PathBuf,
+}
+
+impl RunFile {
+    /// Whether the output is a folder of files.
+    pub fn is_folder(&self) -> bool {
+        matches!(self.kind, RunFileKind::Analysis | RunFileKind::Dumps)
     }
-    v
+}
+
+/// Every output `run` writes in `out_dir`: the one list from which the observers are made
+/// (`standard_outputs`) and against which `--force` is checked (`begin`, `relay unpack`).
+pub fn run_files(s: &Scenario, out_dir: &Path) -> Vec<RunFile> {
+    use RunFileKind::*;
+    let mut kinds = vec![Analysis, Mcap, Timeseries, Summary];
+    if s.output.lammps_dump {
+        kinds.push(Dumps);
+    }
+    kinds
+        .into_iter()
+        .map(|kind| {
+            let ext = match kind {
+                Analysis => "analysis",
+                Mcap => "mcap",
+                Timeseries => "timeseries.csv",
+                Dumps => "dumps",
+                Summary => "summary.json",
+            };
+            RunFile {
+                kind,
+                path: out_dir.join(format!("{}.{ext}", s.name)),
+            }
+        })
+        .collect()
+}
+
+/// The standard observers of a run with outputs in `out_dir`, one per output of `run_files`
+/// but the summary, in that order.
+pub fn standard_outputs(s: &Scenario, out_dir: &Path) -> Vec<Box<dyn Output>> {
+    run_files(s, out_dir)
+        .into_iter()
+        .filter_map(|f| -> Option<Box<dyn Output>> {
+            match f.kind {
+                RunFileKind::Analysis => Some(Box::new(AnalysisOutput::new(f.path))),
+                RunFileKind::Mcap => Some(Box::new(McapRecorder::new(f.path))),
+                RunFileKind::Timeseries => Some(Box::new(TimeseriesCsv::new(f.path))),
+                RunFileKind::Dumps => Some(Box::new(LammpsDumps::new(f.path))),
+                RunFileKind::Summary => None,
+            }
+        })
+        .collect()
 }
 
 /// How a run with its checkpoint at `ck` and its outputs in `out_dir` begins: from the
@@ -112,17 +166,19 @@ pub fn begin(
             .map_err(|e| e.to_string())?;
         return Ok(Some(c));
     }
-    crate::output::preflight::check_outputs(&output_paths(s, out_dir), replace)
-        .map_err(|e| e.to_string())?;
+    check_outputs(s, out_dir, replace).map_err(|e| e.to_string())?;
     Ok(None)
 }
 
-/// Every file `run` writes in `out_dir`.
-pub fn output_paths(s: &Scenario, out_dir: &Path) -> Vec<PathBuf> {
-    ["mcap", "timeseries.csv", "summary.json"]
-        .iter()
-        .map(|ext| out_dir.join(format!("{}.{ext}", s.name)))
-        .collect()
+/// Checks that a run may write its outputs in `out_dir` (`run_files`): none exists unless
+/// `replace`, and the folder is writable.
+pub fn check_outputs(s: &Scenario, out_dir: &Path, replace: bool) -> Result<(), Refused> {
+    let (folders, files): (Vec<RunFile>, Vec<RunFile>) = run_files(s, out_dir)
+        .into_iter()
+        .partition(RunFile::is_folder);
+    let paths = |v: Vec<RunFile>| v.into_iter().map(|f| f.path).collect::<Vec<_>>();
+    preflight::check_folders(&paths(folders), replace)?;
+    preflight::check_outputs(&paths(files), replace)
 }
 
 /// Runs a scenario with the standard outputs and writes `<name>.summary.json`.

@@ -1,13 +1,13 @@
 //! One simulation: the rapier scene, the drive and the hooks, stepped in time.
 
-use super::frame::Frame;
-use super::overlap::Overlaps;
 use super::step_times::{since, StepTimes};
 use super::watchdog::{GrainState, Watchdog};
+use crate::analysis::frame::Frame;
 use crate::dynamics::contact_hooks::ContactHooks;
 use crate::dynamics::drive::Drive;
 use crate::dynamics::rolling_resistance::RollingResistance;
 use crate::dynamics::scene::Scene;
+pub use crate::output::summary::SettleReport;
 use crate::scenario::{ContactLaw, Derived, DriveMethod, HookPairs, Scenario};
 use rapier3d::prelude::*;
 
@@ -57,20 +57,6 @@ pub struct SimState {
     steps: u64,
     driven: bool,
     watchdog: super::watchdog::WatchdogState,
-}
-
-/// How the settling went.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-pub struct SettleReport {
-    /// Simulated settling time, in sqrt(d/g).
-    pub time: f64,
-    pub steps: u64,
-    /// Kinetic energy per grain at the end, in m g d.
-    pub ke_per_grain: f64,
-    /// Whether the threshold was reached (else max_time ended it).
-    pub converged: bool,
-    /// Deepest overlaps while settling, in d.
-    pub max_overlap: Overlaps,
 }
 
 impl Simulation {

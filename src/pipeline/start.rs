@@ -5,9 +5,9 @@ use super::prepare::protocol::prepare;
 use super::prepare::{KeSample, PrepError, PrepOptions};
 use super::simulation::Simulation;
 use crate::dynamics::scene::Scene;
+use crate::io::atomic_file::AtomicFile;
 use crate::io::heap_file::{self, HeapError, HeapFile};
 use crate::io::lammps_data::{self, LammpsError};
-use crate::output::atomic_file::AtomicFile;
 use crate::output::prep_log;
 use crate::scenario::{Scenario, Start};
 use rapier3d::prelude::*;
@@ -119,8 +119,47 @@ pub struct StartInfo {
     pub prepared_now: bool,
 }
 
+/// The scenario's quickly settled heap (`settle` section), as a heap file (in memory).
+pub fn settled_heap(base: &Scenario) -> Result<HeapFile, String> {
+    let mut sim = Simulation::new(base);
+    sim.settle(|_, _| {}).map_err(|e| e.to_string())?;
+    Ok(sim.heap_file(
+        base,
+        "quick settling (settle section), in memory".into(),
+        serde_json::Value::Null,
+    ))
+}
+
 /// The simulation a run starts from. `out_dir` holds the heap cache (`<out>/heaps/`).
 pub fn simulation(
+    s: &Scenario,
+    out_dir: &Path,
+    opts: &PrepOptions,
+) -> Result<(Simulation, StartInfo), StartError> {
+    let (mut sim, info) = unperturbed(s, out_dir, opts)?;
+    if s.velocity_noise > 0.0 {
+        let kicks = velocity_kicks(sim.scene.grains.len(), s.velocity_noise, s.seed);
+        for (g, k) in sim.scene.grains.iter().zip(kicks) {
+            let rb = &mut sim.scene.world.bodies[g.body];
+            let v = rb.linvel() + Vector::new(k[0] as Real, k[1] as Real, k[2] as Real);
+            rb.set_linvel(v, true);
+        }
+    }
+    Ok((sim, info))
+}
+
+/// The kicks of `velocity_noise` `v` (sqrt(g d)) for `n` grains in order, drawn from `seed`:
+/// each component uniform in [-v, v]. The peer tier adds the same kicks to the same grains of
+/// its LAMMPS data file, so both codes start from one perturbed state.
+pub fn velocity_kicks(n: usize, v: f64, seed: u64) -> Vec<[f64; 3]> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed ^ 0x6b1c_6b5e);
+    (0..n)
+        .map(|_| std::array::from_fn(|_| rng.random_range(-v..=v)))
+        .collect()
+}
+
+fn unperturbed(
     s: &Scenario,
     out_dir: &Path,
     opts: &PrepOptions,

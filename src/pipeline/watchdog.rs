@@ -4,7 +4,7 @@
 //! grain/plate overlaps. A failed check stops the run with a `SimError` naming the step, the
 //! time, the grain and the quantity.
 
-use super::overlap::{OverlapMeter, Overlaps, PlateShape};
+use crate::analysis::overlap::{OverlapMeter, Overlaps, PlateShape};
 use crate::dynamics::scene::Scene;
 use crate::geometry::Sphere;
 use crate::scenario::{Derived, Plate, Scenario};

@@ -109,7 +109,7 @@ pub fn save_both(
         draw_svg(&root).map_err(io::Error::other)?;
         root.present().map_err(io::Error::other)?;
     }
-    crate::output::atomic_file::AtomicFile::write_all(&svg, text.as_bytes())?;
+    crate::io::atomic_file::AtomicFile::write_all(&svg, text.as_bytes())?;
     // The image encoder picks the format from the extension: keep `.png` on the temporary name.
     let tmp = dir.join(format!(".{stem}.partial.png"));
     {

@@ -74,6 +74,15 @@ pub struct Scenario {
     /// The study's preparation protocol (used by `start: Prepared` and `grainspread prepare`).
     #[serde(default)]
     pub preparation: Preparation,
+    /// A small perturbation of the start, in sqrt(g d): every grain's velocity components get a
+    /// uniform kick in [-v, v] drawn from `seed` at t = 0 (as LAMMPS' `velocity ... create` gives
+    /// a second seed of one heap). 0, the default, starts the grains as the start left them.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub velocity_noise: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 fn default_seed() -> u64 {

@@ -7,6 +7,10 @@
 
 use serde::{Deserialize, Serialize};
 
+/// Bumped when the preparation protocol's code changes what a heap looks like (it enters the
+/// heap cache's key).
+pub const PROTOCOL_CODE_VERSION: u32 = 1;
+
 /// Full-size reference: 47,000 grains in a box 10 d deep between walls 150 d apart.
 pub const STUDY_GRAINS: f64 = 47_000.0;
 pub const STUDY_LY: f64 = 10.0;

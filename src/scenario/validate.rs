@@ -199,6 +199,16 @@ pub(crate) fn validate(s: &Scenario) -> Result<(), Invalid> {
         0.74,
     )?;
     range("duration_periods", s.duration_periods, 0.0, true, 1e5)?;
+    range("velocity_noise", s.velocity_noise, 0.0, false, 1.0)?;
+    if s.velocity_noise > 0.0 && s.start == crate::scenario::Start::Generated {
+        bad(
+            "velocity_noise",
+            format!(
+                "value {} needs a start that is not settled again (Prepared, HeapFile or LammpsData); start Generated settles the kicks away",
+                s.velocity_noise
+            ),
+        )?;
+    }
     if s.output.frame_every_eighths == 0 {
         bad(
             "output.frame_every_eighths",

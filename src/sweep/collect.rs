@@ -12,7 +12,7 @@ use super::plan::{Manifest, SweepError};
 use super::runner::{state_of, State};
 use crate::analysis::analyzer::Report;
 use crate::analysis::fit::LineFit;
-use crate::output::atomic_file::AtomicFile;
+use crate::io::atomic_file::AtomicFile;
 use crate::pipeline::analyze::{across_runs, analyze_log, PlateFits};
 use crate::plot::{Figure, Mark, Series};
 use crate::validation::reference::{ExponentRow, Reference};

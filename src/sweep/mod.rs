@@ -31,24 +31,8 @@ pub struct SweepArgs {
     /// Run a sweep larger than --max-points.
     #[arg(long)]
     pub yes: bool,
-    /// Stop every point at the next step after this wall time (e.g. 2h30m), each with its
-    /// checkpoint, and exit with code 75; the same command line goes on. With --slurm: every
-    /// chunk of every task stops so (exit 75) and the task requeues itself.
-    #[arg(long, value_name = "DURATION")]
-    pub max_wall: Option<String>,
-    /// Stop every point after this many steps of this call (checkpoint, exit 75), like
-    /// --max-wall but at the same step on any machine. With --slurm: every chunk of every task.
-    #[arg(long, value_name = "STEPS")]
-    pub max_steps: Option<u64>,
-    /// A checkpoint of each running point every this many minutes (0: only when stopping).
-    #[arg(long, default_value_t = 10.0, value_name = "MINUTES")]
-    pub checkpoint_every_minutes: f64,
-    /// Start every point over (finished ones too), ignoring checkpoints.
-    #[arg(long)]
-    pub restart: bool,
-    /// Resume checkpoints written by another build of grainspread.
-    #[arg(long)]
-    pub allow_other_build: bool,
+    #[command(flatten)]
+    pub chunks: crate::pipeline::chunk_flags::Chunks,
     /// Write a Slurm job array (one task per unfinished point) and a collection job, and
     /// submit them with sbatch.
     #[arg(long)]
@@ -106,9 +90,9 @@ pub fn main(args: SweepArgs, out: &Path, quiet: bool, force: bool) -> ExitCode {
         return bad("--cpus-per-task 0: at least one");
     }
     let (max_wall, checkpoint_every) = match crate::pipeline::checkpoint::chunk_limits(
-        args.max_wall.as_deref(),
-        args.max_steps,
-        args.checkpoint_every_minutes,
+        args.chunks.max_wall.as_deref(),
+        args.chunks.max_steps,
+        args.chunks.checkpoint_every_minutes,
     ) {
         Ok(limits) => limits,
         Err(e) => return bad(e),
@@ -149,8 +133,8 @@ pub fn main(args: SweepArgs, out: &Path, quiet: bool, force: bool) -> ExitCode {
             time,
             mem: args.mem.clone(),
             cpus_per_task: args.cpus_per_task,
-            max_wall: args.max_wall.clone(),
-            max_steps: args.max_steps,
+            max_wall: args.chunks.max_wall.clone(),
+            max_steps: args.chunks.max_steps,
         })
     } else {
         None
@@ -198,10 +182,10 @@ pub fn main(args: SweepArgs, out: &Path, quiet: bool, force: bool) -> ExitCode {
         jobs,
         progress: !quiet,
         force,
-        restart: args.restart,
-        allow_other_build: args.allow_other_build,
+        restart: args.chunks.restart,
+        allow_other_build: args.chunks.allow_other_build,
         max_wall,
-        max_steps: args.max_steps,
+        max_steps: args.chunks.max_steps,
         checkpoint_every,
         stop,
         interrupt,

@@ -20,7 +20,7 @@
 //! (submits both, the collection with `--dependency=afterok:<array job id>`), `logs/`.
 
 use super::plan::Plan;
-use crate::output::atomic_file::AtomicFile;
+use crate::io::atomic_file::AtomicFile;
 use std::path::{Path, PathBuf};
 
 /// What each array task asks Slurm for.

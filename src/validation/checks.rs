@@ -3,7 +3,7 @@
 
 use super::reference::{Reference, Tolerances};
 use crate::analysis::analyzer::Report;
-use crate::output::atomic_file::AtomicFile;
+use crate::io::atomic_file::AtomicFile;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

@@ -10,6 +10,7 @@ pub mod checks;
 pub mod compare;
 pub mod contact_fidelity;
 pub mod peer;
+pub mod peer_cases;
 pub mod reference;
 pub mod series;
 pub mod stability;

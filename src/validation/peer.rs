@@ -14,8 +14,9 @@ use crate::analysis::fit::PowerLaw;
 use crate::analysis::spreading::{spreading_of_run, Regimes};
 use crate::pipeline::run::{run, RunOptions};
 use crate::plot::{Figure, Mark, Series};
-use crate::scenario;
+
 use crate::validation::checks::{checks_table, write_report, Check, Validation};
+use crate::validation::peer_cases::{make_reference, Case, GAMMAS, NOISE};
 pub use crate::validation::series::HwSeries;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -29,6 +30,10 @@ pub const GAIN_GOAL: f64 = 0.10;
 /// The periods whose means give the W gain.
 pub const GAIN_FROM: usize = 5;
 pub const GAIN_TO: usize = 18;
+/// The W gain's bar in units of its measured noise (the standard error of the difference).
+pub const NOISE_SIGMAS: f64 = 2.0;
+/// MPI ranks the peer runs on (this machine's cores).
+pub const PEER_RANKS: usize = 2;
 
 /// One quantity (H or W) compared period by period.
 #[derive(Debug, Clone, PartialEq)]
@@ -79,147 +84,350 @@ pub(crate) fn opt(v: Option<f64>, digits: usize) -> String {
     v.map_or("-".into(), |v| format!("{v:.digits$}"))
 }
 
-/// Where the tier's files are, under the `validation/` folder `root`.
-pub struct PeerFiles {
-    pub scenario: PathBuf,
-    pub peer_hw: PathBuf,
+/// The seed-mean of period means (None where a seed lacks that period).
+fn seed_mean(runs: &[Vec<Option<f64>>]) -> Vec<Option<f64>> {
+    (0..PERIODS)
+        .map(|k| {
+            let v: Option<Vec<f64>> = runs.iter().map(|r| r.get(k).copied().flatten()).collect();
+            v.filter(|v| !v.is_empty())
+                .map(|v| v.iter().sum::<f64>() / v.len() as f64)
+        })
+        .collect()
 }
 
-impl PeerFiles {
-    pub fn under(root: &Path) -> PeerFiles {
-        PeerFiles {
-            scenario: root.join("peer/quarter_gamma_1.10.ron"),
-            peer_hw: root.join("peer/quarter/gamma1.10-HW.csv"),
-        }
+/// One case's series, ours and the peer's.
+struct CaseSeries {
+    case: Case,
+    ours: HwSeries,
+    own: HwSeries,
+    peer: HwSeries,
+}
+
+/// `validate --tier peer --lammps`: makes the peer's references of the selected cases (LAMMPS
+/// on `PEER_RANKS` ranks; their work folders under `out/lammps/`), and reports each one's W gain.
+pub fn make_references(
+    root: &Path,
+    out: &Path,
+    only: &[String],
+    mut log: impl FnMut(&str),
+) -> Result<Validation, String> {
+    let t0 = std::time::Instant::now();
+    crate::io::lammps_run::lammps_binaries()?;
+    let inputs = root.join("peer/lammps");
+    let mut table = String::from(
+        "| case | LAMMPS loop time (s) | W gain 5 T -> 18 T (d) | reference |\n|---|---|---|---|\n",
+    );
+    let mut files = Vec::new();
+    for c in selected(only) {
+        log(&format!(
+            "validate peer --lammps: {} (LAMMPS on {PEER_RANKS} ranks)",
+            c.label()
+        ));
+        let loop_s = make_reference(
+            &c,
+            root,
+            &inputs,
+            &out.join("lammps").join(c.label()),
+            PEER_RANKS,
+        )?;
+        let r = c.made_reference(root);
+        let p = HwSeries::read(&r, "H", "W")?;
+        let g = gain(&p.period_means(&p.width, PERIODS));
+        log(&format!(
+            "  {}: {loop_s:.0} s, W gain {} d",
+            r.display(),
+            opt(g, 1)
+        ));
+        let _ = writeln!(
+            table,
+            "| {} | {loop_s:.0} | {} | `{}` |",
+            c.label(),
+            opt(g, 1),
+            r.display()
+        );
+        files.push(r);
     }
+    let wall_s = t0.elapsed().as_secs_f64();
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    files.push(write_report(
+        out,
+        "references.md",
+        &format!("# The peer's references\n\n{table}"),
+    )?);
+    Ok(Validation {
+        checks: Vec::new(),
+        table,
+        files,
+        wall_s,
+    })
 }
 
-/// Runs the tier (or with `reuse`, analyses the existing log in `out` again) and compares.
+/// The cases whose label contains one of `only` (all when empty).
+fn selected(only: &[String]) -> Vec<Case> {
+    Case::all()
+        .into_iter()
+        .filter(|c| only.is_empty() || only.iter().any(|o| c.label().contains(o.as_str())))
+        .collect()
+}
+
+/// Runs the tier's cases (or with `reuse`, analyses the logs in `out` again where they exist)
+/// and compares each Gamma with the peer's references.
 pub fn validate(
     root: &Path,
     out: &Path,
     progress: bool,
     reuse: bool,
+    only: &[String],
     mut log: impl FnMut(&str),
 ) -> Result<Validation, String> {
     let t0 = std::time::Instant::now();
-    let files = PeerFiles::under(root);
-    let (s, text) = scenario::load_file(&files.scenario).map_err(|e| e.to_string())?;
-    let peer = HwSeries::read(&files.peer_hw, "H", "W")?;
-    let mcap = out.join(format!("{}.mcap", s.name));
-    let adir = out.join(format!("{}.analysis", s.name));
-    let mut written: Vec<PathBuf> = Vec::new();
-    if reuse && mcap.exists() {
-        log(&format!(
-            "validate peer: analysing the existing {}",
-            mcap.display()
+    let cases = selected(only);
+    if cases.is_empty() {
+        return Err(format!(
+            "--only {} selects none of the peer tier's cases ({})",
+            only.join(","),
+            Case::all()
+                .iter()
+                .map(Case::label)
+                .collect::<Vec<_>>()
+                .join(", ")
         ));
-        let (_, f) = crate::pipeline::analyze::analyze_log(&mcap, &adir, |_| {})
-            .map_err(|e| e.to_string())?;
-        written.extend(f);
-    } else {
-        log(&format!(
-            "validate peer: {} from {} ({} periods)",
-            s.name,
-            files.scenario.display(),
-            s.duration_periods
-        ));
-        let opts = RunOptions {
-            progress,
-            ..RunOptions::in_dir(out)
-        };
-        let summary = run(&s, &text, &opts).map_err(|e| e.to_string())?;
-        written.extend(summary.files.iter().map(PathBuf::from));
     }
-    let series = adir.join("series.csv");
-    let centre = HwSeries::read(&series, "H_centre", "W_centre")?;
-    let own = HwSeries::read(&series, "H", "W")?;
-    let w = compare(
-        centre.period_means(&centre.width, PERIODS),
-        peer.period_means(&peer.width, PERIODS),
-    );
-    let h = compare(
-        centre.period_means(&centre.height, PERIODS),
-        peer.period_means(&peer.height, PERIODS),
-    );
-    let own_w = own.period_means(&own.width, PERIODS);
-    let own_h = own.period_means(&own.height, PERIODS);
-    let (g_ours, g_peer, g_own) = (gain(&w.ours), gain(&w.peer), gain(&own_w));
-    let g_rel = match (g_ours, g_peer) {
-        (Some(o), Some(p)) if p != 0.0 => Some((o - p) / p),
-        _ => None,
-    };
-    // The first regime's exponent m, fitted as the analysis fits it (20 periods: no second).
-    let regimes = Regimes {
-        t0_periods: s.analysis.t0_periods,
-        break_periods: s.analysis.break_periods,
-        min_periods: s.analysis.min_periods,
-    };
+    for c in &cases {
+        let r = c.reference(root);
+        if !r.is_file() {
+            return Err(format!(
+                "the peer's reference {} does not exist: make it with `grainspread validate --tier peer --lammps --only {}` (needs lmp on PATH)",
+                r.display(),
+                c.label()
+            ));
+        }
+    }
+    let mut written: Vec<PathBuf> = Vec::new();
+    let mut all: Vec<CaseSeries> = Vec::new();
+    let mut regimes = None;
+    for c in cases {
+        let (s, text) = c.scenario(root)?;
+        let mcap = out.join(format!("{}.mcap", s.name));
+        let adir = out.join(format!("{}.analysis", s.name));
+        if reuse && mcap.exists() {
+            log(&format!(
+                "validate peer: analysing the existing {}",
+                mcap.display()
+            ));
+            let (_, f) = crate::pipeline::analyze::analyze_log(&mcap, &adir, |_| {})
+                .map_err(|e| e.to_string())?;
+            written.extend(f);
+        } else {
+            log(&format!(
+                "validate peer: {} from {} ({} periods)",
+                s.name,
+                c.scenario_path(root).display(),
+                s.duration_periods
+            ));
+            let opts = RunOptions {
+                progress,
+                ..RunOptions::in_dir(out)
+            };
+            let summary = run(&s, &text, &opts).map_err(|e| e.to_string())?;
+            written.extend(summary.files.iter().map(PathBuf::from));
+        }
+        regimes.get_or_insert(Regimes {
+            t0_periods: s.analysis.t0_periods,
+            break_periods: s.analysis.break_periods,
+            min_periods: s.analysis.min_periods,
+        });
+        let series = adir.join("series.csv");
+        all.push(CaseSeries {
+            ours: HwSeries::read(&series, "H_centre", "W_centre")?,
+            own: HwSeries::read(&series, "H", "W")?,
+            peer: HwSeries::read(&c.reference(root), "H", "W")?,
+            case: c,
+        });
+    }
+    let regimes = regimes.expect("at least one case");
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let m_of = |h: &HwSeries| spreading_of_run(&h.t_over_period, &h.width, regimes).first;
-    let (m_ours, m_peer, m_own) = (m_of(&centre), m_of(&peer), m_of(&own));
     let m_text = |m: &Option<PowerLaw>| {
         m.as_ref().map_or("-".into(), |m| {
             format!("{:.3} +/- {:.3}", m.exponent, m.exponent_err)
         })
     };
-    let means_check = |what: &str, c: &Compared| Check {
-        finding: format!(
-            "{what} period means, centre rule: mean |difference| over {PERIODS} periods"
-        ),
-        study: "peer".into(),
-        grainspread: format!(
-            "{:.1} % (largest {:.1} %)",
-            100.0 * c.mean_abs,
-            100.0 * c.max_abs
-        ),
-        tolerance: format!("<= {:.0} %", 100.0 * MEAN_GOAL),
-        pass: c.mean_abs <= MEAN_GOAL,
-    };
-    let checks = vec![
-        means_check("W", &w),
-        means_check("H", &h),
-        Check {
-            finding: format!("W gain from {GAIN_FROM} T to {GAIN_TO} T (period means)"),
-            study: format!("peer {} d", opt(g_peer, 1)),
-            grainspread: format!("{} d ({})", opt(g_ours, 1), g_rel.map_or("-".into(), pct)),
-            tolerance: format!("within {:.0} %", 100.0 * GAIN_GOAL),
-            pass: g_rel.is_some_and(|r| r.abs() <= GAIN_GOAL),
-        },
-    ];
-    let table = checks_table(&checks, "peer");
-    let mut per = String::from(
-        "| period | W ours | W peer | dW | H ours | H peer | dH | W own rule | H own rule |\n\
-         |---|---|---|---|---|---|---|---|---|\n",
+    let mut checks = Vec::new();
+    let mut runs_table = String::from(
+        "| case | W gain ours (d) | W gain peer (d) | W gain, own rule (d) | m ours | m peer |\n|---|---|---|---|---|---|\n",
     );
-    let mut csv = String::from("period,W_ours,W_peer,dW_rel,H_ours,H_peer,dH_rel,W_own,H_own\n");
-    for k in 0..PERIODS {
+    let mut per = String::new();
+    let mut csv = String::from("gamma,period,W_ours,W_peer,dW_rel,H_ours,H_peer,dH_rel\n");
+    let mut json_gammas = Vec::new();
+    for g in GAMMAS {
+        let of: Vec<&CaseSeries> = all.iter().filter(|c| c.case.gamma == g).collect();
+        if of.is_empty() {
+            continue;
+        }
+        let pm = |f: &dyn Fn(&CaseSeries) -> (&HwSeries, bool)| -> Vec<Vec<Option<f64>>> {
+            of.iter()
+                .map(|c| {
+                    let (h, width) = f(c);
+                    h.period_means(if width { &h.width } else { &h.height }, PERIODS)
+                })
+                .collect()
+        };
+        let (wo, wp) = (pm(&|c| (&c.ours, true)), pm(&|c| (&c.peer, true)));
+        let (ho, hp) = (pm(&|c| (&c.ours, false)), pm(&|c| (&c.peer, false)));
+        let w = compare(seed_mean(&wo), seed_mean(&wp));
+        let h = compare(seed_mean(&ho), seed_mean(&hp));
+        let gains = |runs: &[Vec<Option<f64>>]| -> Vec<f64> {
+            runs.iter().filter_map(|r| gain(r)).collect()
+        };
+        let (go, gp) = (gains(&wo), gains(&wp));
+        let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+        let (g_ours, g_peer) = (mean(&go), mean(&gp));
+        // The standard error of each side's two-seed mean is |g1 - g2| / 2; the difference of the
+        // means has the two added in quadrature. With one seed a side, no noise is measured.
+        let se = |v: &[f64]| (v.len() == 2).then(|| (v[0] - v[1]).abs() / 2.0);
+        let noise = match (se(&go), se(&gp)) {
+            (Some(a), Some(b)) => Some((a * a + b * b).sqrt()),
+            _ => None,
+        };
+        let (diff, bar) = match (g_ours, g_peer) {
+            (Some(o), Some(p)) => (
+                Some(o - p),
+                Some((GAIN_GOAL * p.abs()).max(NOISE_SIGMAS * noise.unwrap_or(0.0))),
+            ),
+            _ => (None, None),
+        };
+        let seeds = of.len();
+        let means_check = |what: &str, c: &Compared| {
+            Check {
+            finding: format!(
+                "Gamma {g}: {what} period means, centre rule, seeds a side {seeds}: mean |difference| over {PERIODS} periods"
+            ),
+            study: "peer".into(),
+            grainspread: format!("{:.1} % (largest {:.1} %)", 100.0 * c.mean_abs, 100.0 * c.max_abs),
+            tolerance: format!("<= {:.0} %", 100.0 * MEAN_GOAL),
+            pass: c.mean_abs <= MEAN_GOAL,
+        }
+        };
+        checks.push(means_check("W", &w));
+        checks.push(means_check("H", &h));
+        checks.push(Check {
+            finding: format!(
+                "Gamma {g}: W gain from {GAIN_FROM} T to {GAIN_TO} T, seeds a side {seeds}"
+            ),
+            study: format!("peer {} d", opt(g_peer, 1)),
+            grainspread: format!(
+                "{} d ({} d; seeds: ours {}, peer {})",
+                opt(g_ours, 1),
+                diff.map_or("-".into(), |d| format!("{d:+.1}")),
+                go.iter()
+                    .map(|v| format!("{v:.1}"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                gp.iter()
+                    .map(|v| format!("{v:.1}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            tolerance: format!(
+                "+/- {} d: max({:.0} % of the peer's, {NOISE_SIGMAS:.0} x the noise {} d)",
+                opt(bar, 1),
+                100.0 * GAIN_GOAL,
+                opt(noise, 1)
+            ),
+            pass: matches!((diff, bar), (Some(d), Some(b)) if d.abs() <= b),
+        });
+        let mut ms = Vec::new();
+        for c in &of {
+            let (mo, mp) = (m_of(&c.ours), m_of(&c.peer));
+            let own = c.own.period_means(&c.own.width, PERIODS);
+            let _ = writeln!(
+                runs_table,
+                "| {} | {} | {} | {} | {} | {} |",
+                c.case.label(),
+                opt(gain(&c.ours.period_means(&c.ours.width, PERIODS)), 1),
+                opt(gain(&c.peer.period_means(&c.peer.width, PERIODS)), 1),
+                opt(gain(&own), 1),
+                m_text(&mo),
+                m_text(&mp)
+            );
+            ms.push(serde_json::json!({"case": c.case.label(), "m_ours": mo, "m_peer": mp}));
+        }
         let _ = writeln!(
             per,
-            "| {k} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            opt(w.ours[k], 2),
-            opt(w.peer[k], 2),
-            w.relative[k].map_or("-".into(), pct),
-            opt(h.ours[k], 2),
-            opt(h.peer[k], 2),
-            h.relative[k].map_or("-".into(), pct),
-            opt(own_w[k], 2),
-            opt(own_h[k], 2),
+            "### Gamma {g}\n\n| period | W ours | W peer | dW | H ours | H peer | dH |\n|---|---|---|---|---|---|---|"
         );
-        let c = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
+        for k in 0..PERIODS {
+            let _ = writeln!(
+                per,
+                "| {k} | {} | {} | {} | {} | {} | {} |",
+                opt(w.ours[k], 2),
+                opt(w.peer[k], 2),
+                w.relative[k].map_or("-".into(), pct),
+                opt(h.ours[k], 2),
+                opt(h.peer[k], 2),
+                h.relative[k].map_or("-".into(), pct),
+            );
+            let c = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
+            let _ = writeln!(
+                csv,
+                "{g},{k},{},{},{},{},{},{}",
+                c(w.ours[k]),
+                c(w.peer[k]),
+                c(w.relative[k]),
+                c(h.ours[k]),
+                c(h.peer[k]),
+                c(h.relative[k]),
+            );
+        }
         let _ = writeln!(
-            csv,
-            "{k},{},{},{},{},{},{},{},{}",
-            c(w.ours[k]),
-            c(w.peer[k]),
-            c(w.relative[k]),
-            c(h.ours[k]),
-            c(h.peer[k]),
-            c(h.relative[k]),
-            c(own_w[k]),
-            c(own_h[k]),
+            per,
+            "\n![W at Gamma {g}](peer_width_gamma{g}.svg)\n\n![H at Gamma {g}](peer_height_gamma{g}.svg)\n"
         );
+        written.extend(figures(out, g, &of)?);
+        json_gammas.push(serde_json::json!({
+            "gamma": g, "seeds": seeds,
+            "w_mean_abs": w.mean_abs, "w_max_abs": w.max_abs,
+            "h_mean_abs": h.mean_abs, "h_max_abs": h.max_abs,
+            "w_gain_ours": go, "w_gain_peer": gp, "gain_noise": noise, "gain_bar": bar,
+            "m": ms,
+        }));
     }
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let table = checks_table(&checks, "peer");
+    let wall_s = t0.elapsed().as_secs_f64();
+    let passed = checks.iter().filter(|c| c.pass).count();
+    let md = format!(
+        "# grainspread against the peer (LAMMPS) on the peer's heap\n\n\
+         {passed} of {} checks pass; wall time {wall_s:.0} s on this machine. Scenarios: \
+         `validation/peer/quarter_gamma_<Gamma>.ron`; the peer: \
+         `validation/peer/quarter/gamma<Gamma>-s<seed>-HW.csv.gz` (made by \
+         `grainspread validate --tier peer --lammps`). Seed 1 starts from the heap as the peer \
+         settled it, seed 2 from it with every grain's velocity kicked by up to {NOISE} sqrt(g d) \
+         (the same kicks in both codes). H and W by the peer's grain-centre rule \
+         (`src/analysis/centre_rule.rs`) on our T/8 frames and the peer's frames every 0.5 time \
+         units; period k holds the samples with k <= t/T < k + 1, and each side's period means \
+         are averaged over its seeds before they are compared. The W gain is the mean of period \
+         {GAIN_TO} minus that of period {GAIN_FROM}; its noise is the standard error of the \
+         difference of the two sides' two-seed means, sqrt(((o1 - o2)/2)^2 + ((p1 - p2)/2)^2).\n\n\
+         {table}\n## Each run\n\nThe first regime's exponent m (W - W(t0) ~ (t - t0)^m, t0 = {} T, \
+         fitted on period means as the analysis does; 20 periods hold no second regime), by the \
+         centre rule on both sides; the W gain by our own rule (grain tops, span around the \
+         highest bin) beside it.\n\n{runs_table}\n## Period means (the seeds' mean)\n\n{per}\n\
+         Data: `peer.csv`; our series: `<name>.analysis/series.csv` (`H_centre`, `W_centre`).\n",
+        checks.len(),
+        regimes.t0_periods,
+    );
+    written.push(write_report(out, "validation.md", &md)?);
+    written.push(write_report(out, "peer.csv", &csv)?);
+    let json = serde_json::json!({
+        "tier": "peer", "wall_s": wall_s, "checks": checks, "passed": passed,
+        "gammas": json_gammas,
+    });
+    Validation::with_json(out, &json, checks, table, written, wall_s)
+}
+
+/// W and H against t/T at Gamma `g`: every seed of both codes, and their period means.
+fn figures(out: &Path, g: &str, of: &[&CaseSeries]) -> Result<Vec<PathBuf>, String> {
     let points = |s: &HwSeries, v: &[f64]| -> Vec<(f64, f64)> {
         s.t_over_period
             .iter()
@@ -227,80 +435,46 @@ pub fn validate(
             .zip(v.iter().cloned())
             .collect()
     };
-    let means = |v: &[Option<f64>]| -> Vec<(f64, f64)> {
-        v.iter()
-            .enumerate()
-            .filter_map(|(k, m)| m.map(|m| (k as f64 + 0.5, m)))
-            .collect()
-    };
-    for (stem, what, ours, theirs, pm_ours, pm_peer) in [
-        (
-            "peer_width",
-            "contact width W",
-            points(&centre, &centre.width),
-            points(&peer, &peer.width),
-            means(&w.ours),
-            means(&w.peer),
-        ),
-        (
-            "peer_height",
-            "height H",
-            points(&centre, &centre.height),
-            points(&peer, &peer.height),
-            means(&h.ours),
-            means(&h.peer),
-        ),
+    let mut files = Vec::new();
+    for (stem, what, width) in [
+        ("peer_width", "contact width W", true),
+        ("peer_height", "height H", false),
     ] {
+        let mut series = Vec::new();
+        for c in of {
+            let pick = |h: &HwSeries| {
+                if width {
+                    h.width.clone()
+                } else {
+                    h.height.clone()
+                }
+            };
+            let seed = c.case.seed;
+            let mark = if seed == 1 { Mark::Line } else { Mark::Dashed };
+            series.push(Series::new(
+                format!("grainspread, seed {seed}"),
+                points(&c.ours, &pick(&c.ours)),
+                mark,
+                0,
+            ));
+            series.push(Series::new(
+                format!("LAMMPS (peer), seed {seed}"),
+                points(&c.peer, &pick(&c.peer)),
+                mark,
+                1,
+            ));
+        }
         let fig = Figure {
-            title: format!("{what} by the peer's centre rule: grainspread and LAMMPS"),
+            title: format!("{what} at Gamma {g} by the peer's centre rule: grainspread and LAMMPS"),
             x_label: "t / T".into(),
             y_label: format!("{what} (d)"),
-            series: vec![
-                Series::new("grainspread", ours, Mark::Line, 0),
-                Series::new("LAMMPS (peer)", theirs, Mark::Line, 1),
-                Series::new("grainspread, period means", pm_ours, Mark::Points, 0),
-                Series::new("LAMMPS, period means", pm_peer, Mark::Points, 1),
-            ],
+            series,
             ..Default::default()
         };
-        written.extend(
-            fig.save(out, stem)
+        files.extend(
+            fig.save(out, &format!("{stem}_gamma{g}"))
                 .map_err(|e| format!("{}: {e}", out.display()))?,
         );
     }
-    let wall_s = t0.elapsed().as_secs_f64();
-    let passed = checks.iter().filter(|c| c.pass).count();
-    let md = format!(
-        "# grainspread against the peer (LAMMPS) on the peer's heap\n\n\
-         {passed} of {} checks pass; wall time {wall_s:.0} s on this machine. Scenario: \
-         `{}`; peer: `{}` (its README: `validation/peer/quarter/README.md`). H and W by the \
-         peer's grain-centre rule (`src/analysis/centre_rule.rs`) on our T/8 frames; period k \
-         holds the samples with k <= t/T < k + 1; the W gain is the mean of period {GAIN_TO} \
-         minus that of period {GAIN_FROM}. Our own rule (grain tops, span around the highest \
-         bin) is in the last two columns, for comparison: its W gain is {} d.\n\n{table}\n\
-         The first regime's exponent m (W - W(t0) ~ (t - t0)^m, t0 = {} T, fitted on period \
-         means as the analysis does; 20 periods hold no second regime): ours {} by the centre \
-         rule, the peer's {} by the same rule and fit, ours {} by our own rule.\n\n\
-         ## Period means\n\n{per}\n![W](peer_width.svg)\n\n![H](peer_height.svg)\n\n\
-         Data: `peer.csv`; our series: `{}.analysis/series.csv` (`H_centre`, `W_centre`).\n",
-        checks.len(),
-        files.scenario.display(),
-        files.peer_hw.display(),
-        opt(g_own, 1),
-        s.analysis.t0_periods,
-        m_text(&m_ours),
-        m_text(&m_peer),
-        m_text(&m_own),
-        s.name,
-    );
-    written.push(write_report(out, "validation.md", &md)?);
-    written.push(write_report(out, "peer.csv", &csv)?);
-    let json = serde_json::json!({
-        "tier": "peer", "wall_s": wall_s, "checks": checks, "passed": passed,
-        "w_mean_abs": w.mean_abs, "w_max_abs": w.max_abs,
-        "h_mean_abs": h.mean_abs, "h_max_abs": h.max_abs,
-        "w_gain_ours": g_ours, "w_gain_peer": g_peer, "w_gain_own_rule": g_own,
-        "m_ours": m_ours, "m_peer": m_peer, "m_own_rule": m_own,
-    });
-    Validation::with_json(out, &json, checks, table, written, wall_s)
+    Ok(files)
 }

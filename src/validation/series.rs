@@ -10,7 +10,7 @@ fn read_csv<const N: usize>(
     path: &Path,
     names: [&str; N],
 ) -> Result<(Vec<String>, [usize; N], Vec<String>), String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let text = read_text(path)?;
     let mut lines = text.lines();
     let head: Vec<String> = lines
         .next()
@@ -26,6 +26,21 @@ fn read_csv<const N: usize>(
             .ok_or(format!("{}: no column `{name}`", path.display()))?;
     }
     Ok((head, cols, lines.map(str::to_string).collect()))
+}
+
+/// The text of `path`; a name ending in `.gz` is read through gzip.
+pub fn read_text(path: &Path) -> Result<String, String> {
+    let e = |e: std::io::Error| format!("{}: {e}", path.display());
+    if path.extension().is_some_and(|x| x == "gz") {
+        use std::io::Read as _;
+        let mut s = String::new();
+        flate2::read::GzDecoder::new(std::fs::File::open(path).map_err(e)?)
+            .read_to_string(&mut s)
+            .map_err(e)?;
+        Ok(s)
+    } else {
+        std::fs::read_to_string(path).map_err(e)
+    }
 }
 
 /// The T/8 series of one run that the checks across runs use (from its `series.csv`).

@@ -9,7 +9,7 @@ use super::reference::load_reference;
 /// Read here by the settings bench (`bench::settings_bench`); it lives in `series`.
 pub use super::series::RunSeries;
 use crate::analysis::analyzer::Report;
-use crate::output::atomic_file::AtomicFile;
+use crate::io::atomic_file::AtomicFile;
 use crate::pipeline::run::{run, RunOptions};
 use crate::scenario::{self, Scenario};
 use std::collections::BTreeMap;
@@ -40,7 +40,7 @@ fn shared_start(
                 "validate: settling the heap once for the runs that share it -> {}",
                 p.display()
             ));
-            let heap = crate::bench::settings_bench::settled_heap(s)?;
+            let heap = crate::pipeline::start::settled_heap(s)?;
             std::fs::create_dir_all(out.join("heaps"))
                 .map_err(|e| format!("{}: {e}", p.display()))?;
             files.push(
@@ -71,7 +71,7 @@ enum Task {
 /// live analysis (`live/analysis.json`) is there: analysing the log again would lose frames.
 fn sparse_log_with_live_analysis(mcap: &Path, live: &Path) -> bool {
     live.join("analysis.json").is_file()
-        && crate::output::mcap_reader::logged_scenario(mcap)
+        && crate::io::mcap_reader::logged_scenario(mcap)
             .is_ok_and(|s| s.output.grains_every_frames > 1)
 }
 
@@ -108,7 +108,7 @@ pub fn validate(
     mut log: impl FnMut(&str) + Send,
 ) -> Result<Validation, String> {
     if tier == "peer" {
-        return crate::validation::peer::validate(root, out, progress, reuse, log);
+        return crate::validation::peer::validate(root, out, progress, reuse, only, log);
     }
     let t0 = std::time::Instant::now();
     let reference = load_reference(&root.join("reference/study.ron"))?;

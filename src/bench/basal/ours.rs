@@ -137,7 +137,7 @@ pub fn run(
     Ok(acc)
 }
 
-fn grains(f: &crate::pipeline::frame::Frame) -> Vec<Grain> {
+fn grains(f: &crate::analysis::frame::Frame) -> Vec<Grain> {
     (0..f.len())
         .map(|i| Grain {
             x: f.positions[i].map(|c| c as f64),

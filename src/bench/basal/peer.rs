@@ -12,8 +12,8 @@
 //!   [`FORCE_WINDOW`] steps (`fix ave/time`), whose opposite is the plate's force on the grains.
 
 use super::stats::{Accum, Grain, Measure, PHASES};
+use crate::io::lammps_run::{read_dump, run_input};
 use std::path::Path;
-use std::process::Command;
 
 /// The peer's time step, in sqrt(d/g).
 pub const DT: f64 = 1e-4;
@@ -66,7 +66,6 @@ pub fn run(
     density: f64,
     ranks: usize,
 ) -> Result<(Accum, f64), String> {
-    let (lmp, mpirun) = crate::bench::peer_bench::lammps_binaries()?;
     for f in ["in.common", "params.in"] {
         std::fs::copy(inputs.join(f), work.join(f))
             .map_err(|e| format!("{}: {e}", inputs.join(f).display()))?;
@@ -75,31 +74,13 @@ pub fn run(
     let nrun = nsnap * (periods * PHASES as f64).round() as u64;
     std::fs::write(work.join("in.basal"), input(m, walls, nrun, nsnap))
         .map_err(|e| format!("{}: {e}", work.display()))?;
-    let log = work.join("log.basal");
-    let out = Command::new(&mpirun)
-        .args(["-np", &ranks.to_string(), "--allow-run-as-root"])
-        .arg(&lmp)
-        .args(["-in", "in.basal", "-var", "data", "data.layer", "-log"])
-        .arg(&log)
-        .args(["-screen", "none"])
-        .current_dir(work)
-        .output()
-        .map_err(|e| format!("cannot run {}: {e}", mpirun.display()))?;
-    let text = std::fs::read_to_string(&log).unwrap_or_default();
-    let loop_s = match crate::bench::peer_bench::loop_time(&text) {
-        Some((x, n)) if n == nrun && out.status.success() => x,
-        _ => {
-            let lammps_error = text
-                .lines()
-                .find(|l| l.starts_with("ERROR"))
-                .unwrap_or("(no ERROR line in its log)");
-            return Err(format!(
-                "LAMMPS did not finish {nrun} steps in {} (exit {}): {lammps_error}",
-                work.display(),
-                out.status
-            ));
-        }
-    };
+    let loop_s = run_input(
+        work,
+        "in.basal",
+        &[("data", "data.layer".into())],
+        ranks,
+        nrun,
+    )?;
     // Snapshot k is at step k nsnap, time k nsnap dt: its bin is the one of k / PHASES.
     let mut acc = Accum::default();
     let snap_time = |step: u64| step as f64 / nsnap as f64 * (m.period / PHASES as f64);
@@ -143,31 +124,4 @@ pub fn run(
         acc.force(m, t, -w[1], -w[2]);
     }
     Ok((acc, loop_s))
-}
-
-/// The frames of a LAMMPS dump (custom or local): (timestep, rows of at least `cols` numbers).
-fn read_dump(path: &Path, cols: usize) -> Result<Vec<(u64, Vec<Vec<f64>>)>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut out: Vec<(u64, Vec<Vec<f64>>)> = Vec::new();
-    let mut lines = text.lines().enumerate();
-    while let Some((k, l)) = lines.next() {
-        if l.starts_with("ITEM: TIMESTEP") {
-            let step = lines
-                .next()
-                .and_then(|(_, s)| s.trim().parse().ok())
-                .ok_or(format!("{}:{}: no timestep", path.display(), k + 2))?;
-            out.push((step, Vec::new()));
-        } else if l.starts_with("ITEM:") {
-            continue;
-        } else if let Some(f) = out.last_mut() {
-            let row: Vec<f64> = l
-                .split_whitespace()
-                .filter_map(|v| v.parse().ok())
-                .collect();
-            if row.len() >= cols && l.split_whitespace().count() == row.len() {
-                f.1.push(row);
-            }
-        }
-    }
-    Ok(out)
 }

@@ -21,9 +21,9 @@ pub mod relay;
 pub mod report;
 pub mod walls;
 
+pub use crate::output::prep_log::KeSample;
 pub use measures::{core_packing_fraction, slopes, top_width};
-pub use report::{KeSample, PrepError, PrepOptions, PrepReport, StageReport, STAGES};
+pub use report::{PrepError, PrepOptions, PrepReport, StageReport, STAGES};
 pub use walls::pour_lattice;
 
-/// Bumped when the protocol's code changes what a heap looks like (it enters the cache hash).
-pub const PROTOCOL_CODE_VERSION: u32 = 1;
+pub use crate::scenario::preparation::PROTOCOL_CODE_VERSION;

@@ -2,8 +2,9 @@
 //! from the start (`prepare`) or from a checkpoint (`resume`).
 
 use super::measures::{core_packing_fraction, slopes, top_width};
-use super::report::{KeSample, PrepError, PrepOptions, PrepReport, StageReport, STAGES};
+use super::report::{PrepError, PrepOptions, PrepReport, StageReport, STAGES};
 use super::walls::{add_walls, pour_lattice, walled, WALL_HALF};
+use super::KeSample;
 use crate::dynamics::scene::Scene;
 use crate::io::heap_file::{self, HeapFile};
 use crate::output::progress::Progress;

@@ -1,5 +1,6 @@
 //! How to prepare, why a preparation stopped, and what it reports (stages, KE log, final heap).
 
+use crate::output::prep_log::KeSample;
 use crate::pipeline::simulation::SimError;
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::AtomicBool;
@@ -75,18 +76,6 @@ pub struct StageReport {
     /// Wall seconds of the stage, all its chunks together (a stage stopped by `--max-wall` and
     /// gone on with from its checkpoint or relay counts each chunk's share).
     pub wall_s: f64,
-}
-
-/// One sample of the kinetic-energy log.
-#[derive(Debug, Clone, Serialize)]
-pub struct KeSample {
-    /// Preparation time since the pour began, in sqrt(d/g).
-    pub t: f64,
-    pub stage: &'static str,
-    /// Kinetic energy per grain (translation + rotation, box frame), in m g d.
-    pub ke_per_grain: f64,
-    /// Position of the right wall's face, in d (NaN once removed).
-    pub wall_x: f64,
 }
 
 // Read back from checkpoints: the stage names as text, then as their `STAGES` entry.

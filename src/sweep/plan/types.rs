@@ -1,7 +1,7 @@
 //! What a sweep file is, what it expands to (the plan and its points) and the manifest written
 //! beside the points.
 
-use crate::output::atomic_file::AtomicFile;
+use crate::io::atomic_file::AtomicFile;
 use crate::scenario::{self, Scenario};
 use serde::{Deserialize, Serialize};
 use std::fmt;

@@ -2,10 +2,10 @@
 //! what the watchdog's check costs.
 
 use super::scenarios::*;
+use crate::analysis::overlap::Overlaps;
 use crate::dynamics::scene::Scene;
 use crate::dynamics::ColliderKind;
 use crate::geometry::Sphere;
-use crate::pipeline::overlap::Overlaps;
 use crate::pipeline::simulation::{SimError, Simulation};
 use crate::scenario::{Plate, Scenario};
 use rand::{Rng, SeedableRng};

@@ -2,9 +2,9 @@
 
 use super::cases::wall_us;
 use super::scenarios::base;
+use crate::analysis::overlap::Overlaps;
 use crate::dynamics::scene::Scene;
 use crate::geometry::Sphere;
-use crate::pipeline::overlap::Overlaps;
 use crate::pipeline::simulation::{SimError, Simulation};
 use crate::scenario::{Heap, Plate};
 use rapier3d::prelude::*;

@@ -2,10 +2,9 @@
 //! and the scenario metadata written by `mcap_recorder`), frame by frame, in the lab frame: what
 //! `grainspread analyze` feeds to the analyzer.
 
-use super::mcap_recorder::{GRAINS_TOPIC, METRICS_TOPIC, SCENE_TOPIC};
 use crate::analysis::basal_friction::{AboveCut, BasalForce};
+use crate::analysis::frame::Frame;
 use crate::geometry::Sphere;
-use crate::pipeline::frame::Frame;
 use crate::scenario::{self, Scenario};
 use foxglove::messages::{PointCloud, SceneUpdate};
 use foxglove::Decode;
@@ -13,6 +12,12 @@ use mcap::records::Record;
 use std::collections::HashMap;
 use std::fmt;
 use std::path::{Path, PathBuf};
+
+/// The log's topic names (written by `output::mcap_recorder`, read here and by the tests).
+pub const GRAINS_TOPIC: &str = "/grains";
+pub const PLATE_TOPIC: &str = "/plate";
+pub const METRICS_TOPIC: &str = "/metrics";
+pub const SCENE_TOPIC: &str = "/scene";
 
 /// Why a log could not be read: the file and what is wrong with it.
 #[derive(Debug, Clone, PartialEq)]
