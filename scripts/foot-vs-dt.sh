@@ -33,7 +33,7 @@ for v in dt001 dt004; do
         --set duration_periods=40 "${extra[@]}" > "$D/$v.log" 2>&1 || { tail "$D/$v.log"; exit 1; }
     echo "$(( $(date +%s) - start ))" > "$D/$v.wall_s"
 done
-python3 - "$D" "$repo/validation/foot_vs_dt.md" <<'PY'
+python3 - "$D" "$repo/validation/studies/foot_vs_dt/foot_vs_dt.md" <<'PY'
 import csv, json, os, sys
 import numpy as np
 d, out = sys.argv[1], sys.argv[2]

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The W gain of each peer-tier run (period 18 minus period 5, centre rule) beside its noise.
 
-Reads the period-mean tables of validation/peer_tier.md (ours and the peer's) and of every
+Reads the period-mean tables of validation/peer/tier/peer_tier.md (ours and the peer's) and of every
 validation/peer_levers_*.md, fits a quadratic in the period to the period means of periods
 3-19 (past the first transient), and takes the scatter of the period means about it as the
 noise of one period mean (sigma_p); the gain's noise is then sqrt(2) sigma_p. Prints the table
@@ -43,9 +43,9 @@ def gain_and_noise(w):
 
 def main():
     runs = []
-    ours, peer = period_means("validation/peer_tier.md")
+    ours, peer = period_means("validation/peer/tier/peer_tier.md")
     runs.append(("the peer (LAMMPS)", "validation/peer/quarter/", peer))
-    runs.append(("defaults (`hook_mode: Full`)", "validation/peer_tier.md", ours))
+    runs.append(("defaults (`hook_mode: Full`)", "validation/peer/tier/peer_tier.md", ours))
     for p in sorted(glob.glob("validation/peer_levers_*.md")):
         if p.endswith("gain_noise.md"):
             continue
@@ -66,7 +66,7 @@ def main():
     print(table)
     text = (
         "<!-- Written by `scripts/peer-gain-noise.py` from the period tables of "
-        "validation/peer_tier.md and validation/peer_levers_*.md. -->\n"
+        "validation/peer/tier/peer_tier.md and validation/peer_levers_*.md. -->\n"
         "# The peer tier's W gain and its noise, run by run\n\n"
         "W by the peer's grain-centre rule, period means; the gain is period 18 minus period 5. "
         "The noise of one period mean is the scatter of periods 3-19 about a quadratic in the "
@@ -74,7 +74,7 @@ def main():
         "sqrt(2) times that. The last column compares each gain with the peer's, both noises "
         "added in quadrature.\n\n" + table + "\n"
     )
-    out = "validation/peer_levers_gain_noise.md"
+    out = "validation/peer/levers/peer_levers_gain_noise.md"
     tmp = out + ".partial"
     with open(tmp, "w") as f:
         f.write(text)

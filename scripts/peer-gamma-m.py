@@ -5,10 +5,10 @@ usage: peer-gamma-m.py OUT.md PEER_2.47_DUMPS_DIR (writes OUT_peer_gamma2.47_HW.
 
 The peer's heap (`validation/peer/quarter/settled-quarter.data.gz`, 11,958 grains, 15 d high)
 driven at Gamma 1.10 (the peer's stored run, `quarter/gamma1.10-HW.csv`; ours: the peer tier's
-`validation/peer_tier.csv`) and at Gamma 2.47 (the peer: `in.vibrate -var w 1.5716` with dumps
+`validation/peer/tier/peer_tier.csv`) and at Gamma 2.47 (the peer: `in.vibrate -var w 1.5716` with dumps
 every 0.5 time units, `id radius x z`; ours: `grainspread run validation/peer/quarter_gamma_1.10.ron
 --set drive.omega=1.5716 ...`, its `series.csv`). W by the peer's grain-centre rule for both codes
-(`../shared/peer/lammps/quarter/README.md`; ours is `W_centre`, `src/analysis/centre_rule.rs`,
+(`validation/peer/quarter/README.md`; ours is `W_centre`, `src/analysis/centre_rule.rs`,
 which reproduces the peer's file to the last digit). Period means over k <= t/T < k + 1 (as the
 peer tier), W(t0) interpolated at t0 = 5 T, m the least-squares slope of log(W - W(t0)) against
 log(t/T - 5) over 0.5 <= t/T - 5 <= 14.5 (the peer's 1.10 run is 20 T long; the study's window is
@@ -106,9 +106,9 @@ def main():
     # Gamma 1.10: the peer's stored run and the peer tier's period means of ours.
     peer110 = series_csv(os.path.join(top, "validation/peer/quarter/gamma1.10-HW.csv"), "t_over_T", "W")
     rows.append(("1.10", "peer (LAMMPS, dt 1e-4), `quarter/gamma1.10-HW.csv`", period_means(peer110)))
-    with open(os.path.join(top, "validation/peer_tier.csv")) as fh:
+    with open(os.path.join(top, "validation/peer/tier/peer_tier.csv")) as fh:
         ours110 = [(int(r["period"]) + 0.5, float(r["W_ours"])) for r in csv.DictReader(fh)]
-    rows.append(("1.10", "ours, the peer tier (dt 0.01 / 4 substeps), `validation/peer_tier.csv`", ours110))
+    rows.append(("1.10", "ours, the peer tier (dt 0.01 / 4 substeps), `validation/peer/tier/peer_tier.csv`", ours110))
     # Gamma 2.47.
     period = 2 * math.pi / 1.5716
     peer247 = peer_dumps(dumps, period)
@@ -131,7 +131,7 @@ def main():
           "The Gamma 2.47 runs (2026-12-22; outputs in `$HOME/grainspread-runs/peer-2.47/`):", "",
           "- peer: `mpirun -np 1 --allow-run-as-root lmp -in in.vibrate -var data settled-quarter.data -var w 1.5716 "
           "-var nrun 880000 -var ndump 5000 -var dprefix dumps/dump.vib` (the peer's inputs copied unchanged from "
-          "`../shared/peer/lammps/`; 22 T, 2,356 s on 1 rank)",
+          "`validation/peer/lammps/`; 22 T, 2,356 s on 1 rank)",
           "- ours: `RAYON_NUM_THREADS=1 grainspread run validation/peer/quarter_gamma_1.10.ron --out $HOME/grainspread-runs/peer-2.47/ours-dt003 "
           "--set name='\"peer_quarter_gamma_2.47\"' --set drive.omega=1.5716 --set duration_periods=22 --set solver.dt=0.03 "
           "--set solver.substeps=6 --set solver.soft_ccd=0.1 --set solver.contact_damping=2` (22 T, 991 s on 1 thread), and "

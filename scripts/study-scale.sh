@@ -36,7 +36,7 @@
 # Exit: 0 all done and every check of item 3 passed; 1 all done, some check failed (the report
 # says which);
 # 75 stopped at the deadline (run again); 2 bad usage; anything else, the failing step's code.
-# Settings of the runs (the fastest at the noise floor at this scale, validation/study_scale.md):
+# Settings of the runs (the fastest at the noise floor at this scale, validation/studies/study_scale/study_scale.md):
 # Gamma 1.10 at dt 0.04 / 8 substeps, Gamma 2.47 at dt 0.03 / 6 (the drive limits dt to 0.033),
 # both soft CCD 0.1, contact damping 2, the grains logged once a period.
 set -u

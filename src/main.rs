@@ -77,7 +77,7 @@ enum Command {
         #[arg(long, default_value_t = 5.0)]
         periods: f64,
         /// Where the table goes.
-        #[arg(long, default_value = "validation/plate_representation.md")]
+        #[arg(long, default_value = "validation/speed/plate_representation.md")]
         table: PathBuf,
     },
     /// Cost of the analysis on a full-size frame and log; prints a table and writes it to
@@ -90,7 +90,7 @@ enum Command {
         #[arg(long, default_value_t = 48)]
         log_frames: usize,
         /// Where the table goes.
-        #[arg(long, default_value = "validation/analysis_speed.md")]
+        #[arg(long, default_value = "validation/speed/analysis_speed.md")]
         table: PathBuf,
     },
     /// Run a validation tier (validation/<tier>/*.ron), analyse, compare with the study
@@ -192,7 +192,7 @@ enum Command {
     /// watchdog and CCD cost); prints a table and writes it to validation/stability.md.
     Stability {
         /// Where the table goes.
-        #[arg(long, default_value = "validation/stability.md")]
+        #[arg(long, default_value = "validation/stability/stability.md")]
         table: PathBuf,
     },
     /// The plate contact isolated: 1, 3 and 10 layers of grains on the vibrated plate at three
@@ -201,7 +201,7 @@ enum Command {
     BenchBasal(grainspread::commands::bench_basal::BasalArgs),
     /// Contact fidelity: every single-collision case against the soft-sphere reference for a
     /// grid of dt x substeps x hook modes, with the cost on a dense heap; writes
-    /// validation/contact_fidelity.md and validation/contact_fidelity.svg/.png.
+    /// validation/contacts/contact_fidelity.md and validation/contacts/contact_fidelity.svg/.png.
     BenchContacts {
         /// Grains of the dense heap the cost is measured on.
         #[arg(long, default_value_t = 5000)]
@@ -210,7 +210,7 @@ enum Command {
         #[arg(long, default_value_t = 40)]
         steps: usize,
         /// Where the table goes (the plot goes beside it).
-        #[arg(long, default_value = "validation/contact_fidelity.md")]
+        #[arg(long, default_value = "validation/contacts/contact_fidelity.md")]
         table: PathBuf,
         /// Time steps of the grid, in sqrt(d/g) (repeat; default 0.005, 0.01, 0.02).
         #[arg(long = "dt", value_name = "DT")]
@@ -224,7 +224,7 @@ enum Command {
         set: Vec<String>,
     },
     /// The periodic y boundary against the walls (same heap and drive): cost table
-    /// (validation/periodic_cost.md), W, H, phi of both (periodic_vs_walls.md beside it) and
+    /// (validation/speed/periodic_cost.md), W, H, phi of both (periodic_vs_walls.md beside it) and
     /// their figure (periodic_vs_walls.svg/.png).
     BenchPeriodic {
         /// Scenario file (RON); the embedded quick scenario if left out.
@@ -236,12 +236,12 @@ enum Command {
         #[arg(long, default_value_t = 2.0)]
         periods: f64,
         /// Where the table goes.
-        #[arg(long, default_value = "validation/periodic_cost.md")]
+        #[arg(long, default_value = "validation/speed/periodic_cost.md")]
         table: PathBuf,
     },
     /// Cost of the driven run at the study's scale: heaps of the study's shape at 5,000, 20,000
     /// and 47,000 grains (settled once, cached), driven a few periods, timed stage by stage;
-    /// writes validation/scale.md, .json and a plot of cost against grains (.svg, .png).
+    /// writes validation/speed/scale.md, .json and a plot of cost against grains (.svg, .png).
     BenchScale {
         /// The base scenario (its `heap: Count(N)` is replaced by each size).
         #[arg(default_value = "validation/scale/base.ron")]
@@ -259,8 +259,8 @@ enum Command {
         /// simulated time unit of both, and the ratio.
         #[arg(long)]
         lammps: bool,
-        /// The peer's inputs (in.vibrate, in.common, params.in, quarter/).
-        #[arg(long, default_value = "../shared/peer/lammps")]
+        /// The peer's inputs (in.vibrate, in.common, params.in; its heap in ../quarter/).
+        #[arg(long, default_value = "validation/peer/lammps")]
         peer: PathBuf,
         /// Threads rapier runs on (default: RAYON_NUM_THREADS, else all cores).
         #[arg(long)]
@@ -270,7 +270,7 @@ enum Command {
         #[arg(long)]
         levers: bool,
         /// Where the table goes (JSON and plot beside it, same stem).
-        #[arg(long, default_value = "validation/scale.md")]
+        #[arg(long, default_value = "validation/speed/scale.md")]
         table: PathBuf,
         /// Override a field of the base scenario for the driven runs, written as in the file
         /// (repeatable; e.g. `--set solver.dt=0.04 --set settle.dt=0.01`). The settled heaps'
@@ -297,7 +297,7 @@ enum Command {
         #[arg(long)]
         periods: Option<f64>,
         /// Where the table goes (the plot and JSON beside it, same stem).
-        #[arg(long, default_value = "validation/settings_sweep.md")]
+        #[arg(long, default_value = "validation/speed/settings_sweep.md")]
         table: PathBuf,
     },
 }

@@ -326,6 +326,18 @@ fn existing_outputs_are_kept_unless_forced() {
     assert_eq!(bin(&forced).status.code(), Some(0));
     assert!(open_mcap(&mcap).is_ok(), "replaced by a complete log");
     assert!(partials(&out).is_empty());
+    // The analysis folder is an output too: with every file gone but it, the run is refused.
+    for f in ["tiny.mcap", "tiny.timeseries.csv", "tiny.summary.json"] {
+        std::fs::remove_file(out.join(f)).unwrap();
+    }
+    let o = bin(&args);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("tiny.analysis exists") && stderr(&o).contains("--force"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(bin(&forced).status.code(), Some(0));
 }
 
 #[test]

@@ -27,7 +27,7 @@ const RATIOS: [f64; 8] = [0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 5.0];
 #[test]
 fn tangential_outcome_within_the_bar_across_the_angle_sweep() {
     // Impact speeds |v| = 0.2 and 1 sqrt(g d) (droplet relative speeds are ~ a w <~ 1 to 2.5;
-    // |v| = 2 and 5 are in `validation/contact_fidelity.md`, with where and why they miss).
+    // |v| = 2 and 5 are in `validation/contacts/contact_fidelity.md`, with where and why they miss).
     let s = base();
     let setting = default_setting(&s);
     assert_eq!(

@@ -94,7 +94,7 @@ fn a_preparation_relayed_twice_ends_close_to_the_one_never_stopped() {
 
     // The same heap state went on, without its contacts' history: from there the two differ as
     // any two trajectories of a chaotic system do (an ulp would do the same), so the heaps are
-    // compared with the scatter of the protocol itself (validation/relay_ensemble.md: seeds 1-6
+    // compared with the scatter of the protocol itself (validation/studies/relay_ensemble/relay_ensemble.md: seeds 1-6
     // of this scenario, never stopped and relayed at the same steps): W sd 1.1 d (4 %), H sd
     // 0.24 d (5 %) among the never-stopped heaps; relayed, each seed's W within 0-8 % and H within
     // 1.5-5 % of its never-stopped one. The core packing fraction of a 300-grain heap scatters by

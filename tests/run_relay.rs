@@ -129,7 +129,7 @@ fn a_run_carried_to_another_folder_by_a_relay_ends_close_to_the_run_never_stoppe
     // H (3.3 d) and W (36 d, in whole bins) jump by a grain: measured, 1.7 periods after the stop,
     // the mean H and W over those samples within 0.9 % and 1.9 % of the run never stopped's, and
     // single samples within 14.6 % (H) and 12.9 % (W). Bounds: means 5 % (below the 300-grain
-    // heaps' seed scatter of 4.7-5.1 %, validation/relay_ensemble.md), single samples 25 %.
+    // heaps' seed scatter of 4.7-5.1 %, validation/studies/relay_ensemble/relay_ensemble.md), single samples 25 %.
     let after = |rows: &[Vec<f64>], k: usize| {
         rows[before_stop..].iter().map(|r| r[k]).sum::<f64>() / (rows.len() - before_stop) as f64
     };

@@ -1,5 +1,5 @@
 //! Hard cases, small and fast (the documented sizes: `grainspread stability`,
-//! validation/stability.md). Overlap bound: OVERLAP_BOUND = 0.05 d.
+//! validation/stability/stability.md). Overlap bound: OVERLAP_BOUND = 0.05 d.
 
 use grainspread::scenario::Plate;
 use grainspread::validation::stability::*;
@@ -106,7 +106,7 @@ fn a_heap_at_the_time_step_limit_stays_below_the_overlap_bound() {
 
 /// Slow (45,847 grains, 1,425 s measured on 2 cores): `cargo test --release --test stability --
 /// --ignored --nocapture` (prints the kinetic energy as it settles). Also a row of
-/// `grainspread stability` (validation/stability.md).
+/// `grainspread stability` (validation/stability/stability.md).
 #[test]
 #[ignore]
 fn a_heap_twice_the_study_height_is_stable_at_rest() {

@@ -3,7 +3,7 @@
 #   scripts/slurm/one-node.sh start DIR   # munge, slurmctld, slurmd; waits until the node is idle
 #   scripts/slurm/one-node.sh stop DIR
 # Needs Debian's slurm-wlm and munge (`apt-get install -y slurm-wlm munge`). The recipe is
-# ../shared/notes/slurm-one-node.md; the state, spool and logs go to DIR.
+# docs/long-runs.md, "Slurm"; the state, spool and logs go to DIR.
 set -euo pipefail
 what=${1:?start or stop}
 dir=$(mkdir -p "${2:?DIR}" && cd "$2" && pwd)

@@ -1,4 +1,4 @@
-//! H and W by the peer's grain-centre rule (`../shared/peer/lammps/quarter/README.md`), as the
+//! H and W by the peer's grain-centre rule (`validation/peer/quarter/README.md`), as the
 //! peer's own files show it: the rule reproduces its `gamma1.10-HW.csv` from its
 //! `gamma1.10-profiles.csv` to the last printed digit, and that file's t = 0 profile from its
 //! settled data file (`tests/centre_rule.rs`).

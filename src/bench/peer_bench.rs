@@ -3,8 +3,8 @@
 //! wall time per simulated time unit and their ratio.
 //!
 //! Cases: the largest heap of the benchmark (exported as a LAMMPS data file, driven at the base
-//! scenario's Gamma) and the peer's own settled heap (`quarter/settled-quarter.data.gz`) at
-//! Gamma 1.10 and 2.47. The peer runs the inputs of `../shared/peer/lammps/` unchanged
+//! scenario's Gamma) and the peer's own settled heap (`validation/peer/quarter/settled-quarter.data.gz`, beside the inputs' folder) at
+//! Gamma 1.10 and 2.47. The peer runs its inputs (`validation/peer/lammps/`) unchanged
 //! (`in.vibrate`: the plate moved as x = a sin(w t)) on 2 MPI ranks.
 
 use super::scale_bench::{timed_run, ScaleRow};
@@ -134,7 +134,10 @@ impl Peer {
             ));
         }
         // 2. The peer's own heap, at Gamma 1.10 and 2.47.
-        let gz = self.inputs.join("quarter").join("settled-quarter.data.gz");
+        let gz = self
+            .inputs
+            .join("../quarter")
+            .join("settled-quarter.data.gz");
         if gz.is_file() {
             let data = work.join("settled-quarter.data");
             let unpacked = Command::new("gzip")

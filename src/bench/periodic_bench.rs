@@ -35,9 +35,9 @@ pub struct BoundaryRun {
 
 /// The two reports of [`bench_periodic`] and the runs (for the figure).
 pub struct PeriodicBench {
-    /// Cost table (validation/periodic_cost.md).
+    /// Cost table (validation/speed/periodic_cost.md).
     pub cost: String,
-    /// W, H, phi of both boundaries (validation/periodic_vs_walls.md).
+    /// W, H, phi of both boundaries (validation/speed/periodic_vs_walls.md).
     pub comparison: String,
     pub runs: Vec<BoundaryRun>,
 }

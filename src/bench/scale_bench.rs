@@ -5,7 +5,7 @@
 //! its threshold) once and cached as heap files; each is then driven for a few periods with the
 //! scenario's solver settings and the standard observers (MCAP log, time series, live analysis,
 //! written to a scratch folder and removed), timed stage by stage ([`StepTimes`]). Settling is
-//! never part of the figures. The table (`validation/scale.md`), its JSON and a plot of cost
+//! never part of the figures. The table (`validation/speed/scale.md`), its JSON and a plot of cost
 //! against grains are written; with `--lammps` the peer runs the same heaps too (`peer_bench`).
 
 use crate::analysis::overlap::OverlapCounts;

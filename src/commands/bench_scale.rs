@@ -263,10 +263,10 @@ pub fn bench_levers_cmd(
     ))
 }
 
-/// The levers' table: validation/scale_levers.md unless --table names another.
+/// The levers' table: validation/speed/scale_levers.md unless --table names another.
 pub fn levers_table(table: PathBuf) -> PathBuf {
-    if table == Path::new("validation/scale.md") {
-        PathBuf::from("validation/scale_levers.md")
+    if table == Path::new("validation/speed/scale.md") {
+        PathBuf::from("validation/speed/scale_levers.md")
     } else {
         table
     }

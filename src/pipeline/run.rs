@@ -177,8 +177,8 @@ pub fn check_outputs(s: &Scenario, out_dir: &Path, replace: bool) -> Result<(), 
         .into_iter()
         .partition(RunFile::is_folder);
     let paths = |v: Vec<RunFile>| v.into_iter().map(|f| f.path).collect::<Vec<_>>();
-    preflight::check_folders(&paths(folders), replace)?;
-    preflight::check_outputs(&paths(files), replace)
+    preflight::check_outputs(&paths(files), replace)?;
+    preflight::check_folders(&paths(folders), replace)
 }
 
 /// Runs a scenario with the standard outputs and writes `<name>.summary.json`.

@@ -18,7 +18,7 @@
 //! The study's preparation (`start: Prepared`) steps at the settling step too. When settling uses
 //! `solver.dt` (no `settle.dt`), `solver.dt` must meet both limits. Fewer
 //! than 4 substeps overlap more at the same dt (measured), hence the square-root factor.
-//! DT_SAFETY is calibrated by `grainspread stability` (validation/stability.md): at dt_limit the
+//! DT_SAFETY is calibrated by `grainspread stability` (validation/stability/stability.md): at dt_limit the
 //! deepest overlap of a settling and driven heap stays below 0.05 d.
 
 use super::{Derived, Scenario, Start};

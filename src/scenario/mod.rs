@@ -344,7 +344,7 @@ pub struct Solver {
     pub hooks: bool,
     /// Continuous collision detection on every grain (rapier's `ccd_enabled`): no grain passes
     /// through another or the plate within a step, however fast. Off by default (see README:
-    /// not needed below the dt limit; its measured cost is in validation/stability.md).
+    /// not needed below the dt limit; its measured cost is in validation/stability/stability.md).
     pub ccd: bool,
     /// What the hook sets when `hooks` is true (hook mode "none" is `hooks: false`).
     pub hook_mode: HookMode,

@@ -44,7 +44,7 @@ pub struct SweepArgs {
     #[arg(long)]
     pub partition: Option<String>,
     /// With --slurm: time per task (chunk), `HH:MM:SS` or e.g. `2h30m`; default from the measured
-    /// cost in validation/scale.json, else 02:00:00.
+    /// cost in validation/speed/scale.json, else 02:00:00.
     #[arg(long)]
     pub time: Option<String>,
     /// With --slurm: memory per task.
@@ -114,12 +114,12 @@ pub fn main(args: SweepArgs, out: &Path, quiet: bool, force: bool) -> ExitCode {
             },
             None => match slurm::time_from_cost(
                 &plan,
-                Path::new("validation/scale.json"),
+                Path::new("validation/speed/scale.json"),
                 args.cpus_per_task,
             ) {
                 Some((t, est)) => {
                     eprintln!(
-                        "sweep: --time {t} per task (longest point estimated at {:.0} min on {} CPU(s) from validation/scale.json)",
+                        "sweep: --time {t} per task (longest point estimated at {:.0} min on {} CPU(s) from validation/speed/scale.json)",
                         est / 60.0,
                         args.cpus_per_task
                     );

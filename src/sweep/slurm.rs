@@ -99,7 +99,7 @@ fn hms(secs: u64) -> String {
     )
 }
 
-/// A time per task from the measured cost in `scale_json` (`validation/scale.json`, written by
+/// A time per task from the measured cost in `scale_json` (`validation/speed/scale.json`, written by
 /// `bench-scale`): CPU seconds per grain and period of its largest heap, times the point's
 /// grains and periods, over `cpus` CPUs, 1.5 times plus 10 minutes for settling and files,
 /// rounded up to 15 minutes, between 30 minutes and 12 hours (longer runs go on in further

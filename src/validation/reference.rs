@@ -13,6 +13,14 @@ pub struct ExponentRow {
     pub n: f64,
 }
 
+/// One row of the study's Table 3.2: the exponents at Gamma 1.10 on the plate of bumpiness lambda.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+pub struct PlateRow {
+    pub lambda: f64,
+    pub m: f64,
+    pub n: f64,
+}
+
 /// Tolerances of a tier.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Tolerances {
@@ -32,7 +40,12 @@ pub struct Tolerances {
 /// `validation/reference/study.ron`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Reference {
+    /// Table 3.1: m and n against Gamma on the lambda = 1 plate.
     pub exponents_lambda_1: Vec<ExponentRow>,
+    /// Table 3.2: m and n at Gamma 1.10 against the plate's bumpiness (reported; the tiers'
+    /// exponent checks for lambda other than 1 are still the range).
+    #[serde(default)]
+    pub exponents_gamma_1_10: Vec<PlateRow>,
     pub mu_p: f64,
     /// The study's bulk velocity of the second regime, set beside the depth-averaged column
     /// velocities of the run's field at the same t/T (absent: not compared).

@@ -1,4 +1,4 @@
-//! Every documented hard case run and written as `validation/stability.md`.
+//! Every documented hard case run and written as `validation/stability/stability.md`.
 
 use super::cases::*;
 use super::impact::*;
@@ -17,7 +17,7 @@ fn err_text(e: &Option<SimError>) -> String {
     })
 }
 
-/// Runs every documented case and returns the Markdown report (validation/stability.md).
+/// Runs every documented case and returns the Markdown report (validation/stability/stability.md).
 pub fn report(mut log: impl FnMut(&str)) -> String {
     use std::fmt::Write;
     let t_all = Instant::now();
