@@ -136,9 +136,32 @@ fn series_of(
         .collect()
 }
 
-/// Every figure of the analysis issue that one run can give.
+/// Every figure of the analysis that one run can give, written to `dir` (SVG and PNG).
 pub fn plots(a: &Analyzer, rep: &Report, dir: &Path) -> io::Result<Vec<PathBuf>> {
     let mut files = Vec::new();
+    for (stem, fig) in figures(a, rep) {
+        files.extend(fig.save(dir, &stem)?);
+    }
+    // The velocity maps: a field coloured by speed with a colour bar (no legend).
+    for f in &a.fields {
+        files.extend(velocity_map::save(
+            f,
+            &format!(
+                "{}: velocity, t = {} T +/- {} T",
+                a.name,
+                f.t_over_period,
+                a.options.window_periods / 2.0
+            ),
+            dir,
+            &format!("velocity_map_{}T", stem_t(f.t_over_period)),
+        )?);
+    }
+    Ok(files)
+}
+
+/// Every figure of the analysis that one run can give, with its file stem.
+pub fn figures(a: &Analyzer, rep: &Report) -> Vec<(String, Figure)> {
+    let mut files: Vec<(String, Figure)> = Vec::new();
     let drawn = a.drawn_profiles();
     // Profiles with parabolic fits.
     let mut fig = Figure {
@@ -189,8 +212,8 @@ pub fn plots(a: &Analyzer, rep: &Report, dir: &Path) -> io::Result<Vec<PathBuf>>
         Mark::Dashed,
         7,
     ));
-    files.extend(fig.save(dir, "profiles")?);
-    files.extend(norm.save(dir, "normalised_profiles")?);
+    files.push(("profiles".into(), fig));
+    files.push(("normalised_profiles".into(), norm));
     // H(t), W(t).
     let hw = Figure {
         title: format!("{}: height H and contact width W", a.name),
@@ -227,7 +250,7 @@ pub fn plots(a: &Analyzer, rep: &Report, dir: &Path) -> io::Result<Vec<PathBuf>>
         ],
         ..Default::default()
     };
-    files.extend(hw.save(dir, "height_width")?);
+    files.push(("height_width".into(), hw));
     // Spreading, log-log, with the fitted regimes.
     let sp = &rep.spreading;
     let t0 = sp.regimes.t0_periods;
@@ -281,7 +304,7 @@ pub fn plots(a: &Analyzer, rep: &Report, dir: &Path) -> io::Result<Vec<PathBuf>>
             3,
         ));
     }
-    files.extend(ll.save(dir, "spreading_loglog")?);
+    files.push(("spreading_loglog".into(), ll));
     let w3: Vec<(f64, f64)> = a
         .rows
         .iter()
@@ -304,7 +327,7 @@ pub fn plots(a: &Analyzer, rep: &Report, dir: &Path) -> io::Result<Vec<PathBuf>>
             1,
         ));
     }
-    files.extend(cube.save(dir, "w_cubed")?);
+    files.push(("w_cubed".into(), cube));
     let phi = Figure {
         title: format!("{}: packing fraction", a.name),
         x_label: "t / T".into(),
@@ -317,7 +340,7 @@ pub fn plots(a: &Analyzer, rep: &Report, dir: &Path) -> io::Result<Vec<PathBuf>>
         )],
         ..Default::default()
     };
-    files.extend(phi.save(dir, "packing_fraction")?);
+    files.push(("packing_fraction".into(), phi));
     let mu = Figure {
         title: format!(
             "{}: basal friction mu = <|F_x|> / <F_z> over {} T",
@@ -341,7 +364,7 @@ pub fn plots(a: &Analyzer, rep: &Report, dir: &Path) -> io::Result<Vec<PathBuf>>
         ],
         ..Default::default()
     };
-    files.extend(mu.save(dir, "basal_friction")?);
+    files.push(("basal_friction".into(), mu));
     let ke = Figure {
         title: format!("{}: kinetic energy per grain", a.name),
         x_label: "t / T".into(),
@@ -375,20 +398,9 @@ pub fn plots(a: &Analyzer, rep: &Report, dir: &Path) -> io::Result<Vec<PathBuf>>
         ],
         ..Default::default()
     };
-    files.extend(ke.save(dir, "kinetic_energy")?);
+    files.push(("kinetic_energy".into(), ke));
     for f in &a.fields {
         let st = stem_t(f.t_over_period);
-        files.extend(velocity_map::save(
-            f,
-            &format!(
-                "{}: velocity, t = {} T +/- {} T",
-                a.name,
-                f.t_over_period,
-                a.options.window_periods / 2.0
-            ),
-            dir,
-            &format!("velocity_map_{st}T"),
-        )?);
         let half = a.half_width_at(f.t_over_period);
         let mut vp = Figure {
             title: format!(
@@ -414,7 +426,7 @@ pub fn plots(a: &Analyzer, rep: &Report, dir: &Path) -> io::Result<Vec<PathBuf>>
                 c,
             ));
         }
-        files.extend(vp.save(dir, &format!("velocity_profiles_{st}T"))?);
+        files.push((format!("velocity_profiles_{st}T"), vp));
     }
-    Ok(files)
+    files
 }

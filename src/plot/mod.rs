@@ -24,7 +24,7 @@ pub fn register_font() {
 }
 
 /// Picture size in pixels (SVG and PNG).
-pub const SIZE: (u32, u32) = (960, 640);
+pub const SIZE: (u32, u32) = (1200, 640);
 
 /// How a series is drawn.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -58,6 +58,36 @@ impl Series {
             colour,
         }
     }
+}
+
+/// A rectangle in pixels of a drawing area: x from .0.0 to .1.0, y from .0.1 to .1.1.
+pub type Rect = ((i32, i32), (i32, i32));
+
+/// Where a figure's parts landed, in pixels of its drawing area: the plotting area, the legend's
+/// box (None without named series: the legend sits beside the plotting area, never on it) and
+/// every data point drawn.
+#[derive(Debug, Clone, Default)]
+pub struct Drawn {
+    pub plot: Rect,
+    pub legend: Option<Rect>,
+    pub points: Vec<(i32, i32)>,
+}
+
+impl Drawn {
+    /// The data points that fall inside the legend's box (none, by construction).
+    pub fn points_in_legend(&self) -> usize {
+        let Some(((x0, y0), (x1, y1))) = self.legend else {
+            return 0;
+        };
+        self.points
+            .iter()
+            .filter(|(x, y)| (x0..=x1).contains(x) && (y0..=y1).contains(y))
+            .count()
+    }
+}
+
+fn rect_of(r: (std::ops::Range<i32>, std::ops::Range<i32>)) -> Rect {
+    ((r.0.start, r.1.start), (r.0.end, r.1.end))
 }
 
 /// A 2D figure: axes with labels (and units), optional log scales, several series.
@@ -161,11 +191,35 @@ impl Figure {
     where
         DB::ErrorType: 'static,
     {
+        self.draw_layout(root).map(|_| ())
+    }
+
+    /// The figure as SVG text, and where its parts landed (for tests of the layout).
+    pub fn render_svg(&self) -> Result<(String, Drawn), Box<dyn Error + Send + Sync>> {
+        register_font();
+        let mut text = String::new();
+        let drawn = {
+            let root = SVGBackend::with_string(&mut text, SIZE).into_drawing_area();
+            let d = self.draw_layout(&root)?;
+            root.present().map_err(boxed)?;
+            d
+        };
+        Ok((text, drawn))
+    }
+
+    /// Draws on any plotters backend and says where the parts landed.
+    pub fn draw_layout<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<Drawn, Box<dyn Error + Send + Sync>>
+    where
+        DB::ErrorType: 'static,
+    {
         root.fill(&WHITE).map_err(boxed)?;
         let Some(((x0, x1), (y0, y1))) = self.bounds() else {
             root.titled(&format!("{} (no data)", self.title), ("sans-serif", 24))
                 .map_err(boxed)?;
-            return Ok(());
+            return Ok(Drawn::default());
         };
         match (self.log_x, self.log_y) {
             (false, false) => self.draw_in(root, x0..x1, y0..y1),
@@ -180,7 +234,7 @@ impl Figure {
         root: &DrawingArea<DB, Shift>,
         x: X,
         y: Y,
-    ) -> Result<(), Box<dyn Error + Send + Sync>>
+    ) -> Result<Drawn, Box<dyn Error + Send + Sync>>
     where
         DB::ErrorType: 'static,
         X: AsRangedCoord<Value = f64>,
@@ -188,7 +242,26 @@ impl Figure {
         X::CoordDescType: ValueFormatter<f64>,
         Y::CoordDescType: ValueFormatter<f64>,
     {
-        let mut chart = ChartBuilder::on(root)
+        // The legend goes in a column right of the plotting area, as wide as its longest label.
+        let named: Vec<&Series> = self.series.iter().filter(|s| !s.name.is_empty()).collect();
+        let font: TextStyle = ("sans-serif", 15).into_text_style(root);
+        let width = root.dim_in_pixel().0 as i32;
+        let legend_w = named
+            .iter()
+            .map(|s| {
+                root.estimate_text_size(&s.name, &font)
+                    .map_or(0, |t| t.0 as i32)
+            })
+            .max()
+            .map(|w| (w + 56).min(width * 2 / 5));
+        let (plot_area, legend_area) = match legend_w {
+            Some(w) => {
+                let (a, b) = root.split_horizontally(width - w);
+                (a, Some(b))
+            }
+            None => (root.clone(), None),
+        };
+        let mut chart = ChartBuilder::on(&plot_area)
             .caption(&self.title, ("sans-serif", 24))
             .margin(16)
             .x_label_area_size(48)
@@ -204,6 +277,10 @@ impl Figure {
             .draw()
             .map_err(boxed)?;
         let ok = |v: f64, log: bool| v.is_finite() && (!log || v > 0.0);
+        let mut drawn = Drawn {
+            plot: rect_of(chart.plotting_area().get_pixel_range()),
+            ..Default::default()
+        };
         for s in &self.series {
             let c = colour(s.colour);
             let pts: Vec<(f64, f64)> = s
@@ -212,7 +289,10 @@ impl Figure {
                 .copied()
                 .filter(|p| ok(p.0, self.log_x) && ok(p.1, self.log_y))
                 .collect();
-            let anno = match s.mark {
+            drawn
+                .points
+                .extend(pts.iter().map(|p| chart.backend_coord(p)));
+            match s.mark {
                 Mark::Line => chart
                     .draw_series(LineSeries::new(pts, c.stroke_width(2)))
                     .map_err(boxed)?,
@@ -223,28 +303,48 @@ impl Figure {
                     .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, c.filled())))
                     .map_err(boxed)?,
             };
-            if !s.name.is_empty() {
-                let mark = s.mark;
-                let (x0, w) = if mark == Mark::Points {
-                    (8, 4)
-                } else {
-                    (0, 20)
-                };
-                anno.label(&s.name).legend(move |(x, y)| {
-                    PathElement::new(vec![(x + x0, y), (x + x0 + w, y)], c.stroke_width(3))
-                });
+        }
+        if let Some(area) = legend_area {
+            // Each series' mark as drawn (a line, a dashed line or a point) and its name.
+            let ((lx, ly), (rx, _)) = rect_of(area.get_pixel_range());
+            let (top, row) = (drawn.plot.0 .1 + 4, 22);
+            let bottom = top + row * named.len() as i32 + 4;
+            let (x0, y0) = (lx + 6, top);
+            let a = |p: (i32, i32)| (p.0 - lx, p.1 - ly);
+            area.draw(&Rectangle::new(
+                [a((x0, y0)), a((rx - 4, bottom))],
+                BLACK.stroke_width(1),
+            ))
+            .map_err(boxed)?;
+            for (k, s) in named.iter().enumerate() {
+                let c = colour(s.colour);
+                let y = y0 + 4 + row * k as i32 + row / 2;
+                let (m0, m1) = (x0 + 8, x0 + 36);
+                match s.mark {
+                    Mark::Line => area
+                        .draw(&PathElement::new(
+                            vec![a((m0, y)), a((m1, y))],
+                            c.stroke_width(3),
+                        ))
+                        .map_err(boxed)?,
+                    Mark::Dashed => {
+                        for (p, q) in [(m0, m0 + 8), (m0 + 12, m0 + 20), (m0 + 24, m1)] {
+                            area.draw(&PathElement::new(
+                                vec![a((p, y)), a((q, y))],
+                                c.stroke_width(3),
+                            ))
+                            .map_err(boxed)?;
+                        }
+                    }
+                    Mark::Points => area
+                        .draw(&Circle::new(a(((m0 + m1) / 2, y)), 4, c.filled()))
+                        .map_err(boxed)?,
+                }
+                area.draw(&Text::new(s.name.clone(), a((m1 + 8, y - 8)), font.clone()))
+                    .map_err(boxed)?;
             }
+            drawn.legend = Some(((x0, y0), (rx - 4, bottom)));
         }
-        if self.series.iter().any(|s| !s.name.is_empty()) {
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 15))
-                .position(SeriesLabelPosition::UpperRight)
-                .draw()
-                .map_err(boxed)?;
-        }
-        Ok(())
+        Ok(drawn)
     }
 }
