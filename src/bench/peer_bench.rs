@@ -9,7 +9,8 @@
 
 use super::scale_bench::{timed_run, ScaleRow};
 pub use crate::io::lammps_run::lammps_binaries;
-use crate::io::lammps_run::run_input;
+use crate::io::lammps_run::{copy_inputs, run_input};
+pub use crate::io::lammps_run::{PEER_DT, PEER_RANKS};
 use crate::scenario::{Derived, Scenario, Start};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -17,14 +18,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// The peer's time step (in.vibrate), in sqrt(d/g).
-pub const PEER_DT: f64 = 1e-4;
-/// MPI ranks the peer runs on (this machine's cores).
-pub const PEER_RANKS: usize = 2;
 
-/// Where the peer is: `lmp` and `mpirun` on PATH, and its input folder.
+/// Where the peer's inputs are (`lmp` and `mpirun` were found on PATH).
 pub struct Peer {
-    pub lmp: PathBuf,
-    pub mpirun: PathBuf,
     pub inputs: PathBuf,
 }
 
@@ -49,7 +45,7 @@ pub struct PeerRow {
 impl Peer {
     /// Finds `lmp`, `mpirun` and the peer's inputs; the error says what is missing.
     pub fn find(inputs: &Path) -> Result<Peer, String> {
-        let (lmp, mpirun) = lammps_binaries()?;
+        lammps_binaries()?;
         for f in ["in.vibrate", "in.common", "params.in"] {
             if !inputs.join(f).is_file() {
                 return Err(format!(
@@ -59,8 +55,6 @@ impl Peer {
             }
         }
         Ok(Peer {
-            lmp,
-            mpirun,
             inputs: inputs.to_path_buf(),
         })
     }
@@ -69,10 +63,11 @@ impl Peer {
     /// inputs are copied there); returns LAMMPS' loop time in s.
     pub fn vibrate(&self, data: &Path, omega: f64, nrun: u64, work: &Path) -> Result<f64, String> {
         std::fs::create_dir_all(work).map_err(|e| format!("{}: {e}", work.display()))?;
-        for f in ["in.vibrate", "in.common", "params.in"] {
-            std::fs::copy(self.inputs.join(f), work.join(f))
-                .map_err(|e| format!("{}: {e}", self.inputs.join(f).display()))?;
-        }
+        copy_inputs(
+            &self.inputs,
+            work,
+            &["in.vibrate", "in.common", "params.in"],
+        )?;
         run_input(
             work,
             "in.vibrate",

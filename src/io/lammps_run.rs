@@ -5,6 +5,20 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+/// The peer's time step (its `in.vibrate`), in sqrt(d/g).
+pub const PEER_DT: f64 = 1e-4;
+/// MPI ranks the peer runs on (this machine's cores).
+pub const PEER_RANKS: usize = 2;
+
+/// Copies the peer's input files `names` from `inputs` into the work folder `work`.
+pub fn copy_inputs(inputs: &Path, work: &Path, names: &[&str]) -> Result<(), String> {
+    for f in names {
+        std::fs::copy(inputs.join(f), work.join(f))
+            .map_err(|e| format!("{}: {e}", inputs.join(f).display()))?;
+    }
+    Ok(())
+}
+
 fn on_path(name: &str) -> Option<PathBuf> {
     std::env::var_os("PATH").and_then(|p| {
         std::env::split_paths(&p)

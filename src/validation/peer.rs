@@ -32,8 +32,7 @@ pub const GAIN_FROM: usize = 5;
 pub const GAIN_TO: usize = 18;
 /// The W gain's bar in units of its measured noise (the standard error of the difference).
 pub const NOISE_SIGMAS: f64 = 2.0;
-/// MPI ranks the peer runs on (this machine's cores).
-pub const PEER_RANKS: usize = 2;
+pub use crate::io::lammps_run::PEER_RANKS;
 
 /// One quantity (H or W) compared period by period.
 #[derive(Debug, Clone, PartialEq)]

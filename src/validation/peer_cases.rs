@@ -5,7 +5,7 @@
 
 use crate::analysis::centre_rule;
 use crate::io::lammps_data;
-use crate::io::lammps_run::{read_dump, run_input};
+use crate::io::lammps_run::{copy_inputs, read_dump, run_input, PEER_DT};
 use crate::pipeline::start::velocity_kicks;
 use crate::scenario::{self, Derived, Scenario, Start};
 use std::fmt::Write as _;
@@ -17,8 +17,6 @@ pub const GAMMAS: [&str; 3] = ["0.62", "1.10", "2.47"];
 pub const SEEDS: [u64; 2] = [1, 2];
 /// The second start's `velocity_noise`, in sqrt(g d) (the noise floor of the settings bench).
 pub const NOISE: f64 = 1e-4;
-/// The peer's time step (its `in.vibrate`), in sqrt(d/g).
-pub const PEER_DT: f64 = 1e-4;
 /// Steps between the peer's frames: 0.5 time units, as its own reference run.
 pub const PEER_FRAME_STEPS: u64 = 5000;
 /// Periods driven.
@@ -121,10 +119,7 @@ pub fn make_reference(
     std::fs::create_dir_all(work).map_err(|e| format!("{}: {e}", work.display()))?;
     std::fs::write(work.join("start.data"), data.to_text())
         .map_err(|e| format!("{}: {e}", work.display()))?;
-    for f in ["in.vibrate", "in.common", "params.in"] {
-        std::fs::copy(inputs.join(f), work.join(f))
-            .map_err(|e| format!("{}: {e}", inputs.join(f).display()))?;
-    }
+    copy_inputs(inputs, work, &["in.vibrate", "in.common", "params.in"])?;
     let der = Derived::of(&s);
     let frames = (PERIODS * der.period / PEER_DT / PEER_FRAME_STEPS as f64).ceil() as u64;
     let nrun = frames * PEER_FRAME_STEPS;

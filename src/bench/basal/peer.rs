@@ -12,7 +12,7 @@
 //!   [`FORCE_WINDOW`] steps (`fix ave/time`), whose opposite is the plate's force on the grains.
 
 use super::stats::{Accum, Grain, Measure, PHASES};
-use crate::io::lammps_run::{read_dump, run_input};
+use crate::io::lammps_run::{copy_inputs, read_dump, run_input};
 use std::path::Path;
 
 /// The peer's time step, in sqrt(d/g).
@@ -66,10 +66,7 @@ pub fn run(
     density: f64,
     ranks: usize,
 ) -> Result<(Accum, f64), String> {
-    for f in ["in.common", "params.in"] {
-        std::fs::copy(inputs.join(f), work.join(f))
-            .map_err(|e| format!("{}: {e}", inputs.join(f).display()))?;
-    }
+    copy_inputs(inputs, work, &["in.common", "params.in"])?;
     let nsnap = (m.period / PHASES as f64 / DT).round() as u64;
     let nrun = nsnap * (periods * PHASES as f64).round() as u64;
     std::fs::write(work.join("in.basal"), input(m, walls, nrun, nsnap))
