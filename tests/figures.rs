@@ -12,7 +12,13 @@ use grainspread::pipeline::run::{run, RunOptions};
 #[test]
 fn no_data_point_of_any_run_figure_falls_inside_its_legend() {
     let dir = common::temp_dir("figures");
-    let s = common::small("figs", 300, 8.0);
+    let mut s = common::small("figs", 300, 8.0);
+    // Both fits inside 8 periods: t0 = 1 T, the first regime 0.5-3 T after it, the second later.
+    (
+        s.analysis.t0_periods,
+        s.analysis.min_periods,
+        s.analysis.break_periods,
+    ) = (1.0, 0.5, 3.0);
     run(&s, &s.to_ron(), &RunOptions::in_dir(&dir)).expect("run succeeds");
     let mut analyzer: Option<Analyzer> = None;
     read_log(&dir.join("figs.mcap"), |s, frame, basal, bumps| {
@@ -39,6 +45,36 @@ fn no_data_point_of_any_run_figure_falls_inside_its_legend() {
     ] {
         assert!(stems.contains(&kind), "{kind} not among {stems:?}");
     }
+    // The study's exponent beside each fit of the log-log figure (this run: Gamma 1.10, lambda 1,
+    // Table 3.1: m 0.82, n 0.46), drawn with the study's slope over the fit's window.
+    let ll = &figs
+        .iter()
+        .find(|(s, _)| s == "spreading_loglog")
+        .unwrap()
+        .1;
+    for (fit, study, slope) in [
+        ("m = ", "study m = 0.82 (Table 3.1)", 0.82),
+        ("n = ", "study n = 0.46 (Table 3.1)", 0.46),
+    ] {
+        let Some(ours) = ll.series.iter().find(|s| s.name.starts_with(fit)) else {
+            continue;
+        };
+        let line = ll.series.iter().find(|s| s.name == study);
+        let line = line.unwrap_or_else(|| panic!("no {study:?} beside {:?}", ours.name));
+        let (a, b) = (line.points[0], *line.points.last().unwrap());
+        assert!(((b.1 / a.1).ln() / (b.0 / a.0).ln() - slope).abs() < 1e-9);
+        assert_eq!(
+            (a.0, b.0),
+            (ours.points[0].0, ours.points.last().unwrap().0)
+        );
+    }
+    assert!(
+        ["m = ", "n = ", "study m", "study n"]
+            .iter()
+            .all(|p| ll.series.iter().any(|s| s.name.starts_with(p))),
+        "this run fits m and n, each beside the study's: {:?}",
+        ll.series.iter().map(|s| &s.name).collect::<Vec<_>>()
+    );
     for (stem, fig) in &figs {
         let (svg, d) = fig.render_svg().unwrap();
         assert!(svg.contains("<svg"), "{stem}");

@@ -88,6 +88,29 @@ fn the_centre_profile_of_the_peers_settled_heap_is_its_t0_profile() {
 }
 
 #[test]
+fn the_small_heap_is_the_quick_tiers_heap_on_its_plate() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/validation");
+    let (s, _) =
+        grainspread::scenario::load_file(Path::new(&format!("{root}/peer/small_gamma_1.10.ron")))
+            .unwrap();
+    let (q, _) =
+        grainspread::scenario::load_file(Path::new(&format!("{root}/quick/gamma_1.10.ron")))
+            .unwrap();
+    let data = lammps_data::read(Path::new(&format!(
+        "{root}/peer/small/settled-small.data.gz"
+    )))
+    .unwrap();
+    let count = |k: u32| data.atoms.iter().filter(|a| a.kind == k).count();
+    assert_eq!((count(1), count(2)), (1500, 1335));
+    // Everything but the start and the name is the quick tier's scenario.
+    let mut s2 = s.clone();
+    s2.start = q.start.clone();
+    s2.name = q.name.clone();
+    assert_eq!(s2, q);
+    assert_eq!((s.domain.lx, s.domain.ly), (300.0, 5.0));
+}
+
+#[test]
 fn the_peers_period_means_give_its_w_gain_of_43_1_d() {
     let s = HwSeries::read(Path::new(&format!("{QUARTER}/gamma1.10-HW.csv")), "H", "W").unwrap();
     let w = s.period_means(&s.width, peer::PERIODS);

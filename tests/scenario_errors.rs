@@ -25,7 +25,7 @@ fn every_shipped_scenario_parses_and_round_trips() {
     // (every check, the preparation's pouring lattice under box.lz included).
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/validation");
     let mut n = 0;
-    for tier in ["quick", "standard", "full", "settings", "scale"] {
+    for tier in ["quick", "standard", "full", "settings", "scale", "peer"] {
         for entry in std::fs::read_dir(format!("{root}/{tier}")).unwrap() {
             let path = entry.unwrap().path();
             if path.extension().is_some_and(|e| e == "ron") {
@@ -36,7 +36,7 @@ fn every_shipped_scenario_parses_and_round_trips() {
             }
         }
     }
-    assert!(n >= 27, "{n} scenarios in validation/");
+    assert!(n >= 31, "{n} scenarios in validation/");
     let s = parse_str(QUICK_RON, "quick").unwrap();
     assert_eq!(s.name, "quick");
     assert_eq!(s.contacts.grain_plate.e_n, 0.8);

@@ -11,4 +11,5 @@ pub mod packing;
 pub mod profile;
 pub mod shape;
 pub mod spreading;
+pub mod study_exponents;
 pub mod velocity_field;

@@ -29,9 +29,9 @@ pub fn validate_cmd(
             Ok(v) => {
                 print!("{}", v.table);
                 println!(
-                    "{:.0} s; the references are in {}",
+                    "{:.0} s; the references are in {} (as listed)",
                     v.wall_s,
-                    root.join("peer/quarter").display()
+                    root.join("peer").display()
                 );
                 ExitCode::SUCCESS
             }

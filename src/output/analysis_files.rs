@@ -277,20 +277,31 @@ pub fn figures(a: &Analyzer, rep: &Report) -> Vec<(String, Figure)> {
         .collect();
     ll.series
         .push(Series::new("period means (fitted)", means, Mark::Points, 4));
+    let study = crate::analysis::study_exponents::at(rep.gamma, rep.lambda);
     for (c, (name, fit)) in [("m", sp.first), ("n", sp.second)].into_iter().enumerate() {
         if let Some(f) = fit {
-            let line: Vec<(f64, f64)> = (0..=20)
-                .map(|i| {
-                    let x = f.x_min * (f.x_max / f.x_min).powf(i as f64 / 20.0);
-                    (x, f.at(x))
-                })
+            let xs: Vec<f64> = (0..=20)
+                .map(|i| f.x_min * (f.x_max / f.x_min).powf(i as f64 / 20.0))
                 .collect();
             ll.series.push(Series::new(
                 format!("{name} = {:.3} +/- {:.3}", f.exponent, f.exponent_err),
-                line,
+                xs.iter().map(|&x| (x, f.at(x))).collect(),
                 Mark::Line,
                 c + 1,
             ));
+            // The study's exponent over the same window, through the middle of ours, so that
+            // the two slopes can be compared by eye.
+            if let Some((m, n, table)) = study {
+                let e = if c == 0 { m } else { n };
+                let xm = (f.x_min * f.x_max).sqrt();
+                let ym = f.at(xm);
+                ll.series.push(Series::new(
+                    format!("study {name} = {e:.2} ({table})"),
+                    xs.iter().map(|&x| (x, ym * (x / xm).powf(e))).collect(),
+                    Mark::Dashed,
+                    c + 1,
+                ));
+            }
         }
     }
     if let Some(b) = sp.automatic {

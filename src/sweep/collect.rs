@@ -12,30 +12,14 @@ use super::plan::{Manifest, SweepError};
 use super::runner::{state_of, State};
 use crate::analysis::analyzer::Report;
 use crate::analysis::fit::LineFit;
+use crate::analysis::study_exponents::{
+    at_lambda_1 as study_at, lambda_1 as study_exponents, ExponentRow,
+};
 use crate::io::atomic_file::AtomicFile;
 use crate::pipeline::analyze::{across_runs, analyze_log, PlateFits};
 use crate::plot::{Figure, Mark, Series};
-use crate::validation::reference::{ExponentRow, Reference};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-
-/// The study's reference data, as `validate` uses it.
-const STUDY_RON: &str = include_str!("../../validation/reference/study.ron");
-
-/// The study's exponents on the lambda = 1 plate.
-pub fn study_exponents() -> Vec<ExponentRow> {
-    ron::from_str::<Reference>(STUDY_RON)
-        .map(|r| r.exponents_lambda_1)
-        .unwrap_or_default()
-}
-
-/// The study's (m, n) for a run at `gamma` on plate `lambda`, where the study has it (lambda = 1
-/// and Gamma within 0.015 of one of its nine values).
-pub fn study_at(rows: &[ExponentRow], gamma: f64, lambda: f64) -> Option<ExponentRow> {
-    rows.iter()
-        .find(|e| (e.gamma - gamma).abs() < 0.015 && (lambda - 1.0).abs() < 1e-9)
-        .copied()
-}
 
 /// One point's row.
 #[derive(Debug, Clone)]

@@ -1,8 +1,9 @@
-//! `grainspread validate --tier peer` (issue 16, item 1): the peer's own settled heap
-//! (`validation/peer/quarter/settled-quarter.data.gz`, 11,958 grains, LAMMPS) driven 20 periods at
-//! Gamma 1.10 (a = 1, w = 1.05, as the peer's `in.vibrate`) with our defaults, and H and W by the
-//! peer's grain-centre rule (`analysis::centre_rule`) on our frames against the peer's
-//! `gamma1.10-HW.csv`, period by period.
+//! `grainspread validate --tier peer`: common heaps (`peer_cases::HEAPS`: the peer's own settled
+//! heap, `validation/peer/quarter/settled-quarter.data.gz`, 11,958 grains; the quick tier's
+//! settled heap, `validation/peer/small/settled-small.data.gz`, 1,500 grains) driven by the
+//! peer's `in.vibrate` and by us with our defaults, H and W by the peer's grain-centre rule
+//! (`analysis::centre_rule`) on our frames against the peer's series, period by period; on the
+//! small heap also the exponents m and n.
 //!
 //! Period means: the samples with k <= t/T < k + 1, k = 0 .. 19 (ours every T/8, the peer's
 //! every 0.5 time units, 12 a period). The W gain from 5 T to 18 T is the mean of period 18
@@ -16,13 +17,17 @@ use crate::pipeline::run::{run, RunOptions};
 use crate::plot::{Figure, Mark, Series};
 
 use crate::validation::checks::{checks_table, write_report, Check, Validation};
-use crate::validation::peer_cases::{make_reference, Case, GAMMAS, NOISE};
+use crate::validation::peer_cases::{make_reference, Case, Heap, NOISE};
 pub use crate::validation::series::HwSeries;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Periods compared (the peer's run).
+/// Periods compared on the peer's heap (the peer's run; `Heap::periods` of each heap).
 pub const PERIODS: usize = 20;
+/// Goal for the seed-mean exponents m and n on a heap whose periods reach the second regime:
+/// the study's own tolerance (validation/reference/study.ron, standard and full tiers), or twice
+/// the measured noise where that is larger.
+pub const EXPONENT_GOAL: f64 = 0.05;
 /// Goal for the mean relative difference of the period means of W and H.
 pub const MEAN_GOAL: f64 = 0.03;
 /// Goal for the relative difference of the W gain from 5 T to 18 T.
@@ -83,9 +88,9 @@ pub(crate) fn opt(v: Option<f64>, digits: usize) -> String {
     v.map_or("-".into(), |v| format!("{v:.digits$}"))
 }
 
-/// The seed-mean of period means (None where a seed lacks that period).
-fn seed_mean(runs: &[Vec<Option<f64>>]) -> Vec<Option<f64>> {
-    (0..PERIODS)
+/// The seed-mean of the first `periods` period means (None where a seed lacks that period).
+fn seed_mean(runs: &[Vec<Option<f64>>], periods: usize) -> Vec<Option<f64>> {
+    (0..periods)
         .map(|k| {
             let v: Option<Vec<f64>> = runs.iter().map(|r| r.get(k).copied().flatten()).collect();
             v.filter(|v| !v.is_empty())
@@ -97,6 +102,8 @@ fn seed_mean(runs: &[Vec<Option<f64>>]) -> Vec<Option<f64>> {
 /// One case's series, ours and the peer's.
 struct CaseSeries {
     case: Case,
+    /// The run's fit windows (its scenario's analysis section).
+    regimes: Regimes,
     ours: HwSeries,
     own: HwSeries,
     peer: HwSeries,
@@ -131,7 +138,7 @@ pub fn make_references(
         )?;
         let r = c.made_reference(root);
         let p = HwSeries::read(&r, "H", "W")?;
-        let g = gain(&p.period_means(&p.width, PERIODS));
+        let g = gain(&p.period_means(&p.width, c.heap.periods));
         log(&format!(
             "  {}: {loop_s:.0} s, W gain {} d",
             r.display(),
@@ -161,11 +168,12 @@ pub fn make_references(
     })
 }
 
-/// The cases whose label contains one of `only` (all when empty).
+/// The cases whose label begins with one of `only` (all when empty): `gamma1.10` selects both
+/// starts at Gamma 1.10 on the peer's heap, `small` every case on the small heap.
 fn selected(only: &[String]) -> Vec<Case> {
     Case::all()
         .into_iter()
-        .filter(|c| only.is_empty() || only.iter().any(|o| c.label().contains(o.as_str())))
+        .filter(|c| only.is_empty() || only.iter().any(|o| c.label().starts_with(o.as_str())))
         .collect()
 }
 
@@ -204,7 +212,6 @@ pub fn validate(
     }
     let mut written: Vec<PathBuf> = Vec::new();
     let mut all: Vec<CaseSeries> = Vec::new();
-    let mut regimes = None;
     for c in cases {
         let (s, text) = c.scenario(root)?;
         let mcap = out.join(format!("{}.mcap", s.name));
@@ -231,22 +238,26 @@ pub fn validate(
             let summary = run(&s, &text, &opts).map_err(|e| e.to_string())?;
             written.extend(summary.files.iter().map(PathBuf::from));
         }
-        regimes.get_or_insert(Regimes {
+        let regimes = Regimes {
             t0_periods: s.analysis.t0_periods,
             break_periods: s.analysis.break_periods,
             min_periods: s.analysis.min_periods,
-        });
+        };
         let series = adir.join("series.csv");
         all.push(CaseSeries {
             ours: HwSeries::read(&series, "H_centre", "W_centre")?,
             own: HwSeries::read(&series, "H", "W")?,
             peer: HwSeries::read(&c.reference(root), "H", "W")?,
+            regimes,
             case: c,
         });
     }
-    let regimes = regimes.expect("at least one case");
+    let t0_periods = all[0].regimes.t0_periods;
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
-    let m_of = |h: &HwSeries| spreading_of_run(&h.t_over_period, &h.width, regimes).first;
+    let fits_of = |h: &HwSeries, r: Regimes| {
+        let sp = spreading_of_run(&h.t_over_period, &h.width, r);
+        (sp.first, sp.second)
+    };
     let m_text = |m: &Option<PowerLaw>| {
         m.as_ref().map_or("-".into(), |m| {
             format!("{:.3} +/- {:.3}", m.exponent, m.exponent_err)
@@ -254,28 +265,36 @@ pub fn validate(
     };
     let mut checks = Vec::new();
     let mut runs_table = String::from(
-        "| case | W gain ours (d) | W gain peer (d) | W gain, own rule (d) | m ours | m peer |\n|---|---|---|---|---|---|\n",
+        "| case | W gain ours (d) | W gain peer (d) | W gain, own rule (d) | m ours | m peer | n ours | n peer |\n|---|---|---|---|---|---|---|---|\n",
     );
     let mut per = String::new();
-    let mut csv = String::from("gamma,period,W_ours,W_peer,dW_rel,H_ours,H_peer,dH_rel\n");
+    let mut csv = String::from("case,period,W_ours,W_peer,dW_rel,H_ours,H_peer,dH_rel\n");
     let mut json_gammas = Vec::new();
-    for g in GAMMAS {
-        let of: Vec<&CaseSeries> = all.iter().filter(|c| c.case.gamma == g).collect();
-        if of.is_empty() {
-            continue;
+    let mut groups: Vec<(String, Heap, &str)> = Vec::new();
+    for c in &all {
+        if !groups.iter().any(|g| g.0 == c.case.group()) {
+            groups.push((c.case.group(), c.case.heap, c.case.gamma));
         }
+    }
+    for (group, heap, g) in groups {
+        let of: Vec<&CaseSeries> = all.iter().filter(|c| c.case.group() == group).collect();
+        let periods = heap.periods;
+        let title = match heap.name {
+            "quarter" => format!("Gamma {g}"),
+            h => format!("{h} heap, Gamma {g}"),
+        };
         let pm = |f: &dyn Fn(&CaseSeries) -> (&HwSeries, bool)| -> Vec<Vec<Option<f64>>> {
             of.iter()
                 .map(|c| {
                     let (h, width) = f(c);
-                    h.period_means(if width { &h.width } else { &h.height }, PERIODS)
+                    h.period_means(if width { &h.width } else { &h.height }, periods)
                 })
                 .collect()
         };
         let (wo, wp) = (pm(&|c| (&c.ours, true)), pm(&|c| (&c.peer, true)));
         let (ho, hp) = (pm(&|c| (&c.ours, false)), pm(&|c| (&c.peer, false)));
-        let w = compare(seed_mean(&wo), seed_mean(&wp));
-        let h = compare(seed_mean(&ho), seed_mean(&hp));
+        let w = compare(seed_mean(&wo, periods), seed_mean(&wp, periods));
+        let h = compare(seed_mean(&ho, periods), seed_mean(&hp, periods));
         let gains = |runs: &[Vec<Option<f64>>]| -> Vec<f64> {
             runs.iter().filter_map(|r| gain(r)).collect()
         };
@@ -300,7 +319,7 @@ pub fn validate(
         let means_check = |what: &str, c: &Compared| {
             Check {
             finding: format!(
-                "Gamma {g}: {what} period means, centre rule, seeds a side {seeds}: mean |difference| over {PERIODS} periods"
+                "{title}: {what} period means, centre rule, seeds a side {seeds}: mean |difference| over {periods} periods"
             ),
             study: "peer".into(),
             grainspread: format!("{:.1} % (largest {:.1} %)", 100.0 * c.mean_abs, 100.0 * c.max_abs),
@@ -312,7 +331,7 @@ pub fn validate(
         checks.push(means_check("H", &h));
         checks.push(Check {
             finding: format!(
-                "Gamma {g}: W gain from {GAIN_FROM} T to {GAIN_TO} T, seeds a side {seeds}"
+                "{title}: W gain from {GAIN_FROM} T to {GAIN_TO} T, seeds a side {seeds}"
             ),
             study: format!("peer {} d", opt(g_peer, 1)),
             grainspread: format!(
@@ -337,26 +356,39 @@ pub fn validate(
             pass: matches!((diff, bar), (Some(d), Some(b)) if d.abs() <= b),
         });
         let mut ms = Vec::new();
+        // Each run's exponents, ours and the peer's: [m ours, m peer, n ours, n peer].
+        let mut exps: [Vec<Option<f64>>; 4] = Default::default();
         for c in &of {
-            let (mo, mp) = (m_of(&c.ours), m_of(&c.peer));
-            let own = c.own.period_means(&c.own.width, PERIODS);
+            let (mo, no) = fits_of(&c.ours, c.regimes);
+            let (mp, np) = fits_of(&c.peer, c.regimes);
+            let own = c.own.period_means(&c.own.width, periods);
             let _ = writeln!(
                 runs_table,
-                "| {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} |",
                 c.case.label(),
-                opt(gain(&c.ours.period_means(&c.ours.width, PERIODS)), 1),
-                opt(gain(&c.peer.period_means(&c.peer.width, PERIODS)), 1),
+                opt(gain(&c.ours.period_means(&c.ours.width, periods)), 1),
+                opt(gain(&c.peer.period_means(&c.peer.width, periods)), 1),
                 opt(gain(&own), 1),
                 m_text(&mo),
-                m_text(&mp)
+                m_text(&mp),
+                m_text(&no),
+                m_text(&np)
             );
-            ms.push(serde_json::json!({"case": c.case.label(), "m_ours": mo, "m_peer": mp}));
+            for (k, f) in [mo, mp, no, np].iter().enumerate() {
+                exps[k].push(f.map(|f| f.exponent));
+            }
+            ms.push(serde_json::json!({"case": c.case.label(), "m_ours": mo, "m_peer": mp, "n_ours": no, "n_peer": np}));
+        }
+        if heap.exponents {
+            for (name, ours, peer) in [("m", &exps[0], &exps[1]), ("n", &exps[2], &exps[3])] {
+                checks.push(exponent_check(&title, name, ours, peer));
+            }
         }
         let _ = writeln!(
             per,
-            "### Gamma {g}\n\n| period | W ours | W peer | dW | H ours | H peer | dH |\n|---|---|---|---|---|---|---|"
+            "### {title}\n\n| period | W ours | W peer | dW | H ours | H peer | dH |\n|---|---|---|---|---|---|---|"
         );
-        for k in 0..PERIODS {
+        for k in 0..periods {
             let _ = writeln!(
                 per,
                 "| {k} | {} | {} | {} | {} | {} | {} |",
@@ -370,7 +402,7 @@ pub fn validate(
             let c = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
             let _ = writeln!(
                 csv,
-                "{g},{k},{},{},{},{},{},{}",
+                "{group},{k},{},{},{},{},{},{}",
                 c(w.ours[k]),
                 c(w.peer[k]),
                 c(w.relative[k]),
@@ -381,11 +413,11 @@ pub fn validate(
         }
         let _ = writeln!(
             per,
-            "\n![W at Gamma {g}](peer_width_gamma{g}.svg)\n\n![H at Gamma {g}](peer_height_gamma{g}.svg)\n"
+            "\n![W, {title}](peer_width_{group}.svg)\n\n![H, {title}](peer_height_{group}.svg)\n"
         );
-        written.extend(figures(out, g, &of)?);
+        written.extend(figures(out, &group, &title, &of)?);
         json_gammas.push(serde_json::json!({
-            "gamma": g, "seeds": seeds,
+            "case": group, "heap": heap.name, "gamma": g, "seeds": seeds,
             "w_mean_abs": w.mean_abs, "w_max_abs": w.max_abs,
             "h_mean_abs": h.mean_abs, "h_max_abs": h.max_abs,
             "w_gain_ours": go, "w_gain_peer": gp, "gain_noise": noise, "gain_bar": bar,
@@ -396,25 +428,29 @@ pub fn validate(
     let wall_s = t0.elapsed().as_secs_f64();
     let passed = checks.iter().filter(|c| c.pass).count();
     let md = format!(
-        "# grainspread against the peer (LAMMPS) on the peer's heap\n\n\
-         {passed} of {} checks pass; wall time {wall_s:.0} s on this machine. Scenarios: \
-         `validation/peer/quarter_gamma_<Gamma>.ron`; the peer: \
-         `validation/peer/quarter/gamma<Gamma>-s<seed>-HW.csv.gz` (made by \
-         `grainspread validate --tier peer --lammps`). Seed 1 starts from the heap as the peer \
-         settled it, seed 2 from it with every grain's velocity kicked by up to {NOISE} sqrt(g d) \
+        "# grainspread against the peer (LAMMPS) on common heaps\n\n\
+         {passed} of {} checks pass; wall time {wall_s:.0} s on this machine. Heaps: the peer's \
+         own settled heap (11,958 grains, 20 periods; scenarios \
+         `validation/peer/quarter_gamma_<Gamma>.ron`, the peer's series \
+         `validation/peer/quarter/gamma<Gamma>-s<seed>-HW.csv.gz`) and the quick tier's settled \
+         heap (1,500 grains, 32 periods, so that both regimes are inside; \
+         `validation/peer/small_gamma_<Gamma>.ron`, `validation/peer/small/`); the peer's series \
+         are made by `grainspread validate --tier peer --lammps`. Seed 1 starts from the heap \
+         as it is, seed 2 from it with every grain's velocity kicked by up to {NOISE} sqrt(g d) \
          (the same kicks in both codes). H and W by the peer's grain-centre rule \
          (`src/analysis/centre_rule.rs`) on our T/8 frames and the peer's frames every 0.5 time \
          units; period k holds the samples with k <= t/T < k + 1, and each side's period means \
          are averaged over its seeds before they are compared. The W gain is the mean of period \
          {GAIN_TO} minus that of period {GAIN_FROM}; its noise is the standard error of the \
-         difference of the two sides' two-seed means, sqrt(((o1 - o2)/2)^2 + ((p1 - p2)/2)^2).\n\n\
-         {table}\n## Each run\n\nThe first regime's exponent m (W - W(t0) ~ (t - t0)^m, t0 = {} T, \
-         fitted on period means as the analysis does; 20 periods hold no second regime), by the \
-         centre rule on both sides; the W gain by our own rule (grain tops, span around the \
+         difference of the two sides' two-seed means, sqrt(((o1 - o2)/2)^2 + ((p1 - p2)/2)^2); \
+         the exponents' noise likewise.\n\n\
+         {table}\n## Each run\n\nThe exponents m and n (W - W(t0) ~ (t - t0)^m, then ^n, t0 = {} T, \
+         fitted on period means as the analysis does; the peer's heap's 20 periods hold no \
+         second regime, the small heap's 32 do), by the centre rule on both sides; the W gain by our own rule (grain tops, span around the \
          highest bin) beside it.\n\n{runs_table}\n## Period means (the seeds' mean)\n\n{per}\n\
          Data: `peer.csv`; our series: `<name>.analysis/series.csv` (`H_centre`, `W_centre`).\n",
         checks.len(),
-        regimes.t0_periods,
+        t0_periods,
     );
     written.push(write_report(out, "validation.md", &md)?);
     written.push(write_report(out, "peer.csv", &csv)?);
@@ -425,8 +461,52 @@ pub fn validate(
     Validation::with_json(out, &json, checks, table, written, wall_s)
 }
 
-/// W and H against t/T at Gamma `g`: every seed of both codes, and their period means.
-fn figures(out: &Path, g: &str, of: &[&CaseSeries]) -> Result<Vec<PathBuf>, String> {
+/// The check of one exponent's seed mean against the peer's: within max(`EXPONENT_GOAL`,
+/// `NOISE_SIGMAS` x the measured noise), the noise from the two seeds a side as for the W gain;
+/// a run without that fit fails.
+fn exponent_check(title: &str, name: &str, ours: &[Option<f64>], peer: &[Option<f64>]) -> Check {
+    let all = |v: &[Option<f64>]| -> Option<Vec<f64>> { v.iter().copied().collect() };
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let se = |v: &[f64]| (v.len() == 2).then(|| (v[0] - v[1]).abs() / 2.0);
+    let list = |v: &[Option<f64>]| v.iter().map(|x| opt(*x, 3)).collect::<Vec<_>>().join(", ");
+    let (o, p) = (
+        all(ours).filter(|v| !v.is_empty()),
+        all(peer).filter(|v| !v.is_empty()),
+    );
+    let noise = match (o.as_deref().and_then(se), p.as_deref().and_then(se)) {
+        (Some(a), Some(b)) => Some((a * a + b * b).sqrt()),
+        _ => None,
+    };
+    let bar = EXPONENT_GOAL.max(NOISE_SIGMAS * noise.unwrap_or(0.0));
+    let (om, pm) = (o.as_deref().map(mean), p.as_deref().map(mean));
+    let diff = om.zip(pm).map(|(a, b)| a - b);
+    Check {
+        finding: format!(
+            "{title}: exponent {name} (centre rule), seeds a side {}",
+            ours.len()
+        ),
+        study: format!("peer {} ({})", opt(pm, 3), list(peer)),
+        grainspread: format!(
+            "{} ({}; {})",
+            opt(om, 3),
+            diff.map_or("-".into(), |d| format!("{d:+.3}")),
+            list(ours)
+        ),
+        tolerance: format!(
+            "+/- {bar:.3}: max({EXPONENT_GOAL}, {NOISE_SIGMAS:.0} x the noise {})",
+            opt(noise, 3)
+        ),
+        pass: diff.is_some_and(|d| d.abs() <= bar),
+    }
+}
+
+/// W and H against t/T of one group of cases (`Case::group`): every seed of both codes.
+fn figures(
+    out: &Path,
+    group: &str,
+    title: &str,
+    of: &[&CaseSeries],
+) -> Result<Vec<PathBuf>, String> {
     let points = |s: &HwSeries, v: &[f64]| -> Vec<(f64, f64)> {
         s.t_over_period
             .iter()
@@ -464,16 +544,71 @@ fn figures(out: &Path, g: &str, of: &[&CaseSeries]) -> Result<Vec<PathBuf>, Stri
             ));
         }
         let fig = Figure {
-            title: format!("{what} at Gamma {g} by the peer's centre rule: grainspread and LAMMPS"),
+            title: format!("{what}, {title}, by the peer's centre rule: grainspread and LAMMPS"),
             x_label: "t / T".into(),
             y_label: format!("{what} (d)"),
             series,
             ..Default::default()
         };
         files.extend(
-            fig.save(out, &format!("{stem}_gamma{g}"))
+            fig.save(out, &format!("{stem}_{group}"))
                 .map_err(|e| format!("{}: {e}", out.display()))?,
         );
     }
     Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_exponent_passes_within_the_goal_or_twice_the_noise_and_fails_outside_or_unfitted() {
+        let c = exponent_check(
+            "t",
+            "m",
+            &[Some(0.80), Some(0.84)],
+            &[Some(0.82), Some(0.86)],
+        );
+        // Difference -0.02; noise sqrt(0.02^2 + 0.02^2) = 0.028, bar max(0.05, 0.057).
+        assert!(c.pass && c.tolerance.starts_with("+/- 0.057"), "{c:?}");
+        let c = exponent_check(
+            "t",
+            "n",
+            &[Some(0.40), Some(0.41)],
+            &[Some(0.47), Some(0.47)],
+        );
+        // Difference -0.065 against the bar 0.05 (noise 0.005).
+        assert!(!c.pass && c.tolerance.starts_with("+/- 0.050"), "{c:?}");
+        let c = exponent_check("t", "n", &[None, Some(0.41)], &[Some(0.47), Some(0.47)]);
+        assert!(!c.pass, "{c:?}");
+    }
+
+    #[test]
+    fn the_cases_cover_both_heaps_and_select_by_the_start_of_their_names() {
+        let labels: Vec<String> = Case::all().iter().map(Case::label).collect();
+        assert_eq!(labels.len(), 8);
+        assert_eq!(labels[0], "gamma0.62-s1");
+        assert_eq!(labels[7], "small-gamma1.10-s2");
+        let l = |o: &str| -> Vec<String> {
+            selected(&[o.to_string()]).iter().map(Case::label).collect()
+        };
+        assert_eq!(l("gamma1.10"), ["gamma1.10-s1", "gamma1.10-s2"]);
+        assert_eq!(l("small"), ["small-gamma1.10-s1", "small-gamma1.10-s2"]);
+        let root = Path::new("v");
+        let c = &selected(&["small-gamma1.10-s2".into()])[0];
+        assert_eq!(
+            c.scenario_path(root),
+            root.join("peer/small_gamma_1.10.ron")
+        );
+        assert_eq!(
+            c.made_reference(root),
+            root.join("peer/small/gamma1.10-s2-HW.csv.gz")
+        );
+        let q = &selected(&["gamma2.47-s1".into()])[0];
+        assert_eq!(
+            q.made_reference(root),
+            root.join("peer/quarter/gamma2.47-s1-HW.csv.gz")
+        );
+    }
 }

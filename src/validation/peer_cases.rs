@@ -1,7 +1,9 @@
-//! The peer tier's cases: the peer's heap (`validation/peer/quarter/`) driven 20 periods at
-//! Gamma 0.62, 1.10 and 2.47, each from two starts (seed 1: the heap as the peer settled it;
-//! seed 2: every grain's velocity kicked by up to `NOISE` sqrt(g d)), and the peer's reference
-//! series for each, made by running LAMMPS (`make_reference`) on the same start.
+//! The peer tier's cases: a heap both codes start from, driven at a Gamma from two starts
+//! (seed 1: the heap as it is; seed 2: every grain's velocity kicked by up to `NOISE` sqrt(g d)),
+//! and the peer's reference series for each, made by running LAMMPS (`make_reference`) on the
+//! same start. The heaps ([`HEAPS`]): the peer's own settled heap (`quarter`, 11,958 grains, 20
+//! periods at Gamma 0.62, 1.10, 2.47: the first regime) and the quick tier's settled heap
+//! (`small`, 1,500 grains, 32 periods at Gamma 1.10: both regimes, so m and n are compared).
 
 use crate::analysis::centre_rule;
 use crate::io::lammps_data;
@@ -11,20 +13,45 @@ use crate::scenario::{self, Derived, Scenario, Start};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// The Gamma of the tier (a = 1 d; scenario `validation/peer/quarter_gamma_<G>.ron`).
-pub const GAMMAS: [&str; 3] = ["0.62", "1.10", "2.47"];
+/// One heap of the tier: its scenarios are `validation/peer/<name>_gamma_<G>.ron`, its peer
+/// references `validation/peer/<name>/gamma<G>-s<seed>-HW.csv.gz`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Heap {
+    pub name: &'static str,
+    /// The Gamma it is driven at (a = 1 d).
+    pub gammas: &'static [&'static str],
+    /// Periods compared (and driven by the peer).
+    pub periods: usize,
+    /// Whether the periods reach the second regime (t0 + 16 T), so that m and n are checked.
+    pub exponents: bool,
+}
+
+/// The tier's heaps.
+pub const HEAPS: [Heap; 2] = [
+    Heap {
+        name: "quarter",
+        gammas: &["0.62", "1.10", "2.47"],
+        periods: 20,
+        exponents: false,
+    },
+    Heap {
+        name: "small",
+        gammas: &["1.10"],
+        periods: 32,
+        exponents: true,
+    },
+];
 /// The two starts of each Gamma.
 pub const SEEDS: [u64; 2] = [1, 2];
 /// The second start's `velocity_noise`, in sqrt(g d) (the noise floor of the settings bench).
 pub const NOISE: f64 = 1e-4;
 /// Steps between the peer's frames: 0.5 time units, as its own reference run.
 pub const PEER_FRAME_STEPS: u64 = 5000;
-/// Periods driven.
-pub const PERIODS: f64 = 20.0;
 
-/// One run of the tier: a Gamma and a start.
+/// One run of the tier: a heap, a Gamma and a start.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Case {
+    pub heap: Heap,
     pub gamma: &'static str,
     pub seed: u64,
 }
@@ -32,25 +59,45 @@ pub struct Case {
 impl Case {
     /// Every case, Gamma by Gamma.
     pub fn all() -> Vec<Case> {
-        GAMMAS
+        HEAPS
             .iter()
-            .flat_map(|g| SEEDS.iter().map(move |&seed| Case { gamma: g, seed }))
+            .flat_map(|h| {
+                h.gammas.iter().flat_map(move |g| {
+                    SEEDS.iter().map(move |&seed| Case {
+                        heap: *h,
+                        gamma: g,
+                        seed,
+                    })
+                })
+            })
             .collect()
     }
 
-    /// `gamma<G>-s<seed>`, the name `--only` selects and the reference's stem.
+    /// The heap and Gamma, `gamma<G>` on the peer's heap and `small-gamma<G>` on the small
+    /// one: the cases compared together, and the stem of their figures.
+    pub fn group(&self) -> String {
+        match self.heap.name {
+            "quarter" => format!("gamma{}", self.gamma),
+            h => format!("{h}-gamma{}", self.gamma),
+        }
+    }
+
+    /// `<group>-s<seed>`, the name `--only` selects.
     pub fn label(&self) -> String {
-        format!("gamma{}-s{}", self.gamma, self.seed)
+        format!("{}-s{}", self.group(), self.seed)
     }
 
     pub fn scenario_path(&self, root: &Path) -> PathBuf {
-        root.join(format!("peer/quarter_gamma_{}.ron", self.gamma))
+        root.join(format!("peer/{}_gamma_{}.ron", self.heap.name, self.gamma))
     }
 
     /// Where `make_reference` writes the peer's H and W of this case (gzipped CSV: t, t_over_T,
     /// H, W).
     pub fn made_reference(&self, root: &Path) -> PathBuf {
-        root.join(format!("peer/quarter/{}-HW.csv.gz", self.label()))
+        root.join(format!(
+            "peer/{}/gamma{}-s{}-HW.csv.gz",
+            self.heap.name, self.gamma, self.seed
+        ))
     }
 
     /// The peer's H and W of this case: the one `make_reference` made, or for Gamma 1.10 seed 1
@@ -59,7 +106,8 @@ impl Case {
     pub fn reference(&self, root: &Path) -> PathBuf {
         let made = self.made_reference(root);
         let own = root.join("peer/quarter/gamma1.10-HW.csv");
-        if !made.exists() && self.gamma == "1.10" && self.seed == 1 && own.exists() {
+        let first = self.heap.name == "quarter" && self.gamma == "1.10" && self.seed == 1;
+        if !made.exists() && first && own.exists() {
             own
         } else {
             made
@@ -93,7 +141,7 @@ pub fn make_reference(
     let (s, _) = case.scenario(root)?;
     let Start::LammpsData(file) = &s.start else {
         return Err(format!(
-            "{}: the peer tier starts from a LAMMPS data file",
+            "{}: the peer tier starts from a LAMMPS data file (start: LammpsData(...))",
             case.scenario_path(root).display()
         ));
     };
@@ -121,7 +169,8 @@ pub fn make_reference(
         .map_err(|e| format!("{}: {e}", work.display()))?;
     copy_inputs(inputs, work, &["in.vibrate", "in.common", "params.in"])?;
     let der = Derived::of(&s);
-    let frames = (PERIODS * der.period / PEER_DT / PEER_FRAME_STEPS as f64).ceil() as u64;
+    let frames =
+        (case.heap.periods as f64 * der.period / PEER_DT / PEER_FRAME_STEPS as f64).ceil() as u64;
     let nrun = frames * PEER_FRAME_STEPS;
     let loop_s = run_input(
         work,

@@ -5,21 +5,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// One row of the study's exponent table.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
-pub struct ExponentRow {
-    pub gamma: f64,
-    pub m: f64,
-    pub n: f64,
-}
-
-/// One row of the study's Table 3.2: the exponents at Gamma 1.10 on the plate of bumpiness lambda.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
-pub struct PlateRow {
-    pub lambda: f64,
-    pub m: f64,
-    pub n: f64,
-}
+pub use crate::analysis::study_exponents::{ExponentRow, PlateRow};
 
 /// Tolerances of a tier.
 #[derive(Debug, Clone, Serialize, Deserialize)]
