@@ -79,6 +79,23 @@ pub fn gain(w: &[Option<f64>]) -> Option<f64> {
     Some((*w.get(GAIN_TO)?)? - (*w.get(GAIN_FROM)?)?)
 }
 
+/// The W gain from period `GAIN_FROM` to `GAIN_TO` of the least-squares line through the period
+/// means between them (every one needed): less at the mercy of one period's jump than [`gain`].
+pub fn line_gain(w: &[Option<f64>]) -> Option<f64> {
+    let pts: Option<Vec<(f64, f64)>> = (GAIN_FROM..=GAIN_TO)
+        .map(|k| w.get(k).copied().flatten().map(|v| (k as f64, v)))
+        .collect();
+    let pts = pts?;
+    let n = pts.len() as f64;
+    let (mx, my) = (
+        pts.iter().map(|p| p.0).sum::<f64>() / n,
+        pts.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    Some(sxy / sxx * (GAIN_TO - GAIN_FROM) as f64)
+}
+
 fn pct(v: f64) -> String {
     format!("{:+.1} %", 100.0 * v)
 }
@@ -265,7 +282,7 @@ pub fn validate(
     };
     let mut checks = Vec::new();
     let mut runs_table = String::from(
-        "| case | W gain ours (d) | W gain peer (d) | W gain, own rule (d) | m ours | m peer | n ours | n peer |\n|---|---|---|---|---|---|---|---|\n",
+        "| case | W gain ours (d) | W gain peer (d) | W gain, own rule (d) | line gain ours / peer (d) | m ours | m peer | n ours | n peer |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     let mut per = String::new();
     let mut csv = String::from("case,period,W_ours,W_peer,dW_rel,H_ours,H_peer,dH_rel\n");
@@ -362,13 +379,19 @@ pub fn validate(
             let (mo, no) = fits_of(&c.ours, c.regimes);
             let (mp, np) = fits_of(&c.peer, c.regimes);
             let own = c.own.period_means(&c.own.width, periods);
+            let (wo, wp) = (
+                c.ours.period_means(&c.ours.width, periods),
+                c.peer.period_means(&c.peer.width, periods),
+            );
             let _ = writeln!(
                 runs_table,
-                "| {} | {} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} / {} | {} | {} | {} | {} |",
                 c.case.label(),
-                opt(gain(&c.ours.period_means(&c.ours.width, periods)), 1),
-                opt(gain(&c.peer.period_means(&c.peer.width, periods)), 1),
+                opt(gain(&wo), 1),
+                opt(gain(&wp), 1),
                 opt(gain(&own), 1),
+                opt(line_gain(&wo), 1),
+                opt(line_gain(&wp), 1),
                 m_text(&mo),
                 m_text(&mp),
                 m_text(&no),
@@ -447,7 +470,9 @@ pub fn validate(
          {table}\n## Each run\n\nThe exponents m and n (W - W(t0) ~ (t - t0)^m, then ^n, t0 = {} T, \
          fitted on period means as the analysis does; the peer's heap's 20 periods hold no \
          second regime, the small heap's 32 do), by the centre rule on both sides; the W gain by our own rule (grain tops, span around the \
-         highest bin) beside it.\n\n{runs_table}\n## Period means (the seeds' mean)\n\n{per}\n\
+         highest bin) and the gain of the least-squares line through the period means \
+         {GAIN_FROM}-{GAIN_TO} (both rules' period means jump when one grain moves) beside it, \
+         reported, never counted.\n\n{runs_table}\n## Period means (the seeds' mean)\n\n{per}\n\
          Data: `peer.csv`; our series: `<name>.analysis/series.csv` (`H_centre`, `W_centre`).\n",
         checks.len(),
         t0_periods,
@@ -561,6 +586,20 @@ fn figures(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_line_gain_is_the_slope_through_the_period_means_times_13_periods() {
+        let w: Vec<Option<f64>> = (0..20).map(|k| Some(100.0 + 2.0 * k as f64)).collect();
+        assert!((line_gain(&w).unwrap() - 26.0).abs() < 1e-9);
+        // One period's jump moves the two-period gain by all of it, the line's by a fraction.
+        let mut j = w.clone();
+        j[GAIN_TO] = Some(j[GAIN_TO].unwrap() + 10.0);
+        assert!((gain(&j).unwrap() - 36.0).abs() < 1e-9);
+        let l = line_gain(&j).unwrap();
+        assert!(l > 26.0 && l < 30.0, "{l}");
+        j[7] = None;
+        assert_eq!(line_gain(&j), None);
+    }
 
     #[test]
     fn an_exponent_passes_within_the_goal_or_twice_the_noise_and_fails_outside_or_unfitted() {
