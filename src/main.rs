@@ -113,7 +113,8 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         jobs: usize,
         /// Only the tier's scenarios whose name contains one of these (comma-separated), e.g.
-        /// `--only gamma_1.10,gamma_2.47`; the checks across runs use those runs only.
+        /// `--only gamma_1.10,gamma_2.47`; the checks across runs use those runs only. The peer
+        /// tier: the cases whose name begins with one (`gamma1.10`, `small`, `gamma2.47-s2`).
         #[arg(long, value_delimiter = ',')]
         only: Vec<String>,
         /// Peer tier only: make the peer's references of the selected cases with LAMMPS (`lmp`
