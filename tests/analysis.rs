@@ -292,18 +292,10 @@ fn live_analysis_and_analyze_of_the_log_agree_and_write_every_file() {
     ] {
         assert!(live.join(f).is_file(), "missing {f}");
     }
-    for stem in [
-        "profiles",
-        "normalised_profiles",
-        "height_width",
-        "spreading_loglog",
-        "w_cubed",
-        "packing_fraction",
-        "basal_friction",
-        "kinetic_energy",
-        "velocity_map_1p5T",
-        "velocity_profiles_1p5T",
-    ] {
+    for stem in common::RUN_FIGURES
+        .into_iter()
+        .chain(["velocity_map_1p5T", "velocity_profiles_1p5T"])
+    {
         let svg = std::fs::read_to_string(live.join(format!("{stem}.svg"))).unwrap();
         assert!(svg.contains("<svg") && svg.contains("</svg>"), "{stem}.svg");
         let png = std::fs::read(live.join(format!("{stem}.png"))).unwrap();

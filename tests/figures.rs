@@ -32,17 +32,10 @@ fn no_data_point_of_any_run_figure_falls_inside_its_legend() {
     let a = analyzer.expect("frames");
     let figs = figures(&a, &a.report());
     let stems: Vec<&str> = figs.iter().map(|(s, _)| s.as_str()).collect();
-    for kind in [
-        "profiles",
-        "normalised_profiles",
-        "height_width",
-        "spreading_loglog",
-        "w_cubed",
-        "packing_fraction",
-        "basal_friction",
-        "kinetic_energy",
-        "velocity_profiles_3p0T",
-    ] {
+    for kind in common::RUN_FIGURES
+        .into_iter()
+        .chain(["velocity_profiles_3p0T"])
+    {
         assert!(stems.contains(&kind), "{kind} not among {stems:?}");
     }
     // The study's exponent beside each fit of the log-log figure (this run: Gamma 1.10, lambda 1,

@@ -96,6 +96,19 @@ pub fn line_gain(w: &[Option<f64>]) -> Option<f64> {
     Some(sxy / sxx * (GAIN_TO - GAIN_FROM) as f64)
 }
 
+/// The mean of one side's runs (None without any).
+fn side_mean(v: &[f64]) -> Option<f64> {
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+/// The noise of the difference of two sides' two-seed means: the standard error of each mean is
+/// |x1 - x2| / 2, the two added in quadrature. None unless both sides have two runs.
+fn seed_noise(ours: &[f64], peer: &[f64]) -> Option<f64> {
+    let se = |v: &[f64]| (v.len() == 2).then(|| (v[0] - v[1]).abs() / 2.0);
+    let (a, b) = (se(ours)?, se(peer)?);
+    Some((a * a + b * b).sqrt())
+}
+
 fn pct(v: f64) -> String {
     format!("{:+.1} %", 100.0 * v)
 }
@@ -316,15 +329,8 @@ pub fn validate(
             runs.iter().filter_map(|r| gain(r)).collect()
         };
         let (go, gp) = (gains(&wo), gains(&wp));
-        let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
-        let (g_ours, g_peer) = (mean(&go), mean(&gp));
-        // The standard error of each side's two-seed mean is |g1 - g2| / 2; the difference of the
-        // means has the two added in quadrature. With one seed a side, no noise is measured.
-        let se = |v: &[f64]| (v.len() == 2).then(|| (v[0] - v[1]).abs() / 2.0);
-        let noise = match (se(&go), se(&gp)) {
-            (Some(a), Some(b)) => Some((a * a + b * b).sqrt()),
-            _ => None,
-        };
+        let (g_ours, g_peer) = (side_mean(&go), side_mean(&gp));
+        let noise = seed_noise(&go, &gp);
         let (diff, bar) = match (g_ours, g_peer) {
             (Some(o), Some(p)) => (
                 Some(o - p),
@@ -375,23 +381,20 @@ pub fn validate(
         let mut ms = Vec::new();
         // Each run's exponents, ours and the peer's: [m ours, m peer, n ours, n peer].
         let mut exps: [Vec<Option<f64>>; 4] = Default::default();
-        for c in &of {
+        // The runs in the order of `of`, with their W period means (`wo`, `wp`).
+        for (c, (w_ours, w_peer)) in of.iter().zip(wo.iter().zip(&wp)) {
             let (mo, no) = fits_of(&c.ours, c.regimes);
             let (mp, np) = fits_of(&c.peer, c.regimes);
             let own = c.own.period_means(&c.own.width, periods);
-            let (wo, wp) = (
-                c.ours.period_means(&c.ours.width, periods),
-                c.peer.period_means(&c.peer.width, periods),
-            );
             let _ = writeln!(
                 runs_table,
                 "| {} | {} | {} | {} | {} / {} | {} | {} | {} | {} |",
                 c.case.label(),
-                opt(gain(&wo), 1),
-                opt(gain(&wp), 1),
+                opt(gain(w_ours), 1),
+                opt(gain(w_peer), 1),
                 opt(gain(&own), 1),
-                opt(line_gain(&wo), 1),
-                opt(line_gain(&wp), 1),
+                opt(line_gain(w_ours), 1),
+                opt(line_gain(w_peer), 1),
                 m_text(&mo),
                 m_text(&mp),
                 m_text(&no),
@@ -491,19 +494,17 @@ pub fn validate(
 /// a run without that fit fails.
 fn exponent_check(title: &str, name: &str, ours: &[Option<f64>], peer: &[Option<f64>]) -> Check {
     let all = |v: &[Option<f64>]| -> Option<Vec<f64>> { v.iter().copied().collect() };
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-    let se = |v: &[f64]| (v.len() == 2).then(|| (v[0] - v[1]).abs() / 2.0);
     let list = |v: &[Option<f64>]| v.iter().map(|x| opt(*x, 3)).collect::<Vec<_>>().join(", ");
-    let (o, p) = (
-        all(ours).filter(|v| !v.is_empty()),
-        all(peer).filter(|v| !v.is_empty()),
-    );
-    let noise = match (o.as_deref().and_then(se), p.as_deref().and_then(se)) {
-        (Some(a), Some(b)) => Some((a * a + b * b).sqrt()),
-        _ => None,
-    };
+    let (o, p) = (all(ours), all(peer));
+    let noise = o
+        .as_deref()
+        .zip(p.as_deref())
+        .and_then(|(o, p)| seed_noise(o, p));
     let bar = EXPONENT_GOAL.max(NOISE_SIGMAS * noise.unwrap_or(0.0));
-    let (om, pm) = (o.as_deref().map(mean), p.as_deref().map(mean));
+    let (om, pm) = (
+        o.as_deref().and_then(side_mean),
+        p.as_deref().and_then(side_mean),
+    );
     let diff = om.zip(pm).map(|(a, b)| a - b);
     Check {
         finding: format!(

@@ -37,6 +37,19 @@ pub fn small(name: &str, grains: u64, periods: f64) -> Scenario {
     ])
 }
 
+/// The figures every run's analysis draws whatever its times (the velocity figures add one per
+/// field time: `velocity_map_<t>T`, `velocity_profiles_<t>T`).
+pub const RUN_FIGURES: [&str; 8] = [
+    "profiles",
+    "normalised_profiles",
+    "height_width",
+    "spreading_loglog",
+    "w_cubed",
+    "packing_fraction",
+    "basal_friction",
+    "kinetic_energy",
+];
+
 pub fn temp_dir(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("grainspread-test-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
