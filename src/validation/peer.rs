@@ -23,7 +23,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Periods compared on the peer's heap (the peer's run; `Heap::periods` of each heap).
-pub const PERIODS: usize = 20;
+pub const PERIODS: usize = crate::validation::peer_cases::HEAPS[0].periods;
 /// Goal for the seed-mean exponents m and n on a heap whose periods reach the second regime:
 /// the study's own tolerance (validation/reference/study.ron, standard and full tiers), or twice
 /// the measured noise where that is larger.
