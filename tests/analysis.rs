@@ -551,7 +551,7 @@ fn column_velocity_is_the_sample_weighted_depth_mean_and_is_checked_for_its_sign
         run_checks(r, reference, &tol)
             .into_iter()
             .filter(|c| c.finding.contains("bulk flow"))
-            .map(|c| (c.grainspread, c.pass))
+            .map(|c| (c.grainspread, c.pass == Some(true)))
             .collect::<Vec<_>>()
     };
     let at_zero = reference.clone();
@@ -570,6 +570,28 @@ fn column_velocity_is_the_sample_weighted_depth_mean_and_is_checked_for_its_sign
         (c.vx, c.vz, c.drift_vx) = (-c.vx, -c.vz, -c.drift_vx);
     }
     assert!(rows(&reversed).iter().all(|(_, pass)| !pass));
+    // At the study's own Gamma and plate the magnitudes count too: within the factor passes,
+    // beyond it fails, both ways.
+    let (ox, oz) = (mid.vx - mid.drift_vx, mid.vz);
+    let at_study = |sx: f64, sz: f64| {
+        let mut own = at_zero.clone();
+        own.bulk_velocity = Some(BulkVelocity {
+            gamma: r.gamma,
+            lambda: r.lambda,
+            vx: sx,
+            vz: sz,
+            ..at_zero.bulk_velocity.unwrap()
+        });
+        rows_with(&r, &own)
+            .into_iter()
+            .map(|(_, p)| p)
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(study.factor, 3.0);
+    assert_eq!(at_study(2.9 * ox, oz / 2.9), vec![true, true]);
+    assert_eq!(at_study(3.1 * ox, oz), vec![false, true]);
+    assert_eq!(at_study(ox, oz / 3.1), vec![true, false]);
+    assert_eq!(at_study(-ox, oz), vec![false, true]);
     // A run that reached the study's time without the field fails the rows ("could not be
     // measured"); one that ended before it has none.
     // Only the tiers that ask for it (full): the quick tier's reduced heaps have no such row.

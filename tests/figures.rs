@@ -6,6 +6,8 @@ mod common;
 use grainspread::analysis::analyzer::Analyzer;
 use grainspread::geometry::plate;
 use grainspread::io::mcap_reader::read_log;
+use grainspread::io::series_csv::RunSeries;
+use grainspread::output::across_figures::{collapse, m_n, COLLAPSE_PERIODS};
 use grainspread::output::analysis_files::figures;
 use grainspread::pipeline::run::{run, RunOptions};
 
@@ -69,29 +71,92 @@ fn no_data_point_of_any_run_figure_falls_inside_its_legend() {
         ll.series.iter().map(|s| &s.name).collect::<Vec<_>>()
     );
     for (stem, fig) in &figs {
-        let (svg, d) = fig.render_svg().unwrap();
-        assert!(svg.contains("<svg"), "{stem}");
-        assert!(!d.points.is_empty(), "{stem}: no data drawn");
-        let Some(((lx0, ly0), (lx1, ly1))) = d.legend else {
-            continue;
-        };
-        let ((px0, _), (px1, _)) = d.plot;
+        assert_legend_clear(stem, fig);
+    }
+    // The figures across runs, from this run's report and series set at several Gamma and
+    // plates: each is drawn with the study's table beside ours, legend clear of the data.
+    let r = a.report();
+    let series = RunSeries {
+        t_over_period: a.rows.iter().map(|r| r.t_over_period).collect(),
+        height: a.rows.iter().map(|r| r.height).collect(),
+        width: a.rows.iter().map(|r| r.width).collect(),
+        phi: a.rows.iter().map(|r| r.phi.unwrap_or(f64::NAN)).collect(),
+    };
+    let at = |gamma: f64, lambda: f64| {
+        let mut x = r.clone();
+        (x.gamma, x.lambda) = (gamma, lambda);
+        x
+    };
+    let reports = [at(0.62, 1.0), at(1.1025, 1.0), at(2.47, 1.0), at(1.10, 0.5)];
+    let refs: Vec<&_> = reports.iter().collect();
+    let pairs: Vec<_> = reports.iter().map(|r| (r, &series)).collect();
+    let across: Vec<(String, _)> = m_n(&refs)
+        .into_iter()
+        .chain(collapse(&pairs, COLLAPSE_PERIODS))
+        .collect();
+    let stems: Vec<&str> = across.iter().map(|(s, _)| s.as_str()).collect();
+    // One plate with several Gamma has a collapse figure; lambda 0.5 has one run, so none.
+    assert_eq!(
+        stems,
+        ["m_n_vs_gamma", "m_n_vs_lambda", "collapse_lambda_1"]
+    );
+    for (stem, study) in [
+        ("m_n_vs_gamma", "study m, lambda = 1 (Table 3.1)"),
+        ("m_n_vs_lambda", "study m, Gamma = 1.10 (Table 3.2)"),
+    ] {
+        let fig = &across.iter().find(|(s, _)| s == stem).unwrap().1;
+        let line = fig.series.iter().find(|s| s.name == study);
         assert!(
-            lx0 >= px1 && lx1 > lx0 && ly1 > ly0,
-            "{stem}: legend {:?} against the plot {:?}",
-            d.legend,
-            d.plot
+            line.is_some_and(|l| l.points.len() == if stem == "m_n_vs_gamma" { 9 } else { 4 }),
+            "{stem}: {:?}",
+            fig.series.iter().map(|s| &s.name).collect::<Vec<_>>()
         );
-        assert!(px1 > px0);
-        assert_eq!(d.points_in_legend(), 0, "{stem}");
-        // Every data point is drawn inside the plotting area (clipped there), so none can
-        // reach the legend's column.
-        let outside = d.points.iter().filter(|p| p.0 > px1 + 1).count();
-        assert_eq!(
-            outside, 0,
-            "{stem}: {outside} points right of the plotting area"
+        assert!(
+            grainspread::output::gallery::caption(stem).is_some(),
+            "{stem}"
         );
     }
+    let c = &across[2].1;
+    assert_eq!(c.series.len(), 6, "W and H of three Gamma");
+    assert!(c
+        .series
+        .iter()
+        .all(|s| s.points.iter().all(|p| p.0 <= COLLAPSE_PERIODS)));
+    for (stem, fig) in &across {
+        assert_legend_clear(stem, fig);
+    }
+    for (stem, _) in figs.iter().chain(&across) {
+        assert!(
+            grainspread::output::gallery::caption(stem).is_some(),
+            "{stem} has no caption for the galleries"
+        );
+    }
+}
+
+/// `fig` keeps its legend beside its plotting area: no data point inside the legend's box.
+fn assert_legend_clear(stem: &str, fig: &grainspread::plot::Figure) {
+    let (svg, d) = fig.render_svg().unwrap();
+    assert!(svg.contains("<svg"), "{stem}");
+    assert!(!d.points.is_empty(), "{stem}: no data drawn");
+    let Some(((lx0, ly0), (lx1, ly1))) = d.legend else {
+        return;
+    };
+    let ((px0, _), (px1, _)) = d.plot;
+    assert!(
+        lx0 >= px1 && lx1 > lx0 && ly1 > ly0,
+        "{stem}: legend {:?} against the plot {:?}",
+        d.legend,
+        d.plot
+    );
+    assert!(px1 > px0);
+    assert_eq!(d.points_in_legend(), 0, "{stem}");
+    // Every data point is drawn inside the plotting area (clipped there), so none can
+    // reach the legend's column.
+    let outside = d.points.iter().filter(|p| p.0 > px1 + 1).count();
+    assert_eq!(
+        outside, 0,
+        "{stem}: {outside} points right of the plotting area"
+    );
 }
 
 #[test]

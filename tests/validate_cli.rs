@@ -73,7 +73,9 @@ fn a_tier_too_short_to_measure_fails_and_writes_its_report() {
         .filter(|c| c["grainspread"] == "could not be measured")
         .collect();
     assert!(!unmeasured.is_empty(), "{text}");
-    assert!(unmeasured.iter().all(|c| c["pass"] == false));
+    // A counted check that could not be measured fails; a reported row stays uncounted (null).
+    assert!(unmeasured.iter().all(|c| c["pass"] != true));
+    assert!(unmeasured.iter().any(|c| c["pass"] == false));
     assert!(checks.iter().any(|c| c["finding"]
         .as_str()
         .unwrap()

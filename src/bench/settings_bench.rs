@@ -96,7 +96,7 @@ fn max_rel(a: &[(f64, f64)], b: &[(f64, f64)]) -> Option<f64> {
 
 /// Columns `t_over_T`, `H`, `W` of an analysis `series.csv`.
 pub fn read_series(path: &Path) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), String> {
-    let s = crate::validation::series::RunSeries::read(path)?;
+    let s = crate::io::series_csv::RunSeries::read(path)?;
     Ok((s.t_over_period, s.height, s.width))
 }
 

@@ -53,14 +53,13 @@ pub fn validate_cmd(
     ) {
         Ok(v) => {
             print!("{}", v.table);
-            let passed = v.checks.iter().filter(|c| c.pass).count();
+            let tally = crate::validation::checks::Tally::of(&v.checks);
             println!(
-                "{passed} of {} checks pass; {:.0} s; report {}",
-                v.checks.len(),
+                "{tally}; {:.0} s; report {}",
                 v.wall_s,
                 dir.join("validation.md").display()
             );
-            if passed == v.checks.len() {
+            if tally.all_pass() {
                 ExitCode::SUCCESS
             } else {
                 ExitCode::from(1)

@@ -1,5 +1,6 @@
 //! Files that carry grains in and out of grainspread: prepared heaps (our format), LAMMPS data
-//! files (import and export) and LAMMPS text dumps (export), and frames read back from an MCAP log.
+//! files (import and export) and LAMMPS text dumps (export), frames read back from an MCAP log,
+//! and the CSV series of a run's analysis read back.
 
 pub mod atomic_file;
 pub mod checkpoint_file;
@@ -11,3 +12,5 @@ pub mod lammps_run;
 pub mod mcap_check;
 pub mod mcap_frames;
 pub mod mcap_reader;
+pub mod series_csv;
+pub mod text_file;

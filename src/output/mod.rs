@@ -1,8 +1,11 @@
 //! Everything a run emits is an observer of the one step loop (lumol's `Output` pattern):
-//! `setup` once, `write` at every analysis sample (every T/8), `finish` once.
+//! `setup` once, `write` at every analysis sample (every T/8), `finish` once. Beside them, what
+//! the reports across runs draw from the runs' analyses: `across_figures` and `gallery`.
 
+pub mod across_figures;
 pub mod analysis_files;
 pub mod analysis_output;
+pub mod gallery;
 pub mod lammps_dumps;
 pub mod mcap_recorder;
 pub mod preflight;

@@ -16,8 +16,10 @@ use crate::analysis::study_exponents::{
     at_lambda_1 as study_at, lambda_1 as study_exponents, ExponentRow,
 };
 use crate::io::atomic_file::AtomicFile;
+use crate::io::series_csv::RunSeries;
+use crate::output::across_figures::{collapse_figures, m_n_figures, COLLAPSE_PERIODS};
+use crate::output::gallery::{figures_in, gallery, sort_stems, svg_stems, Section};
 use crate::pipeline::analyze::{across_runs, analyze_log, PlateFits};
-use crate::plot::{Figure, Mark, Series};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -107,9 +109,39 @@ pub fn collect(dir: &Path, say: impl Fn(&str)) -> Result<Collected, (u8, String)
     let study = study_exponents();
     let csv = csv_table(&m, &rows, &study);
     files.push(AtomicFile::write_all(&out.join("sweep.csv"), csv.as_bytes()).map_err(io)?);
-    files.extend(plot_m_n(&rows, &study, &out).map_err(io)?);
-    let markdown = markdown(&m, &rows, &plates, &study);
+    let finished: Vec<&Report> = reports.iter().collect();
+    let mut across = m_n_figures(&finished, &out).map_err(io)?;
+    // The collapse from each finished point's series (a point without one is left out).
+    let series: Vec<(&Report, RunSeries)> = finished
+        .iter()
+        .filter_map(|r| {
+            RunSeries::read(&dir.join(format!("{}.analysis/series.csv", r.name)))
+                .ok()
+                .map(|s| (*r, s))
+        })
+        .collect();
+    let pairs: Vec<(&Report, &RunSeries)> = series.iter().map(|(r, s)| (*r, s)).collect();
+    across.extend(collapse_figures(&pairs, COLLAPSE_PERIODS, &out).map_err(io)?);
+    files.extend(across.iter().cloned());
+    let mut stems = svg_stems(&files);
+    sort_stems(&mut stems);
+    let markdown = markdown(&m, &rows, &plates, &study, &stems);
     files.push(AtomicFile::write_all(&out.join("sweep.md"), markdown.as_bytes()).map_err(io)?);
+    let mut sections = vec![Section {
+        heading: "Across points".into(),
+        figures: stems,
+    }];
+    for r in &finished {
+        sections.push(Section {
+            heading: format!("{} (Gamma {:.2}, lambda {})", r.name, r.gamma, r.lambda),
+            figures: figures_in(&dir.join(format!("{}.analysis", r.name)))
+                .into_iter()
+                .map(|s| format!("../{}.analysis/{s}", r.name))
+                .collect(),
+        });
+    }
+    let page = gallery(&format!("Sweep `{}`", m.name), "sweep.md", &sections);
+    files.push(AtomicFile::write_all(&out.join("gallery.md"), page.as_bytes()).map_err(io)?);
     Ok(Collected {
         rows,
         plates,
@@ -189,7 +221,13 @@ fn md(s: &str) -> String {
     s.replace('|', "\\|")
 }
 
-fn markdown(m: &Manifest, rows: &[Row], plates: &[PlateFits], study: &[ExponentRow]) -> String {
+fn markdown(
+    m: &Manifest,
+    rows: &[Row],
+    plates: &[PlateFits],
+    study: &[ExponentRow],
+    figures: &[String],
+) -> String {
     let done = rows.iter().filter(|r| r.report.is_some()).count();
     let mut t = format!(
         "# Sweep `{}`\n\n{done} of {} points collected. Sweep file `{}`, base `{}`, {:?} of the axes {}.\n\n\
@@ -284,109 +322,12 @@ fn markdown(m: &Manifest, rows: &[Row], plates: &[PlateFits], study: &[ExponentR
         );
     }
     t.push_str(
-        "\n## Figures\n\n![m and n against Gamma](m_n_vs_gamma.svg)\n\n\
-         ![m and n against lambda](m_n_vs_lambda.svg)\n\n![mu(I)](mu_of_I.svg)\n\n![phi(I)](phi_of_I.svg)\n\n\
-         Data: `sweep.csv`, `across_runs.json`.\n",
+        "\n## Figures\n\nEvery figure, each point's too, with what to look at: \
+         [gallery.md](gallery.md).\n\n",
     );
-    t
-}
-
-/// m and n with their error bars against Gamma (one colour pair per plate, the study's values
-/// dashed) and against lambda (one colour pair per Gamma).
-fn plot_m_n(rows: &[Row], study: &[ExponentRow], out: &Path) -> std::io::Result<Vec<PathBuf>> {
-    let reports: Vec<&Report> = rows.iter().filter_map(|r| r.report.as_ref()).collect();
-    let mut files = Vec::new();
-    for (stem, by_gamma) in [("m_n_vs_gamma", true), ("m_n_vs_lambda", false)] {
-        let mut fig = Figure {
-            title: if by_gamma {
-                "Spreading exponents against Gamma".into()
-            } else {
-                "Spreading exponents against the plate's bumpiness".into()
-            },
-            x_label: if by_gamma {
-                "Gamma = a w^2 / g".into()
-            } else {
-                "lambda (bump diameter / d; 0: smooth)".into()
-            },
-            y_label: "exponent m (first regime), n (second)".into(),
-            log_x: by_gamma,
-            ..Default::default()
-        };
-        // Groups: per plate (against Gamma) or per Gamma (against lambda).
-        let key = |r: &Report| {
-            if by_gamma {
-                r.lambda
-            } else {
-                (r.gamma * 100.0).round() / 100.0
-            }
-        };
-        let mut groups: Vec<f64> = reports.iter().map(|r| key(r)).collect();
-        groups.sort_by(f64::total_cmp);
-        groups.dedup();
-        for (c, g) in groups.iter().enumerate() {
-            let mut members: Vec<&&Report> = reports
-                .iter()
-                .filter(|r| (key(r) - g).abs() < 1e-9)
-                .collect();
-            let x = |r: &Report| if by_gamma { r.gamma } else { r.lambda };
-            members.sort_by(|a, b| x(a).total_cmp(&x(b)));
-            let label = if by_gamma {
-                format!("lambda = {g}")
-            } else {
-                format!("Gamma = {g:.2}")
-            };
-            for (which, colour) in [("m", 2 * c), ("n", 2 * c + 1)] {
-                let fit = |r: &Report| {
-                    if which == "m" {
-                        r.spreading.first
-                    } else {
-                        r.spreading.second
-                    }
-                };
-                let pts: Vec<(f64, f64)> = members
-                    .iter()
-                    .filter_map(|r| fit(r).map(|f| (x(r), f.exponent)))
-                    .collect();
-                fig.series.push(Series::new(
-                    format!("{which}, {label}"),
-                    pts,
-                    Mark::Points,
-                    colour,
-                ));
-                for r in &members {
-                    if let Some(f) = fit(r) {
-                        fig.series.push(Series::new(
-                            "",
-                            vec![
-                                (x(r), f.exponent - f.exponent_err),
-                                (x(r), f.exponent + f.exponent_err),
-                            ],
-                            Mark::Line,
-                            colour,
-                        ));
-                    }
-                }
-            }
-        }
-        if by_gamma && groups.iter().any(|l| (l - 1.0).abs() < 1e-9) && !study.is_empty() {
-            let c = groups
-                .iter()
-                .position(|l| (l - 1.0).abs() < 1e-9)
-                .unwrap_or(0);
-            for (which, colour) in [("m", 2 * c), ("n", 2 * c + 1)] {
-                let pts = study
-                    .iter()
-                    .map(|e| (e.gamma, if which == "m" { e.m } else { e.n }))
-                    .collect();
-                fig.series.push(Series::new(
-                    format!("study {which}, lambda = 1"),
-                    pts,
-                    Mark::Dashed,
-                    colour,
-                ));
-            }
-        }
-        files.extend(fig.save(out, stem)?);
+    for f in figures {
+        let _ = writeln!(t, "![{f}]({f}.svg)\n");
     }
-    Ok(files)
+    t.push_str("Data: `sweep.csv`, `across_runs.json`.\n");
+    t
 }

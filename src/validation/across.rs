@@ -1,9 +1,9 @@
 //! The checks across a tier's runs: collapse of the period means, the W gain, the decompaction.
 
-use super::checks::{check, Check};
-use super::series::RunSeries;
+use super::checks::{check, reported, Check};
 use crate::analysis::analyzer::Report;
 use crate::analysis::spreading::interpolate;
+use crate::io::series_csv::RunSeries;
 
 type Run = (Report, RunSeries);
 
@@ -148,36 +148,36 @@ pub fn across_checks(runs: &[Run]) -> Vec<Check> {
         };
         let mu = fit(|r| r.mu_plateau.map(|p| p.mean));
         let phi = fit(|r| r.phi_plateau.map(|p| p.mean));
-        out.push(Check {
-            finding: format!("lambda {l}: mu(I) = mu_0 + a I in the second regime (reported)"),
-            study: "linear, coefficients depend on the plate".into(),
-            grainspread: mu.map_or("could not be measured".into(), |f| {
+        out.push(reported(
+            format!("lambda {l}: mu(I) = mu_0 + a I in the second regime"),
+            "linear, coefficients depend on the plate",
+            mu.map_or("could not be measured".into(), |f| {
                 format!(
                     "mu_0 = {:.3} +/- {:.3}, a = {:.3} +/- {:.3}, R^2 = {:.2}",
                     f.intercept, f.intercept_err, f.slope, f.slope_err, f.r2
                 )
             }),
-            tolerance: "fitted".into(),
-            pass: mu.is_some(),
-        });
+            "fitted; the study gives no coefficients",
+        ));
+        // Decreasing means resolved from zero, not just below it: a fit through scatter gives
+        // either sign.
         out.push(check(
-            format!("lambda {l}: phi(I) = phi_0 - b I decreasing, b"),
+            format!("lambda {l}: phi(I) = phi_0 - b I decreasing, b / sigma(b)"),
             "b > 0",
-            phi.map(|f| -f.slope),
-            "> 0".into(),
-            |v| v > 0.0,
+            phi.map(|f| -f.slope / f.slope_err),
+            "> 2".into(),
+            |v| v > 2.0,
         ));
         if let Some(f) = phi {
-            out.push(Check {
-                finding: format!("lambda {l}: phi(I) fit (reported)"),
-                study: "linear, coefficients depend on the plate".into(),
-                grainspread: format!(
+            out.push(reported(
+                format!("lambda {l}: phi(I) = phi_0 - b I in the second regime"),
+                "linear, coefficients depend on the plate",
+                format!(
                     "phi_0 = {:.3} +/- {:.3}, b = {:.3} +/- {:.3}, R^2 = {:.2}",
                     f.intercept, f.intercept_err, -f.slope, f.slope_err, f.r2
                 ),
-                tolerance: "fitted".into(),
-                pass: true,
-            });
+                "fitted; the study gives no coefficients",
+            ));
         }
     }
     out

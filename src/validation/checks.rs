@@ -15,15 +15,52 @@ pub struct Check {
     pub study: String,
     pub grainspread: String,
     pub tolerance: String,
-    pub pass: bool,
+    /// `Some(pass)` where the value is held against a number or a stated bar; `None` for a row
+    /// that only reports a value: it is listed apart and never counted, as a pass or a failure.
+    pub pass: Option<bool>,
 }
 
-/// The checks as a Markdown table; `against` heads the column of the values held against.
+/// How many checks pass, how many are counted (pass or fail), and how many only report.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Tally {
+    pub passed: usize,
+    pub counted: usize,
+    pub reported: usize,
+}
+
+impl Tally {
+    pub fn of(checks: &[Check]) -> Tally {
+        Tally {
+            passed: checks.iter().filter(|c| c.pass == Some(true)).count(),
+            counted: checks.iter().filter(|c| c.pass.is_some()).count(),
+            reported: checks.iter().filter(|c| c.pass.is_none()).count(),
+        }
+    }
+
+    /// Every counted check passes (and at least one is counted).
+    pub fn all_pass(&self) -> bool {
+        self.counted > 0 && self.passed == self.counted
+    }
+}
+
+impl std::fmt::Display for Tally {
+    /// "P of C checks pass" and, where rows only report, "(R rows reported, not counted)".
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} of {} checks pass", self.passed, self.counted)?;
+        if self.reported > 0 {
+            write!(f, " ({} rows reported, not counted)", self.reported)?;
+        }
+        Ok(())
+    }
+}
+
+/// The checks as Markdown: the counted ones in one table, the rows that only report a value in a
+/// second one after it; `against` heads the column of the values held against.
 pub fn checks_table(checks: &[Check], against: &str) -> String {
     let mut table = format!(
         "| finding | {against} | grainspread | tolerance | result |\n|---|---|---|---|---|\n"
     );
-    for c in checks {
+    for c in checks.iter().filter(|c| c.pass.is_some()) {
         let _ = writeln!(
             table,
             "| {} | {} | {} | {} | {} |",
@@ -31,10 +68,36 @@ pub fn checks_table(checks: &[Check], against: &str) -> String {
             c.study,
             c.grainspread,
             c.tolerance,
-            if c.pass { "pass" } else { "FAIL" }
+            if c.pass == Some(true) { "pass" } else { "FAIL" }
         );
     }
+    let reported: Vec<&Check> = checks.iter().filter(|c| c.pass.is_none()).collect();
+    if !reported.is_empty() {
+        let _ = write!(
+            table,
+            "\nReported, not counted as a pass or a failure:\n\n\
+             | finding | {against} | grainspread | note |\n|---|---|---|---|\n"
+        );
+        for c in reported {
+            let _ = writeln!(
+                table,
+                "| {} | {} | {} | {} |",
+                c.finding, c.study, c.grainspread, c.tolerance
+            );
+        }
+    }
     table
+}
+
+/// A row that only reports `value` (never counted).
+pub(super) fn reported(finding: String, study: &str, value: String, note: &str) -> Check {
+    Check {
+        finding,
+        study: study.to_string(),
+        grainspread: value,
+        tolerance: note.to_string(),
+        pass: None,
+    }
 }
 
 pub(super) fn check(
@@ -49,7 +112,7 @@ pub(super) fn check(
         study: study.to_string(),
         grainspread: value.map_or("could not be measured".into(), |v| format!("{v:.3}")),
         tolerance,
-        pass: value.is_some_and(ok),
+        pass: Some(value.is_some_and(ok)),
     }
 }
 
@@ -124,15 +187,15 @@ pub fn run_checks(r: &Report, reference: &Reference, tol: &Tolerances) -> Vec<Ch
         format!("< {}", reference.mu_p),
         |v| v < reference.mu_p,
     ));
-    out.push(check(
+    out.push(reported(
         format!(
             "{name}: mu_plate, the plate's force on all grains (bottom layer's inertia included), \
-             max for t >= t0 + 2 T (reported)"
+             max for t >= t0 + 2 T"
         ),
         "not measured",
-        r.mu_plate_max_regimes,
-        "reported".into(),
-        |_| true,
+        r.mu_plate_max_regimes
+            .map_or("could not be measured".into(), |v| format!("{v:.3}")),
+        "the study gives no number",
     ));
     // "Does not fall": where mu starts the regimes already at its plateau (large Gamma), the
     // difference is noise, so it may be below 0 by up to twice the plateau's own scatter.
@@ -173,6 +236,21 @@ pub fn run_checks(r: &Report, reference: &Reference, tol: &Tolerances) -> Vec<Ch
                 "at {} T, depth mean at x = {} W/2",
                 b.t_over_period, b.x_over_half_width
             );
+            // At the study's Gamma and plate: the sign and the magnitude within `factor`;
+            // elsewhere the sign only.
+            let at_study = (r.gamma - b.gamma).abs() < 0.015 && (r.lambda - b.lambda).abs() < 1e-9;
+            let within =
+                move |v: f64, s: f64| v * s > 0.0 && (!at_study || (v / s).max(s / v) <= b.factor);
+            let bar = |s: f64, sign: &str| {
+                if at_study {
+                    format!("{sign}, within a factor {} of {s}", b.factor)
+                } else {
+                    format!(
+                        "{sign} (magnitude held only at Gamma {:.2}, lambda {})",
+                        b.gamma, b.lambda
+                    )
+                }
+            };
             // Outward relative to the droplet's own drift (its centre-of-mass v_x), which the
             // lab-frame field carries in every node; the lab value is reported beside it.
             out.push(check(
@@ -185,15 +263,15 @@ pub fn run_checks(r: &Report, reference: &Reference, tol: &Tolerances) -> Vec<Ch
                 ),
                 &format!("~{} (outward)", b.vx),
                 col.map(|c| c.vx - c.drift_vx),
-                "> 0 (the study gives an order of magnitude)".into(),
-                |v| v > 0.0,
+                bar(b.vx, "> 0"),
+                |v| within(v, b.vx),
             ));
             out.push(check(
                 format!("{name}: bulk flow sinking, v_z {at}"),
                 &format!("~{} (downward)", b.vz),
                 col.map(|c| c.vz),
-                "< 0 (the study gives an order of magnitude)".into(),
-                |v| v < 0.0,
+                bar(b.vz, "< 0"),
+                |v| within(v, b.vz),
             ));
         }
     }

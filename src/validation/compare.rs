@@ -17,10 +17,10 @@
 
 use crate::analysis::fit::PowerLaw;
 use crate::analysis::spreading::{spreading_of_run, Regimes};
+use crate::io::series_csv::{period_means_of, RunSeries};
 use crate::plot::{Figure, Mark, Series};
 use crate::validation::checks::write_report;
 use crate::validation::peer::{compare, opt, Compared};
-use crate::validation::series::{period_means_of, RunSeries};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

@@ -16,9 +16,10 @@ use crate::analysis::spreading::{spreading_of_run, Regimes};
 use crate::pipeline::run::{run, RunOptions};
 use crate::plot::{Figure, Mark, Series};
 
-use crate::validation::checks::{checks_table, write_report, Check, Validation};
+pub use crate::io::series_csv::HwSeries;
+use crate::output::gallery::{figures_in, gallery, svg_stems, Section};
+use crate::validation::checks::{checks_table, write_report, Check, Tally, Validation};
 use crate::validation::peer_cases::{make_reference, Case, Heap, NOISE};
-pub use crate::validation::series::HwSeries;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -132,6 +133,8 @@ fn seed_mean(runs: &[Vec<Option<f64>>], periods: usize) -> Vec<Option<f64>> {
 /// One case's series, ours and the peer's.
 struct CaseSeries {
     case: Case,
+    /// Our run's name (its analysis folder is `<run>.analysis/`).
+    run: String,
     /// The run's fit windows (its scenario's analysis section).
     regimes: Regimes,
     ours: HwSeries,
@@ -279,6 +282,7 @@ pub fn validate(
             own: HwSeries::read(&series, "H", "W")?,
             peer: HwSeries::read(&c.reference(root), "H", "W")?,
             regimes,
+            run: s.name.clone(),
             case: c,
         });
     }
@@ -298,6 +302,7 @@ pub fn validate(
         "| case | W gain ours (d) | W gain peer (d) | W gain, own rule (d) | line gain ours / peer (d) | m ours | m peer | n ours | n peer |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     let mut per = String::new();
+    let mut sections: Vec<Section> = Vec::new();
     let mut csv = String::from("case,period,W_ours,W_peer,dW_rel,H_ours,H_peer,dH_rel\n");
     let mut json_gammas = Vec::new();
     let mut groups: Vec<(String, Heap, &str)> = Vec::new();
@@ -347,7 +352,7 @@ pub fn validate(
             study: "peer".into(),
             grainspread: format!("{:.1} % (largest {:.1} %)", 100.0 * c.mean_abs, 100.0 * c.max_abs),
             tolerance: format!("<= {:.0} %", 100.0 * MEAN_GOAL),
-            pass: c.mean_abs <= MEAN_GOAL,
+            pass: Some(c.mean_abs <= MEAN_GOAL),
         }
         };
         checks.push(means_check("W", &w));
@@ -376,7 +381,7 @@ pub fn validate(
                 100.0 * GAIN_GOAL,
                 opt(noise, 1)
             ),
-            pass: matches!((diff, bar), (Some(d), Some(b)) if d.abs() <= b),
+            pass: Some(matches!((diff, bar), (Some(d), Some(b)) if d.abs() <= b)),
         });
         let mut ms = Vec::new();
         // Each run's exponents, ours and the peer's: [m ours, m peer, n ours, n peer].
@@ -441,7 +446,21 @@ pub fn validate(
             per,
             "\n![W, {title}](peer_width_{group}.svg)\n\n![H, {title}](peer_height_{group}.svg)\n"
         );
-        written.extend(figures(out, &group, &title, &of)?);
+        let drawn = figures(out, &group, &title, &of)?;
+        sections.push(Section {
+            heading: title.clone(),
+            figures: svg_stems(&drawn),
+        });
+        for c in &of {
+            sections.push(Section {
+                heading: format!("{title}: our run {}", c.run),
+                figures: figures_in(&out.join(format!("{}.analysis", c.run)))
+                    .into_iter()
+                    .map(|s| format!("{}.analysis/{s}", c.run))
+                    .collect(),
+            });
+        }
+        written.extend(drawn);
         json_gammas.push(serde_json::json!({
             "case": group, "heap": heap.name, "gamma": g, "seeds": seeds,
             "w_mean_abs": w.mean_abs, "w_max_abs": w.max_abs,
@@ -452,10 +471,10 @@ pub fn validate(
     }
     let table = checks_table(&checks, "peer");
     let wall_s = t0.elapsed().as_secs_f64();
-    let passed = checks.iter().filter(|c| c.pass).count();
+    let tally = Tally::of(&checks);
     let md = format!(
         "# grainspread against the peer (LAMMPS) on common heaps\n\n\
-         {passed} of {} checks pass; wall time {wall_s:.0} s on this machine. Heaps: the peer's \
+         {tally}; wall time {wall_s:.0} s on this machine. Heaps: the peer's \
          own settled heap (11,958 grains, 20 periods; scenarios \
          `validation/peer/quarter_gamma_<Gamma>.ron`, the peer's series \
          `validation/peer/quarter/gamma<Gamma>-s<seed>-HW.csv.gz`) and the quick tier's settled \
@@ -476,14 +495,19 @@ pub fn validate(
          highest bin) and the gain of the least-squares line through the period means \
          {GAIN_FROM}-{GAIN_TO} (both rules' period means jump when one grain moves) beside it, \
          reported, never counted.\n\n{runs_table}\n## Period means (the seeds' mean)\n\n{per}\n\
-         Data: `peer.csv`; our series: `<name>.analysis/series.csv` (`H_centre`, `W_centre`).\n",
-        checks.len(),
+         Data: `peer.csv`; our series: `<name>.analysis/series.csv` (`H_centre`, `W_centre`). \
+         Every figure, with what to look at: [gallery.md](gallery.md).\n",
         t0_periods,
     );
     written.push(write_report(out, "validation.md", &md)?);
     written.push(write_report(out, "peer.csv", &csv)?);
+    written.push(write_report(
+        out,
+        "gallery.md",
+        &gallery("The peer tier", "validation.md", &sections),
+    )?);
     let json = serde_json::json!({
-        "tier": "peer", "wall_s": wall_s, "checks": checks, "passed": passed,
+        "tier": "peer", "wall_s": wall_s, "checks": checks, "passed": tally.passed, "counted": tally.counted,
         "gammas": json_gammas,
     });
     Validation::with_json(out, &json, checks, table, written, wall_s)
@@ -522,7 +546,7 @@ fn exponent_check(title: &str, name: &str, ours: &[Option<f64>], peer: &[Option<
             "+/- {bar:.3}: max({EXPONENT_GOAL}, {NOISE_SIGMAS:.0} x the noise {})",
             opt(noise, 3)
         ),
-        pass: diff.is_some_and(|d| d.abs() <= bar),
+        pass: Some(diff.is_some_and(|d| d.abs() <= bar)),
     }
 }
 
@@ -611,7 +635,10 @@ mod tests {
             &[Some(0.82), Some(0.86)],
         );
         // Difference -0.02; noise sqrt(0.02^2 + 0.02^2) = 0.028, bar max(0.05, 0.057).
-        assert!(c.pass && c.tolerance.starts_with("+/- 0.057"), "{c:?}");
+        assert!(
+            c.pass == Some(true) && c.tolerance.starts_with("+/- 0.057"),
+            "{c:?}"
+        );
         let c = exponent_check(
             "t",
             "n",
@@ -619,9 +646,12 @@ mod tests {
             &[Some(0.47), Some(0.47)],
         );
         // Difference -0.065 against the bar 0.05 (noise 0.005).
-        assert!(!c.pass && c.tolerance.starts_with("+/- 0.050"), "{c:?}");
+        assert!(
+            c.pass == Some(false) && c.tolerance.starts_with("+/- 0.050"),
+            "{c:?}"
+        );
         let c = exponent_check("t", "n", &[None, Some(0.41)], &[Some(0.47), Some(0.47)]);
-        assert!(!c.pass, "{c:?}");
+        assert!(c.pass == Some(false), "{c:?}");
     }
 
     #[test]

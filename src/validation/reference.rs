@@ -49,6 +49,12 @@ pub struct BulkVelocity {
     pub x_over_half_width: f64,
     pub vx: f64,
     pub vz: f64,
+    /// The run the values are the study's for (Gamma, lambda): there the magnitudes are held
+    /// within `factor` of the study's; at other Gamma and plates only the signs are checked.
+    pub gamma: f64,
+    pub lambda: f64,
+    /// Largest ratio |ours / study's| (or its inverse) that passes.
+    pub factor: f64,
 }
 
 /// Loads the reference data.

@@ -4,12 +4,13 @@
 //! cannot be evaluated fails.
 
 use super::across::across_checks;
-use super::checks::{checks_table, run_checks, write_report, Check, Validation};
+use super::checks::{checks_table, run_checks, write_report, Check, Tally, Validation};
 use super::reference::load_reference;
-/// Read here by the settings bench (`bench::settings_bench`); it lives in `series`.
-pub use super::series::RunSeries;
 use crate::analysis::analyzer::Report;
 use crate::io::atomic_file::AtomicFile;
+use crate::io::series_csv::RunSeries;
+use crate::output::across_figures::{collapse_figures, m_n_figures, COLLAPSE_PERIODS};
+use crate::output::gallery::{figures_in, gallery, svg_stems, Section};
 use crate::pipeline::run::{run, RunOptions};
 use crate::scenario::{self, Scenario};
 use std::collections::BTreeMap;
@@ -278,7 +279,7 @@ pub fn validate(
                         study: "-".into(),
                         grainspread: format!("no analysis: {e}"),
                         tolerance: "-".into(),
-                        pass: false,
+                        pass: Some(false),
                     }),
                 }
             }
@@ -287,18 +288,17 @@ pub fn validate(
                 study: "-".into(),
                 grainspread: format!("run failed: {e}"),
                 tolerance: "-".into(),
-                pass: false,
+                pass: Some(false),
             }),
         }
     }
     checks.extend(across_checks(&runs));
     let wall_s = t0.elapsed().as_secs_f64();
     let table = checks_table(&checks, "study");
-    let passed = checks.iter().filter(|c| c.pass).count();
+    let tally = Tally::of(&checks);
     let mut md = format!(
-        "# grainspread validation, tier `{tier}`\n\n{passed} of {} checks pass; wall time {wall_s:.0} s \
-         on this machine. Scenarios: `validation/{tier}/`; reference: `validation/reference/study.ron`.\n\n{table}\n",
-        checks.len()
+        "# grainspread validation, tier `{tier}`\n\n{tally}; wall time {wall_s:.0} s \
+         on this machine. Scenarios: `validation/{tier}/`; reference: `validation/reference/study.ron`.\n\n{table}\n"
     );
     if !reused.is_empty() {
         let _ = writeln!(
@@ -306,6 +306,19 @@ pub fn validate(
             "Analysed from existing logs in the output folder (`--reuse`, not run now): {}.\n",
             reused.join(", ")
         );
+    }
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let across = across_files(&runs, out)?;
+    let _ = writeln!(
+        md,
+        "Every figure, with what to look at: [gallery.md](gallery.md).\n"
+    );
+    if !across.is_empty() {
+        let _ = writeln!(md, "## Across runs\n");
+        for f in &across {
+            let _ = writeln!(md, "![{f}]({f}.svg)");
+        }
+        let _ = writeln!(md);
     }
     for (r, _) in &runs {
         let _ = writeln!(
@@ -324,12 +337,58 @@ pub fn validate(
         }
         let _ = writeln!(md, "\n{}", super::width_rules::width_rules_table(r));
     }
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     written.push(write_report(out, "validation.md", &md)?);
+    written.push(write_report(
+        out,
+        "gallery.md",
+        &gallery(
+            &format!("Tier `{tier}`"),
+            "validation.md",
+            &gallery_sections(&runs, &across, out),
+        ),
+    )?);
     let json = serde_json::json!({
-        "tier": tier, "wall_s": wall_s, "checks": checks, "passed": passed, "reused": reused,
+        "tier": tier, "wall_s": wall_s, "checks": checks, "passed": tally.passed, "counted": tally.counted, "reused": reused,
     });
     Validation::with_json(out, &json, checks, table, written, wall_s)
+}
+
+/// The tier's figures across runs in `out` (m and n against Gamma and lambda, the collapse per
+/// plate, mu(I) and phi(I) with `across_runs.json` from three runs on a plate): their stems.
+fn across_files(runs: &[(Report, RunSeries)], out: &Path) -> Result<Vec<String>, String> {
+    let e = |e: std::io::Error| format!("{}: {e}", out.display());
+    let reports: Vec<&Report> = runs.iter().map(|r| &r.0).collect();
+    let mut files = m_n_figures(&reports, out).map_err(e)?;
+    let pairs: Vec<(&Report, &RunSeries)> = runs.iter().map(|(r, s)| (r, s)).collect();
+    files.extend(collapse_figures(&pairs, COLLAPSE_PERIODS, out).map_err(e)?);
+    if runs.len() >= 3 {
+        let owned: Vec<Report> = runs.iter().map(|r| r.0.clone()).collect();
+        let (_, f) = crate::pipeline::analyze::across_runs(&owned, out).map_err(e)?;
+        files.extend(f);
+    }
+    Ok(svg_stems(&files))
+}
+
+/// The gallery's sections: the figures across runs, then every figure of each run (what its
+/// analysis folder holds, in the order of `gallery::CAPTIONS`).
+fn gallery_sections(runs: &[(Report, RunSeries)], across: &[String], out: &Path) -> Vec<Section> {
+    let mut sections = Vec::new();
+    if !across.is_empty() {
+        sections.push(Section {
+            heading: "Across runs".into(),
+            figures: across.to_vec(),
+        });
+    }
+    for (r, _) in runs {
+        sections.push(Section {
+            heading: format!("{} (Gamma {:.2}, lambda {})", r.name, r.gamma, r.lambda),
+            figures: figures_in(&out.join(format!("{}.analysis", r.name)))
+                .into_iter()
+                .map(|s| format!("{}.analysis/{s}", r.name))
+                .collect(),
+        });
+    }
+    sections
 }
 
 #[cfg(test)]

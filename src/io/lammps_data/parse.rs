@@ -346,17 +346,7 @@ pub fn parse(text: &str, file: &str) -> Result<LammpsData, LammpsError> {
 /// Reads and parses a data file; a name ending in `.gz` is read through gzip.
 pub fn read(path: &Path) -> Result<LammpsData, LammpsError> {
     let file = path.display().to_string();
-    let text = if path.extension().is_some_and(|e| e == "gz") {
-        use std::io::Read as _;
-        let f =
-            std::fs::File::open(path).or_else(|e| err(&file, 0, format!("cannot read: {e}")))?;
-        let mut s = String::new();
-        flate2::read::GzDecoder::new(f)
-            .read_to_string(&mut s)
-            .or_else(|e| err(&file, 0, format!("cannot read it as gzip text: {e}")))?;
-        s
-    } else {
-        std::fs::read_to_string(path).or_else(|e| err(&file, 0, format!("cannot read: {e}")))?
-    };
+    let text = crate::io::text_file::read_text(path)
+        .or_else(|e| err(&file, 0, format!("cannot read: {e}")))?;
     parse(&text, &file)
 }

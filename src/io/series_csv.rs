@@ -1,6 +1,8 @@
-//! The CSV series the validation reads back: a run's T/8 series (`RunSeries`, also read by the
-//! settings bench) and H, W against t/T (`HwSeries`, ours and the peer's), over one CSV reader.
+//! The CSV series read back from a run's analysis or the peer's run: a run's T/8 series
+//! (`RunSeries`: the tiers' checks and figures across runs, the settings bench) and H, W against
+//! t/T (`HwSeries`, ours and the peer's), over one CSV reader; plain or gzipped.
 
+use super::text_file::read_text;
 use crate::analysis::spreading::period_means;
 use std::path::Path;
 
@@ -10,7 +12,7 @@ fn read_csv<const N: usize>(
     path: &Path,
     names: [&str; N],
 ) -> Result<(Vec<String>, [usize; N], Vec<String>), String> {
-    let text = read_text(path)?;
+    let text = read_text(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut lines = text.lines();
     let head: Vec<String> = lines
         .next()
@@ -26,21 +28,6 @@ fn read_csv<const N: usize>(
             .ok_or(format!("{}: no column `{name}`", path.display()))?;
     }
     Ok((head, cols, lines.map(str::to_string).collect()))
-}
-
-/// The text of `path`; a name ending in `.gz` is read through gzip.
-pub fn read_text(path: &Path) -> Result<String, String> {
-    let e = |e: std::io::Error| format!("{}: {e}", path.display());
-    if path.extension().is_some_and(|x| x == "gz") {
-        use std::io::Read as _;
-        let mut s = String::new();
-        flate2::read::GzDecoder::new(std::fs::File::open(path).map_err(e)?)
-            .read_to_string(&mut s)
-            .map_err(e)?;
-        Ok(s)
-    } else {
-        std::fs::read_to_string(path).map_err(e)
-    }
 }
 
 /// The T/8 series of one run that the checks across runs use (from its `series.csv`).
@@ -70,7 +57,8 @@ impl RunSeries {
         Ok(s)
     }
 
-    pub(super) fn means(&self, v: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    /// The period means of `v` (one of this series' columns): (t/T at each period's middle, mean).
+    pub fn means(&self, v: &[f64]) -> (Vec<f64>, Vec<f64>) {
         period_means(&self.t_over_period, v).into_iter().unzip()
     }
 }
