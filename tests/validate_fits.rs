@@ -72,3 +72,69 @@ fn period_means_recover_both_exponents_where_single_samples_do_not() {
     println!("single samples: m = {m_raw:.3}, W(t0) = {:.2}", raw.w0);
     assert!((m_raw - 0.8).abs() > 0.1, "m from single samples = {m_raw}");
 }
+
+/// The band of m and n: near zero on an exact power law whose W(t0) is exact (every window gives
+/// nearly the same exponent), and on a broken law it is the largest move over the variants (W(t0) one cell
+/// either way, the break at 12 T and 20 T), each computed here again by hand.
+#[test]
+fn the_exponent_band_is_the_largest_move_over_the_fit_variants() {
+    use grainspread::analysis::fit::power_law;
+    use grainspread::analysis::spreading::{exponent_band, interpolate, BREAK_VARIANTS};
+    let t: Vec<f64> = (0..=400).map(|k| k as f64 / 8.0).collect();
+    let pure: Vec<f64> = t
+        .iter()
+        .map(|&t| 55.0 + 3.0 * (t - 5.0).max(0.0).powf(0.7))
+        .collect();
+    let b = exponent_band(&t, &pure, regimes(), 0.0);
+    // Period means sit 1/16 T from their periods' middles, which bends the law near t0: the
+    // windows then differ by about 0.02 in m (measured 0.021), not by nothing.
+    assert!(b.m.unwrap() < 0.03 && b.n.unwrap() < 0.01, "{b:?}");
+    // One cell in W(t0) moves m far more than that.
+    let cell = exponent_band(&t, &pure, regimes(), 1.2);
+    assert!(
+        cell.m.unwrap() > 3.0 * b.m.unwrap(),
+        "{cell:?} against {b:?}"
+    );
+    let (t, w) = synthetic();
+    let b = exponent_band(&t, &w, regimes(), 1.2);
+    let (pt, pw): (Vec<f64>, Vec<f64>) = period_means(&t, &w).into_iter().unzip();
+    let central = spreading(&pt, &pw, regimes());
+    let (m0, n0) = (
+        central.first.unwrap().exponent,
+        central.second.unwrap().exponent,
+    );
+    let mut moves_m: Vec<f64> = Vec::new();
+    let mut moves_n: Vec<f64> = Vec::new();
+    // W(t0) moved by one cell: the power laws of W - (W(t0) +/- 1.2) over the same windows.
+    let w0 = interpolate(&pt, &pw, 5.0).unwrap();
+    let tau: Vec<f64> = pt.iter().map(|t| t - 5.0).collect();
+    for dw in [-1.2, 1.2] {
+        let y: Vec<f64> = pw.iter().map(|v| v - (w0 + dw)).collect();
+        let m = power_law(&tau, &y, 0.5, 16.0).unwrap().exponent;
+        let n = power_law(&tau, &y, 16.0 + 1e-9, f64::INFINITY)
+            .unwrap()
+            .exponent;
+        moves_m.push((m - m0).abs());
+        moves_n.push((n - n0).abs());
+    }
+    for f in BREAK_VARIANTS {
+        let r = Regimes {
+            break_periods: 16.0 * f,
+            ..regimes()
+        };
+        let s = spreading(&pt, &pw, r);
+        moves_m.push((s.first.unwrap().exponent - m0).abs());
+        moves_n.push((s.second.unwrap().exponent - n0).abs());
+    }
+    let max = |v: &[f64]| v.iter().cloned().fold(0.0, f64::max);
+    assert!(
+        (b.m.unwrap() - max(&moves_m)).abs() < 1e-12,
+        "{b:?} {moves_m:?}"
+    );
+    assert!(
+        (b.n.unwrap() - max(&moves_n)).abs() < 1e-12,
+        "{b:?} {moves_n:?}"
+    );
+    // The break at 20 T puts n's points into m's window: the band is wider than the fit error.
+    assert!(b.m.unwrap() > central.first.unwrap().exponent_err, "{b:?}");
+}

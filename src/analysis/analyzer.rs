@@ -9,7 +9,7 @@ use super::centre_rule;
 use super::packing::packing_fraction;
 use super::profile::{Profile, ProfileGrid};
 use super::shape::{self, Shape};
-use super::spreading::{spreading_of_run, Regimes, Spreading};
+use super::spreading::{exponent_band, spreading_of_run, ExponentBand, Regimes, Spreading};
 use super::velocity_field::{centre_of_mass_vx, VelocityField};
 use crate::analysis::frame::Frame;
 use crate::geometry::Sphere;
@@ -97,6 +97,10 @@ pub struct Report {
     /// leaves out the droplet's foot of loose grains, not the study's W.
     #[serde(default)]
     pub spreading_body: Option<BodySpreading>,
+    /// How far m and n of `spreading` move with W(t0) moved by one profile cell and the break
+    /// moved to 12 T and 20 T (`spreading::exponent_band`); None before the first profile.
+    #[serde(default)]
+    pub exponent_band: Option<ExponentBand>,
     /// Shape at the frame nearest 3 T and at the last frame.
     pub shape_at_3t: Option<(f64, Shape)>,
     pub shape_last: Option<(f64, Shape)>,
@@ -418,6 +422,10 @@ impl Analyzer {
                 last_width,
                 spreading: spreading_of_run(&t, &wb, self.regimes()),
             }),
+            exponent_band: self
+                .profiles
+                .first()
+                .map(|p| exponent_band(&t, &w, self.regimes(), p.cell)),
             shape_at_3t: shape_at(self.nearest(3.0)),
             shape_last: shape_at(self.rows.len().checked_sub(1)),
             mu_plateau: self.plateau(|r| r.mu),

@@ -92,9 +92,78 @@ pub fn spreading_of_run(t_over_period: &[f64], width: &[f64], r: Regimes) -> Spr
     }
 }
 
+/// How far m and n move under the choices their fits make: the largest |m' - m| and |n' - n|
+/// over the variants (`exponent_band`). A fit error says how well a line fits the points; this
+/// says how much the points chosen move the answer.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+pub struct ExponentBand {
+    /// Largest |m' - m| (None where m is not fitted).
+    pub m: Option<f64>,
+    /// Largest |n' - n|.
+    pub n: Option<f64>,
+}
+
+/// The break between the regimes in the band's variants, as fractions of its place: the study's
+/// 16 T and its neighbours 12 T and 20 T.
+pub const BREAK_VARIANTS: [f64; 2] = [0.75, 1.25];
+
+/// The band of m and n on a run's W(t) (period means, as [`spreading_of_run`]): the fits again
+/// with W(t0) moved by +/- `bin` (one profile cell, 2 r_max: W moves by whole cells) and with
+/// the break moved to each of [`BREAK_VARIANTS`] (m's window ends there, n's starts there).
+pub fn exponent_band(t_over_period: &[f64], width: &[f64], r: Regimes, bin: f64) -> ExponentBand {
+    let means = period_means(t_over_period, width);
+    let (t, w): (Vec<f64>, Vec<f64>) = if means.len() >= 3 {
+        means.into_iter().unzip()
+    } else {
+        (t_over_period.to_vec(), width.to_vec())
+    };
+    let w0 = interpolate(&t, &w, r.t0_periods).unwrap_or(f64::NAN);
+    let (m, n) = regime_fits(&t, &w, r, w0);
+    let mut variants = vec![
+        regime_fits(&t, &w, r, w0 - bin),
+        regime_fits(&t, &w, r, w0 + bin),
+    ];
+    for f in BREAK_VARIANTS {
+        let moved = Regimes {
+            break_periods: r.break_periods * f,
+            ..r
+        };
+        variants.push(regime_fits(&t, &w, moved, w0));
+    }
+    let widest =
+        |central: Option<PowerLaw>,
+         pick: fn(&(Option<PowerLaw>, Option<PowerLaw>)) -> Option<PowerLaw>| {
+            central.map(|c| {
+                variants
+                    .iter()
+                    .filter_map(|v| pick(v).map(|f| (f.exponent - c.exponent).abs()))
+                    .fold(0.0, f64::max)
+            })
+        };
+    ExponentBand {
+        m: widest(m, |v| v.0),
+        n: widest(n, |v| v.1),
+    }
+}
+
+/// m and n of W at times t/T against W(t0) = `w0`.
+fn regime_fits(t: &[f64], w: &[f64], r: Regimes, w0: f64) -> (Option<PowerLaw>, Option<PowerLaw>) {
+    let (tau, dw): (Vec<f64>, Vec<f64>) = t
+        .iter()
+        .zip(w)
+        .filter(|(&t, _)| t - r.t0_periods >= r.min_periods)
+        .map(|(&t, &w)| (t - r.t0_periods, w - w0))
+        .unzip();
+    (
+        fit::power_law(&tau, &dw, r.min_periods, r.break_periods),
+        fit::power_law(&tau, &dw, r.break_periods + 1e-9, f64::INFINITY),
+    )
+}
+
 /// Fits of W at times t/T (ascending).
 pub fn spreading(t_over_period: &[f64], width: &[f64], r: Regimes) -> Spreading {
     let w0 = interpolate(t_over_period, width, r.t0_periods).unwrap_or(f64::NAN);
+    let (first, second) = regime_fits(t_over_period, width, r, w0);
     let mut tau = Vec::new();
     let (mut dw, mut dw3) = (Vec::new(), Vec::new());
     for (&t, &w) in t_over_period.iter().zip(width) {
@@ -108,8 +177,8 @@ pub fn spreading(t_over_period: &[f64], width: &[f64], r: Regimes) -> Spreading 
     Spreading {
         regimes: r,
         w0,
-        first: fit::power_law(&tau, &dw, r.min_periods, r.break_periods),
-        second: fit::power_law(&tau, &dw, r.break_periods + 1e-9, f64::INFINITY),
+        first,
+        second,
         automatic: fit::broken_power_law(&tau, &dw, 8),
         cube_line: fit::line(&tau, &dw3),
         cube_exponent: fit::power_law(&tau, &dw3, r.min_periods, f64::INFINITY),

@@ -120,10 +120,20 @@ pub(super) fn check(
 pub fn run_checks(r: &Report, reference: &Reference, tol: &Tolerances) -> Vec<Check> {
     let name = format!("{} (Gamma {:.2}, lambda {})", r.name, r.gamma, r.lambda);
     let (lo, hi) = tol.exponent_range;
+    // The study's m and n for this run: Table 3.1 on the lambda 1 plate, Table 3.2 at Gamma 1.10
+    // on the other plates (the table and its m, n).
     let row = reference
         .exponents_lambda_1
         .iter()
-        .find(|e| (e.gamma - r.gamma).abs() < 0.015 && (r.lambda - 1.0).abs() < 1e-9);
+        .find(|e| (e.gamma - r.gamma).abs() < 0.015 && (r.lambda - 1.0).abs() < 1e-9)
+        .map(|e| ("3.1", e.m, e.n))
+        .or_else(|| {
+            reference
+                .exponents_gamma_1_10
+                .iter()
+                .find(|e| (r.gamma - 1.10).abs() < 0.015 && (e.lambda - r.lambda).abs() < 1e-9)
+                .map(|e| ("3.2", e.m, e.n))
+        });
     let mut out = Vec::new();
     let (w0, w1) = (r.first.map(|f| f.width), r.last.map(|f| f.width));
     out.push(check(
@@ -140,19 +150,37 @@ pub fn run_checks(r: &Report, reference: &Reference, tol: &Tolerances) -> Vec<Ch
         "< 1".into(),
         |v| v < 1.0,
     ));
-    for (label, fit, study) in [
-        ("m (first regime)", r.spreading.first, row.map(|e| e.m)),
-        ("n (second regime)", r.spreading.second, row.map(|e| e.n)),
+    let band = r.exponent_band;
+    for (label, fit, study, band) in [
+        (
+            "m (first regime)",
+            r.spreading.first,
+            row.map(|e| e.1),
+            band.and_then(|b| b.m),
+        ),
+        (
+            "n (second regime)",
+            r.spreading.second,
+            row.map(|e| e.2),
+            band.and_then(|b| b.n),
+        ),
     ] {
         let v = fit.map(|f| f.exponent);
         match (tol.exponent_tolerance, study) {
-            (Some(t), Some(s)) => out.push(check(
-                format!("{name}: exponent {label}"),
-                &format!("{s:.2}"),
-                v,
-                format!("+/- {t}"),
-                |v| (v - s).abs() <= t,
-            )),
+            // The study's value must lie within max(tolerance, the run's band) of ours.
+            (Some(t), Some(s)) => {
+                let bar = t.max(band.unwrap_or(0.0));
+                out.push(check(
+                    format!("{name}: exponent {label}"),
+                    &format!("{s:.2} (Table {})", row.map_or("", |e| e.0)),
+                    v,
+                    format!(
+                        "+/- {bar:.3}: max({t}, band {})",
+                        band.map_or("-".into(), |b| format!("{b:.3}"))
+                    ),
+                    |v| (v - s).abs() <= bar,
+                ))
+            }
             _ => out.push(check(
                 format!("{name}: exponent {label}"),
                 &study.map_or("0.61-0.82 / 0.34-0.48".into(), |s| format!("{s:.2}")),

@@ -28,8 +28,8 @@ pub struct Tolerances {
 pub struct Reference {
     /// Table 3.1: m and n against Gamma on the lambda = 1 plate.
     pub exponents_lambda_1: Vec<ExponentRow>,
-    /// Table 3.2: m and n at Gamma 1.10 against the plate's bumpiness (reported; the tiers'
-    /// exponent checks for lambda other than 1 are still the range).
+    /// Table 3.2: m and n at Gamma 1.10 against the plate's bumpiness: the tiers' exponent
+    /// checks for the runs at Gamma 1.10 on plates other than lambda 1.
     #[serde(default)]
     pub exponents_gamma_1_10: Vec<PlateRow>,
     pub mu_p: f64,
