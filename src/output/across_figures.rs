@@ -13,7 +13,8 @@ use std::path::{Path, PathBuf};
 /// The file stems `m_n_figures` writes (those with data).
 pub const M_N_STEMS: [&str; 2] = ["m_n_vs_gamma", "m_n_vs_lambda"];
 
-/// m and n with their one-sigma fit errors (vertical bars) against Gamma (one colour pair per
+/// m and n with their uncertainty (vertical bars: the larger of the one-sigma fit error and the
+/// run's band, `Report::exponent_band`) against Gamma (one colour pair per
 /// plate, the study's Table 3.1 dashed in the lambda = 1 pair's colours) and against lambda (one
 /// colour pair per Gamma, Table 3.2 dashed in the Gamma 1.10 pair's colours). A figure is written
 /// only where its x takes two values or more.
@@ -29,10 +30,9 @@ pub fn m_n(reports: &[&Report]) -> Vec<(String, Figure)> {
         }
         let mut fig = Figure {
             title: if by_gamma {
-                "Spreading exponents against Gamma (bars: one-sigma fit errors)".into()
+                "Spreading exponents against Gamma (bars: fit error or band, the larger)".into()
             } else {
-                "Spreading exponents against the plate's bumpiness (bars: one-sigma fit errors)"
-                    .into()
+                "Spreading exponents against the plate's bumpiness (bars: fit error or band)".into()
             },
             x_label: if by_gamma {
                 "Gamma = a w^2 / g".into()
@@ -73,6 +73,12 @@ pub fn m_n(reports: &[&Report]) -> Vec<(String, Figure)> {
                         r.spreading.second
                     }
                 };
+                let bar = |r: &Report, err: f64| {
+                    let band = r
+                        .exponent_band
+                        .and_then(|b| if which == "m" { b.m } else { b.n });
+                    err.max(band.unwrap_or(0.0))
+                };
                 let pts: Vec<(f64, f64)> = members
                     .iter()
                     .filter_map(|r| fit(r).map(|f| (x(r), f.exponent)))
@@ -88,8 +94,8 @@ pub fn m_n(reports: &[&Report]) -> Vec<(String, Figure)> {
                         fig.series.push(Series::new(
                             "",
                             vec![
-                                (x(r), f.exponent - f.exponent_err),
-                                (x(r), f.exponent + f.exponent_err),
+                                (x(r), f.exponent - bar(r, f.exponent_err)),
+                                (x(r), f.exponent + bar(r, f.exponent_err)),
                             ],
                             Mark::Line,
                             colour,
@@ -147,9 +153,9 @@ pub fn collapse_stem(lambda: f64) -> String {
     format!("collapse_lambda_{}", format!("{lambda}").replace('.', "p"))
 }
 
-/// On each plate with two Gamma or more: W (solid) and H (dashed) period means against t/T,
-/// one colour per run (by Gamma), over the first `periods` periods (the study: one curve for
-/// t <~ 5 T); stems `collapse_lambda_<lambda>`.
+/// On each plate with two Gamma or more: W / W(0) (solid) and H / H(0) (dashed) against t/T,
+/// period means over each run's first period as the 0, one colour per run (by Gamma), over the
+/// first `periods` periods (the study: one curve for t <~ 5 T); stems `collapse_lambda_<lambda>`.
 pub fn collapse(runs: &[(&Report, &RunSeries)], periods: f64) -> Vec<(String, Figure)> {
     let mut lambdas: Vec<f64> = runs.iter().map(|r| r.0.lambda).collect();
     lambdas.sort_by(f64::total_cmp);
@@ -166,15 +172,17 @@ pub fn collapse(runs: &[(&Report, &RunSeries)], periods: f64) -> Vec<(String, Fi
                 "H and W across Gamma, lambda = {l}, period means over the first {periods} T"
             ),
             x_label: "t / T".into(),
-            y_label: "W (solid), H (dashed) (d)".into(),
+            y_label: "W / W(0) (solid), H / H(0) (dashed), period means".into(),
             ..Default::default()
         };
         for (c, (r, s)) in on.iter().enumerate() {
             for (what, v, mark) in [("W", &s.width, Mark::Line), ("H", &s.height, Mark::Dashed)] {
                 let (t, m) = s.means(v);
+                let first = m.first().copied().unwrap_or(f64::NAN);
                 let pts = t
                     .into_iter()
                     .zip(m)
+                    .map(|(t, m)| (t, m / first))
                     .filter(|(t, m)| *t <= periods && m.is_finite())
                     .collect();
                 fig.series.push(Series::new(

@@ -16,11 +16,11 @@ pub const CAPTIONS: &[(&str, &str)] = &[
     ("kinetic_energy", "translational and rotational KE per grain: the drive's periodic forcing and whether the droplet heats up over the run"),
     ("velocity_map_", "the mean velocity field of the right half over a 2 T window: where the grains flow (the study: outward and sinking through the whole depth in the second regime)"),
     ("velocity_profiles_", "v_x and v_z against height at 0.25, 0.5 and 0.75 W/2: the depth of the flow"),
-    ("m_n_vs_gamma", "m and n of every run against Gamma with their fit errors, the study's Table 3.1 dashed: where ours leave the study's"),
+    ("m_n_vs_gamma", "m and n of every run against Gamma, each bar the larger of its fit error and its band, the study's Table 3.1 dashed: where ours leave the study's"),
     ("m_n_vs_lambda", "m and n against the plate's bumpiness at each Gamma, the study's Table 3.2 dashed: whether the exponents depend on the plate"),
     ("mu_of_I", "the second regime's mu against I = a w / sqrt(g d) per plate with its fitted line mu_0 + a I"),
     ("phi_of_I", "the second regime's phi against I per plate with its fitted line phi_0 - b I: phi should fall with I"),
-    ("collapse_lambda_", "W (solid) and H (dashed) of every Gamma on one plate, period means: one curve up to about 5 T (the study's transient), apart after it"),
+    ("collapse_lambda_", "W / W(0) (solid) and H / H(0) (dashed) of every Gamma on one plate, period means: one curve up to about 5 T (the study's transient), apart after it"),
     ("peer_width_", "W against t/T by the grain-centre rule, every seed of both codes: ours against the peer's"),
     ("peer_height_", "H against t/T by the grain-centre rule, every seed of both codes: ours against the peer's"),
 ];
