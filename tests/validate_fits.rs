@@ -85,18 +85,18 @@ fn the_exponent_band_is_the_largest_move_over_the_fit_variants() {
         .iter()
         .map(|&t| 55.0 + 3.0 * (t - 5.0).max(0.0).powf(0.7))
         .collect();
-    let b = exponent_band(&t, &pure, regimes(), 0.0);
+    let b = exponent_band(&t, &pure, &spreading_of_run(&t, &pure, regimes()), 0.0);
     // Period means sit 1/16 T from their periods' middles, which bends the law near t0: the
     // windows then differ by about 0.02 in m (measured 0.021), not by nothing.
     assert!(b.m.unwrap() < 0.03 && b.n.unwrap() < 0.01, "{b:?}");
     // One cell in W(t0) moves m far more than that.
-    let cell = exponent_band(&t, &pure, regimes(), 1.2);
+    let cell = exponent_band(&t, &pure, &spreading_of_run(&t, &pure, regimes()), 1.2);
     assert!(
         cell.m.unwrap() > 3.0 * b.m.unwrap(),
         "{cell:?} against {b:?}"
     );
     let (t, w) = synthetic();
-    let b = exponent_band(&t, &w, regimes(), 1.2);
+    let b = exponent_band(&t, &w, &spreading_of_run(&t, &w, regimes()), 1.2);
     let (pt, pw): (Vec<f64>, Vec<f64>) = period_means(&t, &w).into_iter().unzip();
     let central = spreading(&pt, &pw, regimes());
     let (m0, n0) = (

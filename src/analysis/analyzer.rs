@@ -404,6 +404,7 @@ impl Analyzer {
         let shape_at = |k: Option<usize>| {
             k.and_then(|k| shape::shape(&self.profiles[k]).map(|s| (self.rows[k].t_over_period, s)))
         };
+        let spreading = spreading_of_run(&t, &w, self.regimes());
         Report {
             name: self.name.clone(),
             n_grains: self.n_grains,
@@ -415,17 +416,17 @@ impl Analyzer {
             frames: self.rows.len(),
             first: self.rows.first().copied(),
             last: self.rows.last().copied(),
-            spreading: spreading_of_run(&t, &w, self.regimes()),
+            exponent_band: self
+                .profiles
+                .first()
+                .map(|p| exponent_band(&t, &w, &spreading, p.cell)),
+            spreading,
             spreading_centre: Some(spreading_of_run(&t, &wc, self.regimes())),
             spreading_body: wb.last().map(|&last_width| BodySpreading {
                 body_height: self.options.body_height,
                 last_width,
                 spreading: spreading_of_run(&t, &wb, self.regimes()),
             }),
-            exponent_band: self
-                .profiles
-                .first()
-                .map(|p| exponent_band(&t, &w, self.regimes(), p.cell)),
             shape_at_3t: shape_at(self.nearest(3.0)),
             shape_last: shape_at(self.rows.len().checked_sub(1)),
             mu_plateau: self.plateau(|r| r.mu),

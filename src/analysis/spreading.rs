@@ -83,12 +83,18 @@ pub fn period_means(t_over_period: &[f64], v: &[f64]) -> Vec<(f64, f64)> {
 /// The spreading fits of a run's W(t), on its period means (see [`period_means`]) when the run
 /// spans at least three periods, else on the samples themselves.
 pub fn spreading_of_run(t_over_period: &[f64], width: &[f64], r: Regimes) -> Spreading {
+    let (t, w) = fitted_points(t_over_period, width);
+    spreading(&t, &w, r)
+}
+
+/// The points a run's fits use: its period means when it spans at least three periods, else its
+/// samples themselves.
+fn fitted_points(t_over_period: &[f64], width: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let means = period_means(t_over_period, width);
     if means.len() >= 3 {
-        let (t, w): (Vec<f64>, Vec<f64>) = means.into_iter().unzip();
-        spreading(&t, &w, r)
+        means.into_iter().unzip()
     } else {
-        spreading(t_over_period, width, r)
+        (t_over_period.to_vec(), width.to_vec())
     }
 }
 
@@ -107,18 +113,19 @@ pub struct ExponentBand {
 /// 16 T and its neighbours 12 T and 20 T.
 pub const BREAK_VARIANTS: [f64; 2] = [0.75, 1.25];
 
-/// The band of m and n on a run's W(t) (period means, as [`spreading_of_run`]): the fits again
-/// with W(t0) moved by +/- `bin` (one profile cell, 2 r_max: W moves by whole cells) and with
-/// the break moved to each of [`BREAK_VARIANTS`] (m's window ends there, n's starts there).
-pub fn exponent_band(t_over_period: &[f64], width: &[f64], r: Regimes, bin: f64) -> ExponentBand {
-    let means = period_means(t_over_period, width);
-    let (t, w): (Vec<f64>, Vec<f64>) = if means.len() >= 3 {
-        means.into_iter().unzip()
-    } else {
-        (t_over_period.to_vec(), width.to_vec())
-    };
-    let w0 = interpolate(&t, &w, r.t0_periods).unwrap_or(f64::NAN);
-    let (m, n) = regime_fits(&t, &w, r, w0);
+/// The band of m and n about `central`, the run's own fits ([`spreading_of_run`] of the same
+/// W(t)): the fits again on the same points with W(t0) moved by +/- `bin` (one profile cell,
+/// 2 r_max: W moves by whole cells) and with the break moved to each of [`BREAK_VARIANTS`]
+/// (m's window ends there, n's starts there).
+pub fn exponent_band(
+    t_over_period: &[f64],
+    width: &[f64],
+    central: &Spreading,
+    bin: f64,
+) -> ExponentBand {
+    let (t, w) = fitted_points(t_over_period, width);
+    let (r, w0) = (central.regimes, central.w0);
+    let (m, n) = (central.first, central.second);
     let mut variants = vec![
         regime_fits(&t, &w, r, w0 - bin),
         regime_fits(&t, &w, r, w0 + bin),
@@ -154,16 +161,20 @@ fn regime_fits(t: &[f64], w: &[f64], r: Regimes, w0: f64) -> (Option<PowerLaw>, 
         .filter(|(&t, _)| t - r.t0_periods >= r.min_periods)
         .map(|(&t, &w)| (t - r.t0_periods, w - w0))
         .unzip();
+    regime_laws(&tau, &dw, r)
+}
+
+/// m over [min, break] and n after the break of W - W(t0) (`dw`) against tau = (t - t0)/T.
+fn regime_laws(tau: &[f64], dw: &[f64], r: Regimes) -> (Option<PowerLaw>, Option<PowerLaw>) {
     (
-        fit::power_law(&tau, &dw, r.min_periods, r.break_periods),
-        fit::power_law(&tau, &dw, r.break_periods + 1e-9, f64::INFINITY),
+        fit::power_law(tau, dw, r.min_periods, r.break_periods),
+        fit::power_law(tau, dw, r.break_periods + 1e-9, f64::INFINITY),
     )
 }
 
 /// Fits of W at times t/T (ascending).
 pub fn spreading(t_over_period: &[f64], width: &[f64], r: Regimes) -> Spreading {
     let w0 = interpolate(t_over_period, width, r.t0_periods).unwrap_or(f64::NAN);
-    let (first, second) = regime_fits(t_over_period, width, r, w0);
     let mut tau = Vec::new();
     let (mut dw, mut dw3) = (Vec::new(), Vec::new());
     for (&t, &w) in t_over_period.iter().zip(width) {
@@ -174,6 +185,7 @@ pub fn spreading(t_over_period: &[f64], width: &[f64], r: Regimes) -> Spreading 
             dw3.push(w.powi(3) - w0.powi(3));
         }
     }
+    let (first, second) = regime_laws(&tau, &dw, r);
     Spreading {
         regimes: r,
         w0,

@@ -62,10 +62,26 @@ pub fn at_lambda_1(rows: &[ExponentRow], gamma: f64, lambda: f64) -> Option<Expo
 /// table's name; None where the study has no such run.
 pub fn at(gamma: f64, lambda: f64) -> Option<(f64, f64, &'static str)> {
     let t = tables();
-    if let Some(e) = at_lambda_1(&t.exponents_lambda_1, gamma, lambda) {
+    at_in(
+        &t.exponents_lambda_1,
+        &t.exponents_gamma_1_10,
+        gamma,
+        lambda,
+    )
+}
+
+/// As [`at`], from the tables `lambda_1` (3.1) and `gamma_1_10` (3.2) given (a reference file
+/// the caller loaded).
+pub fn at_in(
+    lambda_1: &[ExponentRow],
+    gamma_1_10: &[PlateRow],
+    gamma: f64,
+    lambda: f64,
+) -> Option<(f64, f64, &'static str)> {
+    if let Some(e) = at_lambda_1(lambda_1, gamma, lambda) {
         return Some((e.m, e.n, "Table 3.1"));
     }
-    t.exponents_gamma_1_10
+    gamma_1_10
         .iter()
         .find(|p| (gamma - 1.10).abs() < GAMMA_MATCH && (p.lambda - lambda).abs() < 1e-9)
         .map(|p| (p.m, p.n, "Table 3.2"))

@@ -2,6 +2,7 @@
 //! to look at. The captions are kept here, once, for every figure kind.
 
 use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
 
 /// What to look at in each figure kind, by its file stem (a stem ending in `_` is a prefix:
 /// `velocity_map_` for `velocity_map_30p0T`).
@@ -9,7 +10,7 @@ pub const CAPTIONS: &[(&str, &str)] = &[
     ("profiles", "the surface z(x) at the chosen times and its parabola (dashed): how the droplet flattens and widens"),
     ("normalised_profiles", "z/H against (x - centre)/W beside the parabola and the triangle: whether the shape goes from parabolic to triangular, as the study's does"),
     ("height_width", "H and W against t/T, one colour a quantity, solid by the study's rule and dashed by the peer's grain-centre rule: the two rules differ by a bin, not in trend"),
-    ("spreading_loglog", "W - W(t0) against (t - t0)/T in log-log, the period means that are fitted, each regime's fit over its own window with m or n, and the study's exponent (dashed): the slopes to compare"),
+    ("spreading_loglog", "W - W(t0) against (t - t0)/T in log-log, the period means that are fitted, each regime's fit over its own window with m or n and its band (dotted: the slopes e -/+ band), and the study's exponent (dashed): the slopes to compare"),
     ("w_cubed", "W^3 - W(t0)^3 against time and its straight line: the experiment's W^3 law holds if the points lie on it (the study finds they do not)"),
     ("packing_fraction", "phi against t/T: the decompaction in the transient and the plateau after"),
     ("basal_friction", "mu above the cut plane and mu_plate against t/T with mu_p: the friction the droplet receives stays below mu_p, rises, then plateaus"),
@@ -52,22 +53,17 @@ pub fn sort_stems(stems: &mut [String]) {
 
 /// The stems of the SVG figures in folder `dir` (a run's analysis folder), sorted by
 /// `sort_stems`; none if it cannot be read.
-pub fn figures_in(dir: &std::path::Path) -> Vec<String> {
-    let mut stems: Vec<String> = std::fs::read_dir(dir)
-        .map(|d| {
-            d.filter_map(|e| e.ok())
-                .map(|e| e.path())
-                .filter(|p| p.extension().is_some_and(|x| x == "svg"))
-                .filter_map(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
-                .collect()
-        })
+pub fn figures_in(dir: &Path) -> Vec<String> {
+    let files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|d| d.filter_map(|e| e.ok()).map(|e| e.path()).collect())
         .unwrap_or_default();
+    let mut stems = svg_stems(&files);
     sort_stems(&mut stems);
     stems
 }
 
 /// The stems of the SVG files among `files` (what a figure writer returned), in their order.
-pub fn svg_stems(files: &[std::path::PathBuf]) -> Vec<String> {
+pub fn svg_stems(files: &[PathBuf]) -> Vec<String> {
     files
         .iter()
         .filter(|p| p.extension().is_some_and(|x| x == "svg"))
@@ -80,6 +76,20 @@ pub fn svg_stems(files: &[std::path::PathBuf]) -> Vec<String> {
 pub struct Section {
     pub heading: String,
     pub figures: Vec<String>,
+}
+
+impl Section {
+    /// The section of run `run`'s own figures: those in `<parent>/<run>.analysis/`, linked as
+    /// `<link><run>.analysis/<stem>` (`link`: the way from the page to `parent`, "" or "../").
+    pub fn of_run(heading: String, parent: &Path, run: &str, link: &str) -> Section {
+        Section {
+            heading,
+            figures: figures_in(&parent.join(format!("{run}.analysis")))
+                .into_iter()
+                .map(|s| format!("{link}{run}.analysis/{s}"))
+                .collect(),
+        }
+    }
 }
 
 /// The gallery page's Markdown: `title`, a line linking back to `report`, then each section's

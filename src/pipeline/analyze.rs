@@ -95,9 +95,12 @@ pub struct PlateFits {
 }
 
 /// Groups runs by plate and fits mu(I), phi(I); writes `across_runs.json` and the plots.
-pub fn across_runs(reports: &[Report], dir: &Path) -> io::Result<(Vec<PlateFits>, Vec<PathBuf>)> {
+pub fn across_runs<R: std::borrow::Borrow<Report>>(
+    reports: &[R],
+    dir: &Path,
+) -> io::Result<(Vec<PlateFits>, Vec<PathBuf>)> {
     let mut plates: Vec<PlateFits> = Vec::new();
-    for r in reports {
+    for r in reports.iter().map(|r| r.borrow()) {
         let p = RunPoint {
             name: r.name.clone(),
             lambda: r.lambda,

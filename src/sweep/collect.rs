@@ -18,7 +18,7 @@ use crate::analysis::study_exponents::{
 use crate::io::atomic_file::AtomicFile;
 use crate::io::series_csv::RunSeries;
 use crate::output::across_figures::{collapse_figures, m_n_figures, COLLAPSE_PERIODS};
-use crate::output::gallery::{figures_in, gallery, sort_stems, svg_stems, Section};
+use crate::output::gallery::{gallery, sort_stems, svg_stems, Section};
 use crate::pipeline::analyze::{across_runs, analyze_log, PlateFits};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -132,13 +132,12 @@ pub fn collect(dir: &Path, say: impl Fn(&str)) -> Result<Collected, (u8, String)
         figures: stems,
     }];
     for r in &finished {
-        sections.push(Section {
-            heading: format!("{} (Gamma {:.2}, lambda {})", r.name, r.gamma, r.lambda),
-            figures: figures_in(&dir.join(format!("{}.analysis", r.name)))
-                .into_iter()
-                .map(|s| format!("../{}.analysis/{s}", r.name))
-                .collect(),
-        });
+        sections.push(Section::of_run(
+            format!("{} (Gamma {:.2}, lambda {})", r.name, r.gamma, r.lambda),
+            dir,
+            &r.name,
+            "../",
+        ));
     }
     let page = gallery(&format!("Sweep `{}`", m.name), "sweep.md", &sections);
     files.push(AtomicFile::write_all(&out.join("gallery.md"), page.as_bytes()).map_err(io)?);

@@ -121,19 +121,13 @@ pub fn run_checks(r: &Report, reference: &Reference, tol: &Tolerances) -> Vec<Ch
     let name = format!("{} (Gamma {:.2}, lambda {})", r.name, r.gamma, r.lambda);
     let (lo, hi) = tol.exponent_range;
     // The study's m and n for this run: Table 3.1 on the lambda 1 plate, Table 3.2 at Gamma 1.10
-    // on the other plates (the table and its m, n).
-    let row = reference
-        .exponents_lambda_1
-        .iter()
-        .find(|e| (e.gamma - r.gamma).abs() < 0.015 && (r.lambda - 1.0).abs() < 1e-9)
-        .map(|e| ("3.1", e.m, e.n))
-        .or_else(|| {
-            reference
-                .exponents_gamma_1_10
-                .iter()
-                .find(|e| (r.gamma - 1.10).abs() < 0.015 && (e.lambda - r.lambda).abs() < 1e-9)
-                .map(|e| ("3.2", e.m, e.n))
-        });
+    // on the other plates (m, n and the table's name).
+    let row = crate::analysis::study_exponents::at_in(
+        &reference.exponents_lambda_1,
+        &reference.exponents_gamma_1_10,
+        r.gamma,
+        r.lambda,
+    );
     let mut out = Vec::new();
     let (w0, w1) = (r.first.map(|f| f.width), r.last.map(|f| f.width));
     out.push(check(
@@ -155,13 +149,13 @@ pub fn run_checks(r: &Report, reference: &Reference, tol: &Tolerances) -> Vec<Ch
         (
             "m (first regime)",
             r.spreading.first,
-            row.map(|e| e.1),
+            row.map(|e| e.0),
             band.and_then(|b| b.m),
         ),
         (
             "n (second regime)",
             r.spreading.second,
-            row.map(|e| e.2),
+            row.map(|e| e.1),
             band.and_then(|b| b.n),
         ),
     ] {
@@ -172,7 +166,7 @@ pub fn run_checks(r: &Report, reference: &Reference, tol: &Tolerances) -> Vec<Ch
                 let bar = t.max(band.unwrap_or(0.0));
                 out.push(check(
                     format!("{name}: exponent {label}"),
-                    &format!("{s:.2} (Table {})", row.map_or("", |e| e.0)),
+                    &format!("{s:.2} ({})", row.map_or("", |e| e.2)),
                     v,
                     format!(
                         "+/- {bar:.3}: max({t}, band {})",

@@ -17,7 +17,7 @@ use crate::pipeline::run::{run, RunOptions};
 use crate::plot::{Figure, Mark, Series};
 
 pub use crate::io::series_csv::HwSeries;
-use crate::output::gallery::{figures_in, gallery, svg_stems, Section};
+use crate::output::gallery::{gallery, svg_stems, Section};
 use crate::validation::checks::{checks_table, write_report, Check, Tally, Validation};
 use crate::validation::peer_cases::{make_reference, Case, Heap, NOISE};
 use std::fmt::Write as _;
@@ -452,13 +452,12 @@ pub fn validate(
             figures: svg_stems(&drawn),
         });
         for c in &of {
-            sections.push(Section {
-                heading: format!("{title}: our run {}", c.run),
-                figures: figures_in(&out.join(format!("{}.analysis", c.run)))
-                    .into_iter()
-                    .map(|s| format!("{}.analysis/{s}", c.run))
-                    .collect(),
-            });
+            sections.push(Section::of_run(
+                format!("{title}: our run {}", c.run),
+                out,
+                &c.run,
+                "",
+            ));
         }
         written.extend(drawn);
         json_gammas.push(serde_json::json!({

@@ -10,7 +10,7 @@ use crate::analysis::analyzer::Report;
 use crate::io::atomic_file::AtomicFile;
 use crate::io::series_csv::RunSeries;
 use crate::output::across_figures::{collapse_figures, m_n_figures, COLLAPSE_PERIODS};
-use crate::output::gallery::{figures_in, gallery, svg_stems, Section};
+use crate::output::gallery::{gallery, svg_stems, Section};
 use crate::pipeline::run::{run, RunOptions};
 use crate::scenario::{self, Scenario};
 use std::collections::BTreeMap;
@@ -362,8 +362,7 @@ fn across_files(runs: &[(Report, RunSeries)], out: &Path) -> Result<Vec<String>,
     let pairs: Vec<(&Report, &RunSeries)> = runs.iter().map(|(r, s)| (r, s)).collect();
     files.extend(collapse_figures(&pairs, COLLAPSE_PERIODS, out).map_err(e)?);
     if runs.len() >= 3 {
-        let owned: Vec<Report> = runs.iter().map(|r| r.0.clone()).collect();
-        let (_, f) = crate::pipeline::analyze::across_runs(&owned, out).map_err(e)?;
+        let (_, f) = crate::pipeline::analyze::across_runs(&reports, out).map_err(e)?;
         files.extend(f);
     }
     Ok(svg_stems(&files))
@@ -380,13 +379,12 @@ fn gallery_sections(runs: &[(Report, RunSeries)], across: &[String], out: &Path)
         });
     }
     for (r, _) in runs {
-        sections.push(Section {
-            heading: format!("{} (Gamma {:.2}, lambda {})", r.name, r.gamma, r.lambda),
-            figures: figures_in(&out.join(format!("{}.analysis", r.name)))
-                .into_iter()
-                .map(|s| format!("{}.analysis/{s}", r.name))
-                .collect(),
-        });
+        sections.push(Section::of_run(
+            format!("{} (Gamma {:.2}, lambda {})", r.name, r.gamma, r.lambda),
+            out,
+            &r.name,
+            "",
+        ));
     }
     sections
 }
