@@ -63,6 +63,39 @@ fn no_data_point_of_any_run_figure_falls_inside_its_legend() {
             (ours.points[0].0, ours.points.last().unwrap().0)
         );
     }
+    // Each fit's band (`Report::exponent_band`) as the slopes e -/+ band over the fit's window,
+    // dotted: the first named with the band's range, the second beside it.
+    let rep = a.report();
+    let band = rep
+        .exponent_band
+        .expect("a band where the run has profiles");
+    let fits = [
+        ("m = ", rep.spreading.first, band.m),
+        ("n = ", rep.spreading.second, band.n),
+    ];
+    for (fit, f, b) in fits {
+        let ours = ll.series.iter().position(|s| s.name.starts_with(fit));
+        let (Some(ours), Some(f), Some(b)) = (ours, f, b) else {
+            continue;
+        };
+        let e = f.exponent;
+        let label = format!("{} band {:.3} to {:.3}", &fit[..1], e - b, e + b);
+        let lo = ll.series.iter().position(|s| s.name.starts_with(&label));
+        let lo = lo.unwrap_or_else(|| panic!("no {label:?} beside {:?}", ll.series[ours].name));
+        for (k, slope) in [(lo, e - b), (lo + 1, e + b)] {
+            let pts = &ll.series[k].points;
+            let (p, q) = (pts[0], *pts.last().unwrap());
+            assert!(((q.1 / p.1).ln() / (q.0 / p.0).ln() - slope).abs() < 1e-9);
+            assert_eq!(
+                (p.0, q.0),
+                (
+                    ll.series[ours].points[0].0,
+                    ll.series[ours].points.last().unwrap().0
+                )
+            );
+        }
+        assert!(ll.series[lo + 1].name.is_empty(), "one legend row a band");
+    }
     assert!(
         ["m = ", "n = ", "study m", "study n"]
             .iter()

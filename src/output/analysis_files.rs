@@ -284,11 +284,39 @@ pub fn figures(a: &Analyzer, rep: &Report) -> Vec<(String, Figure)> {
                 .map(|i| f.x_min * (f.x_max / f.x_min).powf(i as f64 / 20.0))
                 .collect();
             ll.series.push(Series::new(
-                format!("{name} = {:.3} +/- {:.3}", f.exponent, f.exponent_err),
+                format!(
+                    "{name} = {:.3} +/- {:.3} (fit error)",
+                    f.exponent, f.exponent_err
+                ),
                 xs.iter().map(|&x| (x, f.at(x))).collect(),
                 Mark::Line,
                 c + 1,
             ));
+            // The band (`Report::exponent_band`: W(t0) one cell either way, the break at 12 T
+            // and 20 T) as the two slopes e -/+ band through the fit's middle, over its window.
+            let band = rep
+                .exponent_band
+                .and_then(|b| if c == 0 { b.m } else { b.n });
+            if let Some(b) = band {
+                let xm = (f.x_min * f.x_max).sqrt();
+                let ym = f.at(xm);
+                for (k, e) in [f.exponent - b, f.exponent + b].into_iter().enumerate() {
+                    let label = match k {
+                        0 => format!(
+                            "{name} band {:.3} to {:.3} (W(t0) +/- 1 cell, break 12-20 T)",
+                            f.exponent - b,
+                            f.exponent + b
+                        ),
+                        _ => String::new(),
+                    };
+                    ll.series.push(Series::new(
+                        label,
+                        xs.iter().map(|&x| (x, ym * (x / xm).powf(e))).collect(),
+                        Mark::Dotted,
+                        c + 1,
+                    ));
+                }
+            }
             // The study's exponent over the same window, through the middle of ours, so that
             // the two slopes can be compared by eye.
             if let Some((m, n, table)) = study {

@@ -31,6 +31,8 @@ pub const SIZE: (u32, u32) = (1200, 640);
 pub enum Mark {
     Line,
     Dashed,
+    /// A thin dotted line: bounds and bands beside a series drawn in full.
+    Dotted,
     Points,
 }
 
@@ -299,6 +301,9 @@ impl Figure {
                 Mark::Dashed => chart
                     .draw_series(DashedLineSeries::new(pts, 8, 5, c.stroke_width(2)))
                     .map_err(boxed)?,
+                Mark::Dotted => chart
+                    .draw_series(DashedLineSeries::new(pts, 2, 4, c.stroke_width(1)))
+                    .map_err(boxed)?,
                 Mark::Points => chart
                     .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, c.filled())))
                     .map_err(boxed)?,
@@ -332,6 +337,15 @@ impl Figure {
                             area.draw(&PathElement::new(
                                 vec![a((p, y)), a((q, y))],
                                 c.stroke_width(3),
+                            ))
+                            .map_err(boxed)?;
+                        }
+                    }
+                    Mark::Dotted => {
+                        for p in (m0..m1).step_by(6) {
+                            area.draw(&PathElement::new(
+                                vec![a((p, y)), a((p + 2, y))],
+                                c.stroke_width(2),
                             ))
                             .map_err(boxed)?;
                         }
