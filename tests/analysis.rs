@@ -548,7 +548,7 @@ fn column_velocity_is_the_sample_weighted_depth_mean_and_is_checked_for_its_sign
         ..study
     });
     let rows_with = |r: &grainspread::analysis::analyzer::Report, reference: &Reference| {
-        run_checks(r, reference, &tol)
+        run_checks(r, r.exponent_band, 1, reference, &tol)
             .into_iter()
             .filter(|c| c.finding.contains("bulk flow"))
             .map(|c| (c.grainspread, c.pass == Some(true)))
@@ -597,7 +597,7 @@ fn column_velocity_is_the_sample_weighted_depth_mean_and_is_checked_for_its_sign
     // Only the tiers that ask for it (full): the quick tier's reduced heaps have no such row.
     let quick = &reference.tiers["quick"];
     assert!(!quick.bulk_velocity);
-    assert!(!run_checks(&r, &at_zero, quick)
+    assert!(!run_checks(&r, r.exponent_band, 1, &at_zero, quick)
         .iter()
         .any(|c| c.finding.contains("bulk flow")));
     let mut missing = r.clone();

@@ -138,3 +138,32 @@ fn the_exponent_band_is_the_largest_move_over_the_fit_variants() {
     // The break at 20 T puts n's points into m's window: the band is wider than the fit error.
     assert!(b.m.unwrap() > central.first.unwrap().exponent_err, "{b:?}");
 }
+
+/// A second seed of the same scene widens the band to the seeds' difference where that is the
+/// larger, and leaves it where the run's own band is; alone, the band is the run's own.
+#[test]
+fn a_second_seed_folds_its_difference_into_the_band() {
+    use grainspread::analysis::spreading::{exponent_band, fold_seeds};
+    let t: Vec<f64> = (0..=400).map(|k| k as f64 / 8.0).collect();
+    let law = |m: f64| -> Vec<f64> {
+        t.iter()
+            .map(|&t| 55.0 + 3.0 * (t - 5.0).max(0.0).powf(m))
+            .collect()
+    };
+    let (w1, w2) = (law(0.7), law(0.8));
+    let (s1, s2) = (
+        spreading_of_run(&t, &w1, regimes()),
+        spreading_of_run(&t, &w2, regimes()),
+    );
+    let own = exponent_band(&t, &w1, &s1, 0.0);
+    assert_eq!(fold_seeds(Some(own), &s1, &[]), Some(own));
+    let folded = fold_seeds(Some(own), &s1, &[&s2]).unwrap();
+    let dm = (s1.first.unwrap().exponent - s2.first.unwrap().exponent).abs();
+    let dn = (s1.second.unwrap().exponent - s2.second.unwrap().exponent).abs();
+    // The two laws differ by 0.1 in m (fitted: about that), far more than one run's band.
+    assert!(dm > 0.08 && own.m.unwrap() < 0.03, "{dm} {own:?}");
+    assert_eq!(folded.m, Some(dm.max(own.m.unwrap())));
+    assert_eq!(folded.n, Some(dn.max(own.n.unwrap())));
+    // Without a band of its own (no profile), the seeds alone make it.
+    assert_eq!(fold_seeds(None, &s1, &[&s2]).unwrap().m, Some(dm));
+}

@@ -153,6 +153,33 @@ pub fn exponent_band(
     }
 }
 
+/// The band with the seeds folded in: where `others` are runs of the same scene (Gamma and
+/// plate) from other seeds, each exponent's band is at least its largest |e - e_other|, the
+/// seed-to-seed difference (a band of one run cannot see it: two 20-period runs of the peer's heap
+/// at Gamma 2.47 gave m 0.892 and 0.789). An exponent this run does not fit keeps None.
+pub fn fold_seeds(
+    band: Option<ExponentBand>,
+    ours: &Spreading,
+    others: &[&Spreading],
+) -> Option<ExponentBand> {
+    if others.is_empty() {
+        return band;
+    }
+    let widest =
+        |ours: Option<PowerLaw>, own: Option<f64>, pick: fn(&Spreading) -> Option<PowerLaw>| {
+            ours.map(|e| {
+                others
+                    .iter()
+                    .filter_map(|o| pick(o).map(|f| (f.exponent - e.exponent).abs()))
+                    .fold(own.unwrap_or(0.0), f64::max)
+            })
+        };
+    Some(ExponentBand {
+        m: widest(ours.first, band.and_then(|b| b.m), |s| s.first),
+        n: widest(ours.second, band.and_then(|b| b.n), |s| s.second),
+    })
+}
+
 /// m and n of W at times t/T against W(t0) = `w0`.
 fn regime_fits(t: &[f64], w: &[f64], r: Regimes, w0: f64) -> (Option<PowerLaw>, Option<PowerLaw>) {
     let (tau, dw): (Vec<f64>, Vec<f64>) = t

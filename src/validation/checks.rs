@@ -3,6 +3,7 @@
 
 use super::reference::{Reference, Tolerances};
 use crate::analysis::analyzer::Report;
+use crate::analysis::spreading::ExponentBand;
 use crate::io::atomic_file::AtomicFile;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -116,8 +117,16 @@ pub(super) fn check(
     }
 }
 
-/// The checks of one run.
-pub fn run_checks(r: &Report, reference: &Reference, tol: &Tolerances) -> Vec<Check> {
+/// The checks of one run; `band` is the run's exponent band with its other seeds folded in
+/// (`spreading::fold_seeds`) and `seeds` how many runs of its scene that band spans (1: the run
+/// alone, its own `Report::exponent_band`).
+pub fn run_checks(
+    r: &Report,
+    band: Option<ExponentBand>,
+    seeds: usize,
+    reference: &Reference,
+    tol: &Tolerances,
+) -> Vec<Check> {
     let name = format!("{} (Gamma {:.2}, lambda {})", r.name, r.gamma, r.lambda);
     let (lo, hi) = tol.exponent_range;
     // The study's m and n for this run: Table 3.1 on the lambda 1 plate, Table 3.2 at Gamma 1.10
@@ -144,7 +153,10 @@ pub fn run_checks(r: &Report, reference: &Reference, tol: &Tolerances) -> Vec<Ch
         "< 1".into(),
         |v| v < 1.0,
     ));
-    let band = r.exponent_band;
+    let over = match seeds {
+        0 | 1 => String::new(),
+        k => format!(" over {k} seeds"),
+    };
     for (label, fit, study, band) in [
         (
             "m (first regime)",
@@ -169,7 +181,7 @@ pub fn run_checks(r: &Report, reference: &Reference, tol: &Tolerances) -> Vec<Ch
                     &format!("{s:.2} ({})", row.map_or("", |e| e.2)),
                     v,
                     format!(
-                        "+/- {bar:.3}: max({t}, band {})",
+                        "+/- {bar:.3}: max({t}, band {}{over})",
                         band.map_or("-".into(), |b| format!("{b:.3}"))
                     ),
                     |v| (v - s).abs() <= bar,

@@ -7,6 +7,7 @@ use super::across::across_checks;
 use super::checks::{checks_table, run_checks, write_report, Check, Tally, Validation};
 use super::reference::load_reference;
 use crate::analysis::analyzer::Report;
+use crate::analysis::spreading::{fold_seeds, Spreading};
 use crate::io::atomic_file::AtomicFile;
 use crate::io::series_csv::RunSeries;
 use crate::output::across_figures::{collapse_figures, m_n_figures, COLLAPSE_PERIODS};
@@ -259,8 +260,11 @@ pub fn validate(
         }
         result
     });
-    for ((s, _), result) in scenarios.iter().zip(results) {
-        match result {
+    // Each run's report and series, or the row that says why it has none.
+    let read: Vec<Result<(Report, RunSeries), Check>> = scenarios
+        .iter()
+        .zip(results)
+        .map(|((s, _), result)| match result {
             Ok(files) => {
                 written.extend(files);
                 let json = out.join(format!("{}.analysis/analysis.json", s.name));
@@ -269,30 +273,45 @@ pub fn validate(
                     .map_err(|e| e.to_string())
                     .and_then(|t| serde_json::from_str(&t).map_err(|e| e.to_string()));
                 let w = RunSeries::read(&series);
-                match report.and_then(|r| w.map(|w| (r, w))) {
-                    Ok((r, w)) => {
-                        checks.extend(run_checks(&r, &reference, &tol));
-                        runs.push((r, w));
-                    }
-                    Err(e) => checks.push(Check {
-                        finding: format!("{}: analysis", s.name),
-                        study: "-".into(),
-                        grainspread: format!("no analysis: {e}"),
-                        tolerance: "-".into(),
-                        pass: Some(false),
-                    }),
-                }
+                report.and_then(|r| w.map(|w| (r, w))).map_err(|e| Check {
+                    finding: format!("{}: analysis", s.name),
+                    study: "-".into(),
+                    grainspread: format!("no analysis: {e}"),
+                    tolerance: "-".into(),
+                    pass: Some(false),
+                })
             }
-            Err(e) => checks.push(Check {
+            Err(e) => Err(Check {
                 finding: format!("{}: run", s.name),
                 study: "-".into(),
                 grainspread: format!("run failed: {e}"),
                 tolerance: "-".into(),
                 pass: Some(false),
             }),
+        })
+        .collect();
+    // Runs of one scene (the same Gamma and plate) from other seeds widen each other's band.
+    let reports: Vec<&Report> = read
+        .iter()
+        .filter_map(|r| r.as_ref().ok())
+        .map(|r| &r.0)
+        .collect();
+    for entry in read.iter() {
+        match entry {
+            Ok((r, _)) => {
+                let others: Vec<&Spreading> = reports
+                    .iter()
+                    .filter(|o| o.name != r.name && same_scene(o, r))
+                    .map(|o| &o.spreading)
+                    .collect();
+                let band = fold_seeds(r.exponent_band, &r.spreading, &others);
+                checks.extend(run_checks(r, band, others.len() + 1, &reference, &tol));
+            }
+            Err(c) => checks.push(c.clone()),
         }
     }
-    checks.extend(across_checks(&runs));
+    runs.extend(read.into_iter().filter_map(Result::ok));
+    checks.extend(across_checks(&runs, &tol));
     let wall_s = t0.elapsed().as_secs_f64();
     let table = checks_table(&checks, "study");
     let tally = Tally::of(&checks);
@@ -409,4 +428,9 @@ mod tests {
         }
         let _ = std::fs::remove_dir_all(&dir);
     }
+}
+
+/// Two runs of one scene: the same Gamma (to 1e-6) on the same plate (lambda).
+fn same_scene(a: &Report, b: &Report) -> bool {
+    (a.gamma - b.gamma).abs() < 1e-6 && a.lambda == b.lambda
 }
