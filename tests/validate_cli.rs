@@ -76,10 +76,21 @@ fn a_tier_too_short_to_measure_fails_and_writes_its_report() {
     // A counted check that could not be measured fails; a reported row stays uncounted (null).
     assert!(unmeasured.iter().all(|c| c["pass"] != true));
     assert!(unmeasured.iter().any(|c| c["pass"] == false));
-    assert!(checks.iter().any(|c| c["finding"]
-        .as_str()
-        .unwrap()
-        .contains("collapses across Gamma")));
+    // The collapse rows hold the tier's bar (`collapse_spread` in the reference: quick 0.15).
+    let collapse: Vec<&serde_json::Value> = checks
+        .iter()
+        .filter(|c| {
+            c["finding"]
+                .as_str()
+                .unwrap()
+                .contains("collapses across Gamma")
+        })
+        .collect();
+    assert_eq!(collapse.len(), 2, "{text}");
+    assert!(
+        collapse.iter().all(|c| c["tolerance"] == "< 0.15"),
+        "{collapse:?}"
+    );
     let md = std::fs::read_to_string(dir.join("validation.md")).unwrap();
     assert!(md.contains("| finding | study | grainspread | tolerance | result |"));
     assert!(md.contains("quick_gamma_0.80.analysis/spreading_loglog.svg"));

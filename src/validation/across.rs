@@ -1,6 +1,7 @@
 //! The checks across a tier's runs: collapse of the period means, the W gain, the decompaction.
 
 use super::checks::{check, reported, Check};
+use super::reference::Tolerances;
 use crate::analysis::analyzer::Report;
 use crate::analysis::spreading::interpolate;
 use crate::io::series_csv::RunSeries;
@@ -65,7 +66,7 @@ fn decompaction(r: &Run) -> Option<f64> {
 /// spreading at larger Gamma (below 4), decompaction growing with Gamma; across plates at one
 /// Gamma, less bumpy plates spreading faster; per plate with 3 Gamma or more, mu(I) and phi(I)
 /// fitted (phi decreasing). A check whose runs are missing fails as "could not be measured".
-pub fn across_checks(runs: &[Run]) -> Vec<Check> {
+pub fn across_checks(runs: &[Run], tol: &Tolerances) -> Vec<Check> {
     let mut out = Vec::new();
     let mut by_gamma: Vec<&Run> = runs
         .iter()
@@ -81,8 +82,8 @@ pub fn across_checks(runs: &[Run]) -> Vec<Check> {
                 format!("lambda 1: {what} collapses across Gamma for t <= 5 T, max relative spread of period means"),
                 "one curve",
                 v,
-                "< 0.15".into(),
-                |v| v < 0.15,
+                format!("< {}", tol.collapse_spread),
+                |v| v < tol.collapse_spread,
             ));
         }
         let below: Vec<&Run> = by_gamma

@@ -21,6 +21,9 @@ pub struct Tolerances {
     /// of the full-height droplet's second regime, which reduced heaps do not reach.
     #[serde(default)]
     pub bulk_velocity: bool,
+    /// Bar on the collapse across Gamma for t <= 5 T on the lambda 1 plate: the largest relative
+    /// spread (max - min) / min of the period means of W and of H must stay below it.
+    pub collapse_spread: f64,
 }
 
 /// `validation/reference/study.ron`.
