@@ -148,7 +148,6 @@ pub fn validate(
         }
     }
     let mut checks = Vec::new();
-    let mut runs = Vec::new();
     let mut written = Vec::new();
     let mut reused: Vec<String> = Vec::new();
     let mut heaps: BTreeMap<String, PathBuf> = BTreeMap::new();
@@ -310,7 +309,7 @@ pub fn validate(
             Err(c) => checks.push(c.clone()),
         }
     }
-    runs.extend(read.into_iter().filter_map(Result::ok));
+    let runs: Vec<(Report, RunSeries)> = read.into_iter().filter_map(Result::ok).collect();
     checks.extend(across_checks(&runs, &tol));
     let wall_s = t0.elapsed().as_secs_f64();
     let table = checks_table(&checks, "study");
