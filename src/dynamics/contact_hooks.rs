@@ -225,40 +225,33 @@ impl PhysicsHooks for ContactHooks {
 }
 
 impl ContactHooks {
-    /// The hook proper (see the type's doc).
+    /// The hook proper (see the type's doc). rapier calls it for every manifold of a hooked
+    /// pair, also those with no solver contact or only lasting ones: it returns at once without
+    /// a solver contact, and sets the pair's law before it builds the balls' states, which only
+    /// a new contact needs.
     fn modify(&self, ctx: &mut ContactModificationContext) {
-        let k1 = ColliderKind::from_user_data(ctx.colliders[ctx.collider1].user_data);
-        let k2 = ColliderKind::from_user_data(ctx.colliders[ctx.collider2].user_data);
-        let law = *self.law(k1, k2);
         let bodies = ctx.bodies;
         let colliders = ctx.colliders;
-        let ball = |h: ColliderHandle| {
-            let co = &colliders[h];
-            let r = co.shape().as_ball()?.radius;
-            let centre = co.translation();
-            let body = co.parent().and_then(|b| bodies.get(b));
-            Some(BallState {
-                centre,
-                radius: r,
-                vel: body.map_or(Vector::ZERO, |b| b.velocity_at_point(centre)),
-                free: body.is_some_and(|b| b.is_dynamic()),
-                // The whole grain's mass when the body carries part of it (periodic seam).
-                mass: body.map_or(0.0, |b| b.mass()) / super::periodic::fraction(co.user_data),
-            })
-        };
-        let full = self.mode == HookMode::Full
-            && (self.full_grain_grain || (k1, k2) != (ColliderKind::Grain, ColliderKind::Grain));
-        let ctx_balls = if full {
-            (ball(ctx.collider1), ball(ctx.collider2))
-        } else {
-            (None, None)
-        };
+        let (c1, c2) = (ctx.collider1, ctx.collider2);
         let (b1, b2) = (ctx.rigid_body1, ctx.rigid_body2);
-        // Periodic y: a body carrying part of a grain (see dynamics::periodic); 1 otherwise.
-        let split = super::periodic::split_mass_ratio(ctx);
         let Some(m) = ctx.rigid_mut() else {
             return;
         };
+        // A pair inside the broad phase's margins but beyond the prediction distance: the solver
+        // sees no contact of it, so there is nothing to set.
+        if m.solver_contacts.is_empty() {
+            return;
+        }
+        let (u1, u2) = (colliders[c1].user_data, colliders[c2].user_data);
+        let (k1, k2) = (
+            ColliderKind::from_user_data(u1),
+            ColliderKind::from_user_data(u2),
+        );
+        let law = *self.law(k1, k2);
+        let full = self.mode == HookMode::Full
+            && (self.full_grain_grain || (k1, k2) != (ColliderKind::Grain, ColliderKind::Grain));
+        // Periodic y: a body carrying part of a grain (see dynamics::periodic); 1 otherwise.
+        let split = super::periodic::split_mass_ratio(bodies, [u1, u2], [b1, b2]);
         *m.restitution = law.e_n as Real;
         *m.friction = law.mu_p as Real;
         if split != 1.0 {
@@ -281,23 +274,36 @@ impl ContactHooks {
                 return;
             }
         }
-        if !full || m.solver_contacts.is_empty() {
+        // A contact is new when it bore no load in the previous step (rapier's own test).
+        let is_new = |c: &SolverContact| {
+            m.manifold
+                .points
+                .get(c.contact_indices()[0] as usize)
+                .is_none_or(|p| p.data.impulse == 0.0)
+        };
+        if !full || !m.solver_contacts.iter().any(is_new) {
             return;
         }
+        let ball = |h: ColliderHandle| {
+            let co = &colliders[h];
+            let r = co.shape().as_ball()?.radius;
+            let centre = co.translation();
+            let body = co.parent().and_then(|b| bodies.get(b));
+            Some(BallState {
+                centre,
+                radius: r,
+                vel: body.map_or(Vector::ZERO, |b| b.velocity_at_point(centre)),
+                free: body.is_some_and(|b| b.is_dynamic()),
+                // The whole grain's mass when the body carries part of it (periodic seam).
+                mass: body.map_or(0.0, |b| b.mass()) / super::periodic::fraction(co.user_data),
+            })
+        };
         let mut spin_error = Vector::ZERO;
         // Two spheres (grain/grain, grain/bump): the normal of a new contact is taken at the time
         // of impact within the step (centres moving on straight lines), not from the positions
         // at the start of the step, which in oblique impacts are offset by v_t times up to dt.
-        if let (Some(s1), Some(s2)) = (
-            ctx_balls.0.filter(|_| m.solver_contacts.len() == 1),
-            ctx_balls.1,
-        ) {
-            let fresh = m
-                .manifold
-                .points
-                .get(m.solver_contacts[0].contact_indices()[0] as usize)
-                .is_none_or(|p| p.data.impulse == 0.0);
-            if fresh {
+        if m.solver_contacts.len() == 1 {
+            if let (Some(s1), Some(s2)) = (ball(c1), ball(c2)) {
                 if let Some((n, gap, o)) = impact_normal(&s1, &s2, self.dt) {
                     // Lever point: exact for the free body when the other is fixed, the offset
                     // o split in half between two free grains.

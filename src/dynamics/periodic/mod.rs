@@ -178,19 +178,23 @@ fn with_fraction(user_data: u128, f: f32) -> u128 {
 /// For a contact involving a split body (primary or ghost carrying half a grain): the ratio of
 /// the pair's true effective mass (whole grains) to the one rapier's solver uses (half grains),
 /// >= 1; 1 for any other pair. Normal contact between spheres: no lever arm, linear masses only.
-pub fn split_mass_ratio(ctx: &ContactModificationContext) -> Real {
-    let f1 = fraction(ctx.colliders[ctx.collider1].user_data);
-    let f2 = fraction(ctx.colliders[ctx.collider2].user_data);
+/// `user_data` and `bodies` are the two colliders' user data and parent bodies.
+pub fn split_mass_ratio(
+    set: &RigidBodySet,
+    user_data: [u128; 2],
+    bodies: [Option<RigidBodyHandle>; 2],
+) -> Real {
+    let (f1, f2) = (fraction(user_data[0]), fraction(user_data[1]));
     if f1 == 1.0 && f2 == 1.0 {
         return 1.0;
     }
     let inv_mass = |b: Option<RigidBodyHandle>| {
-        b.map(|h| &ctx.bodies[h])
+        b.map(|h| &set[h])
             .filter(|rb| rb.is_dynamic() && rb.mass() > 0.0)
             .map(|rb| 1.0 / rb.mass())
             .unwrap_or(0.0)
     };
-    let (a, b) = (inv_mass(ctx.rigid_body1), inv_mass(ctx.rigid_body2));
+    let (a, b) = (inv_mass(bodies[0]), inv_mass(bodies[1]));
     // the whole grain's inverse mass is f / m_half
     let true_sum = a * f1 + b * f2;
     if true_sum > 0.0 {
