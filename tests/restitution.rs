@@ -187,7 +187,10 @@ fn head_on_e_n_within_1_percent_for_every_pair_kind_and_hook_mode() {
 /// Drops a 1 d grain from rest with its bottom `h` above the flat plate, under gravity, and
 /// returns the effective restitution sqrt(h_up / h) of the first bounce (h_up: apex after it).
 fn drop_restitution(h: f64) -> f64 {
-    let s = plate_scenario("plate: Smooth");
+    drop_restitution_in(plate_scenario("plate: Smooth"), h)
+}
+
+fn drop_restitution_in(s: Scenario, h: f64) -> f64 {
     let r = 0.5;
     let grain = Sphere {
         centre: [0.0, s.domain.ly / 2.0, r + h],
@@ -242,4 +245,20 @@ fn drop_apex_is_tiny() -> bool {
         top = top.max(sim.scene.world.bodies[body].translation().z as f64 - 0.5);
     }
     top < 1e-3
+}
+
+#[test]
+fn restitution_at_impact_keeps_slow_drops_bouncing_with_e_n() {
+    // The same drops with `solver.restitution_at_impact`: the approach speed the step's gravity
+    // adds before the contact closes now bounces too. A model of the step (substeps of dt/4,
+    // the contact holding the grain from closing to the step's end, the restitution of the
+    // closing speed at its end) gives 0.798 / 0.789 / 0.758 at impacts 1 / 0.2 / 0.05 against
+    // 0.791 / 0.754 / 0.615 without it; measured here 0.7978 / 0.7889 / 0.7577.
+    let mut s = plate_scenario("plate: Smooth");
+    s.solver.restitution_at_impact = true;
+    for (v, lo, hi) in [(1.0, 0.795, 0.8), (0.2, 0.785, 0.795), (0.05, 0.75, 0.765)] {
+        let e = drop_restitution_in(s.clone(), v * v / 2.0);
+        eprintln!("restitution_at_impact: drop at {v}: e = {e:.4}");
+        assert!(e > lo && e <= hi, "drop at impact speed {v}: e = {e}");
+    }
 }

@@ -56,6 +56,12 @@ pub struct ContactHooks {
     /// [`REBUILT_IMPACT_SPEED`] is taken as a lasting one (no restitution, plain mu_p, no
     /// impact treatment), the others as the new contacts they are.
     pub contacts_rebuilt: bool,
+    /// Whether a new contact's restitution is taken at the moment it closes within the step
+    /// (`Solver::restitution_at_impact`).
+    pub restitution_at_impact: bool,
+    /// The body force per unit mass of the step being taken (gravity and, with the body-force
+    /// drive, the plate frame's inertial force), in g: set before each step.
+    pub body_force: Vector,
 }
 
 /// A ball collider as the hook sees it (world frame).
@@ -140,6 +146,26 @@ fn impact_normal(s1: &BallState, s2: &BallState, dt: f64) -> Option<(Vector, Rea
     Some((n, d.dot(n) - r, o))
 }
 
+/// When a contact with gap `gap` (d; <= 0: touching) closes, approaching at `v_n` > 0 with
+/// acceleration `a_n` along its normal (both positive towards each other): the least tau >= 0 with
+/// v_n tau + a_n tau^2 / 2 = gap, in sqrt(d/g); None if it does not close within `dt`.
+pub fn closing_time(gap: f64, v_n: f64, a_n: f64, dt: f64) -> Option<f64> {
+    if gap <= 0.0 {
+        return Some(0.0);
+    }
+    let tau = if a_n.abs() < 1e-12 {
+        gap / v_n
+    } else {
+        let disc = v_n * v_n + 2.0 * a_n * gap;
+        if disc < 0.0 {
+            return None;
+        }
+        // The stable root of a_n tau^2 / 2 + v_n tau - gap = 0.
+        2.0 * gap / (v_n + disc.sqrt())
+    };
+    (tau <= dt).then_some(tau)
+}
+
 /// Default of [`ContactHooks::fresh_friction_margin`]: the cap only has to exceed the Walton
 /// impulse, which the target velocity already bounds; the margin covers substep normal
 /// impulses smaller than m v_n (measured by `grainspread bench contacts`).
@@ -173,6 +199,8 @@ impl ContactHooks {
             impact_speed: 0.0,
             plate_impact_speed: 0.0,
             contacts_rebuilt: false,
+            restitution_at_impact: false,
+            body_force: Vector::new(0.0, 0.0, -1.0),
         }
     }
 
@@ -281,7 +309,41 @@ impl ContactHooks {
                 .get(c.contact_indices()[0] as usize)
                 .is_none_or(|p| p.data.impulse == 0.0)
         };
-        if !full || !m.solver_contacts.iter().any(is_new) {
+        if !m.solver_contacts.iter().any(is_new) {
+            return;
+        }
+        if self.restitution_at_impact && *m.restitution > 0.0 {
+            // The pair's relative acceleration along the normal: the body force moves free
+            // bodies only, so grain/grain pairs have none and a grain meets the plate with it.
+            let free = |h: Option<RigidBodyHandle>| {
+                h.and_then(|h| bodies.get(h))
+                    .is_some_and(|b| b.is_dynamic())
+            };
+            let f = |h| {
+                if free(h) {
+                    self.body_force
+                } else {
+                    Vector::ZERO
+                }
+            };
+            let a_n = (f(b1) - f(b2)).dot(*m.normal) as f64;
+            let n = *m.normal;
+            // The fastest new contact's approach speed at the step's start and when it closes.
+            let mut fastest: Option<(f64, f64)> = None;
+            for c in m.solver_contacts.iter().filter(|c| is_new(c)) {
+                let v_n = (vel(b1, c.anchor1) - vel(b2, c.anchor2)).dot(n) as f64;
+                if v_n <= 0.0 || fastest.is_some_and(|(v, _)| v >= v_n) {
+                    continue;
+                }
+                if let Some(tau) = closing_time(c.dist as f64, v_n, a_n, self.dt) {
+                    fastest = Some((v_n, v_n + a_n * tau));
+                }
+            }
+            if let Some((v_n, v_impact)) = fastest {
+                *m.restitution *= (v_impact / v_n).max(0.0) as Real;
+            }
+        }
+        if !full {
             return;
         }
         let ball = |h: ColliderHandle| {
@@ -360,5 +422,23 @@ impl ContactHooks {
         if fresh {
             *m.friction = (self.fresh_friction_margin * law.mu_p * (1.0 + law.e_n)) as Real;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::closing_time;
+
+    #[test]
+    fn the_closing_time_solves_the_gap_under_constant_acceleration_within_the_step() {
+        // Touching: at once. No acceleration: gap / v.
+        assert_eq!(closing_time(-1e-3, 0.1, 1.0, 0.01), Some(0.0));
+        assert!((closing_time(5e-4, 0.1, 0.0, 0.01).unwrap() - 5e-3).abs() < 1e-12);
+        // Falling: 0.05 tau + tau^2 / 2 = 2e-4 gives tau = 0.003823.
+        let tau = closing_time(2e-4, 0.05, 1.0, 0.01).unwrap();
+        assert!((0.05 * tau + 0.5 * tau * tau - 2e-4).abs() < 1e-15, "{tau}");
+        // Decelerating so that the gap never closes, or closing after the step: none.
+        assert_eq!(closing_time(1e-3, 0.01, -1.0, 0.01), None);
+        assert_eq!(closing_time(1e-3, 0.05, 0.0, 0.01), None);
     }
 }

@@ -75,6 +75,7 @@ impl Simulation {
                 full_grain_grain: scenario.solver.hook_pairs == HookPairs::All,
                 impact_speed: scenario.solver.impact_speed,
                 plate_impact_speed: scenario.solver.plate_impact_speed,
+                restitution_at_impact: scenario.solver.restitution_at_impact,
                 ..ContactHooks::new(&scenario.contacts)
                     .with_mode(scenario.solver.hook_mode)
                     .with_dt(scenario.solver.dt)
@@ -260,6 +261,7 @@ impl Simulation {
         let t1 = std::time::Instant::now();
         self.times.periodic += (t1 - t0).as_secs_f64();
         w.gravity = gravity;
+        self.hooks.body_force = gravity;
         if let Some(r) = &mut self.rolling {
             r.apply(w);
         }

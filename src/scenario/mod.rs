@@ -361,6 +361,15 @@ pub struct Solver {
     /// bumps lose and regain load from step to step; below this speed such a contact keeps
     /// mu_p and gets no rigid-impact outcome (measured by `bench-basal`, docs/contact-model.md).
     pub plate_impact_speed: f64,
+    /// Take a new contact's restitution from its approach speed at the moment it closes within
+    /// the step, not at the step's start (default false). rapier's end-of-step restitution drives
+    /// the normal velocity to e_n times the approach speed at the start of the impact step, so
+    /// what the step's gravity and drive force add before the contact closes bounces with e = 0:
+    /// a drop onto the plate at 0.05 sqrt(g d) leaves with e = 0.615 for e_n 0.8 at dt 0.01. With
+    /// this set, the hook raises the pair's restitution by (v_n + a_n tau) / v_n, a_n the pair's
+    /// relative acceleration along the normal from the step's body force and tau the time at
+    /// which the contact's gap closes (docs/contact-model.md).
+    pub restitution_at_impact: bool,
 }
 
 /// Which contact pairs run the contact hook.
@@ -405,6 +414,7 @@ impl Default for Solver {
             hook_pairs: HookPairs::All,
             impact_speed: 0.0,
             plate_impact_speed: 0.0,
+            restitution_at_impact: false,
         }
     }
 }
