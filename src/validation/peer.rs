@@ -102,12 +102,23 @@ fn side_mean(v: &[f64]) -> Option<f64> {
     (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
 }
 
-/// The noise of the difference of two sides' two-seed means: the standard error of each mean is
-/// |x1 - x2| / 2, the two added in quadrature. None unless both sides have two runs.
+/// The noise of the difference of two sides' seed means: each mean's standard error s / sqrt(K)
+/// (s the sample standard deviation of its K seeds; |x1 - x2| / 2 for two), the two added in
+/// quadrature. None unless both sides have at least two runs.
 fn seed_noise(ours: &[f64], peer: &[f64]) -> Option<f64> {
-    let se = |v: &[f64]| (v.len() == 2).then(|| (v[0] - v[1]).abs() / 2.0);
-    let (a, b) = (se(ours)?, se(peer)?);
+    let (a, b) = (standard_error(ours)?, standard_error(peer)?);
     Some((a * a + b * b).sqrt())
+}
+
+/// The standard error of the mean of `v`, s / sqrt(K) (None for fewer than two values).
+fn standard_error(v: &[f64]) -> Option<f64> {
+    let k = v.len();
+    if k < 2 {
+        return None;
+    }
+    let mean = v.iter().sum::<f64>() / k as f64;
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (k - 1) as f64;
+    Some((var / k as f64).sqrt())
 }
 
 fn pct(v: f64) -> String {
@@ -480,14 +491,15 @@ pub fn validate(
          heap (1,500 grains, 32 periods, so that both regimes are inside; \
          `validation/peer/small_gamma_<Gamma>.ron`, `validation/peer/small/`); the peer's series \
          are made by `grainspread validate --tier peer --lammps`. Seed 1 starts from the heap \
-         as it is, seed 2 from it with every grain's velocity kicked by up to {NOISE} sqrt(g d) \
-         (the same kicks in both codes). H and W by the peer's grain-centre rule \
+         as it is, seed k > 1 from it with every grain's velocity kicked by up to {NOISE} sqrt(g d) \
+         (drawn from seed k; the same kicks in both codes). H and W by the peer's grain-centre rule \
          (`src/analysis/centre_rule.rs`) on our T/8 frames and the peer's frames every 0.5 time \
          units; period k holds the samples with k <= t/T < k + 1, and each side's period means \
          are averaged over its seeds before they are compared. The W gain is the mean of period \
          {GAIN_TO} minus that of period {GAIN_FROM}; its noise is the standard error of the \
-         difference of the two sides' two-seed means, sqrt(((o1 - o2)/2)^2 + ((p1 - p2)/2)^2); \
-         the exponents' noise likewise.\n\n\
+         difference of the two sides' seed means, sqrt(s_o^2 / K_o + s_p^2 / K_p) with s the \
+         sample standard deviation of a side's K seeds (for two seeds \
+         sqrt(((o1 - o2)/2)^2 + ((p1 - p2)/2)^2)); the exponents' noise likewise.\n\n\
          {table}\n## Each run\n\nThe exponents m and n (W - W(t0) ~ (t - t0)^m, then ^n, t0 = {} T, \
          fitted on period means as the analysis does; the peer's heap's 20 periods hold no \
          second regime, the small heap's 32 do), by the centre rule on both sides; the W gain by our own rule (grain tops, span around the \
@@ -513,7 +525,7 @@ pub fn validate(
 }
 
 /// The check of one exponent's seed mean against the peer's: within max(`EXPONENT_GOAL`,
-/// `NOISE_SIGMAS` x the measured noise), the noise from the two seeds a side as for the W gain;
+/// `NOISE_SIGMAS` x the measured noise), the noise from the seeds a side as for the W gain;
 /// a run without that fit fails.
 fn exponent_check(title: &str, name: &str, ours: &[Option<f64>], peer: &[Option<f64>]) -> Check {
     let all = |v: &[Option<f64>]| -> Option<Vec<f64>> { v.iter().copied().collect() };
@@ -578,7 +590,11 @@ fn figures(
                 }
             };
             let seed = c.case.seed;
-            let mark = if seed == 1 { Mark::Line } else { Mark::Dashed };
+            let mark = match seed {
+                1 => Mark::Line,
+                2 => Mark::Dashed,
+                _ => Mark::Dotted,
+            };
             series.push(Series::new(
                 format!("grainspread, seed {seed}"),
                 points(&c.ours, &pick(&c.ours)),
@@ -626,6 +642,18 @@ mod tests {
     }
 
     #[test]
+    fn the_seed_noise_is_the_standard_error_of_each_sides_mean_for_any_number_of_seeds() {
+        // Two seeds: |x1 - x2| / 2 a side, as the tier has always used.
+        assert!((standard_error(&[1.0, 3.0]).unwrap() - 1.0).abs() < 1e-12);
+        // Three: s = 1, s / sqrt(3).
+        assert!((standard_error(&[1.0, 2.0, 3.0]).unwrap() - (1.0f64 / 3.0).sqrt()).abs() < 1e-12);
+        assert_eq!(standard_error(&[1.0]), None);
+        let n = seed_noise(&[1.0, 3.0], &[1.0, 2.0, 3.0]).unwrap();
+        assert!((n - (1.0f64 + 1.0 / 3.0).sqrt()).abs() < 1e-12, "{n}");
+        assert_eq!(seed_noise(&[1.0], &[1.0, 2.0]), None);
+    }
+
+    #[test]
     fn an_exponent_passes_within_the_goal_or_twice_the_noise_and_fails_outside_or_unfitted() {
         let c = exponent_check(
             "t",
@@ -656,13 +684,17 @@ mod tests {
     #[test]
     fn the_cases_cover_both_heaps_and_select_by_the_start_of_their_names() {
         let labels: Vec<String> = Case::all().iter().map(Case::label).collect();
-        assert_eq!(labels.len(), 8);
+        assert_eq!(labels.len(), 9);
         assert_eq!(labels[0], "gamma0.62-s1");
-        assert_eq!(labels[7], "small-gamma1.10-s2");
+        assert_eq!(labels[4], "gamma1.10-s3");
+        assert_eq!(labels[8], "small-gamma1.10-s2");
         let l = |o: &str| -> Vec<String> {
             selected(&[o.to_string()]).iter().map(Case::label).collect()
         };
-        assert_eq!(l("gamma1.10"), ["gamma1.10-s1", "gamma1.10-s2"]);
+        assert_eq!(
+            l("gamma1.10"),
+            ["gamma1.10-s1", "gamma1.10-s2", "gamma1.10-s3"]
+        );
         assert_eq!(l("small"), ["small-gamma1.10-s1", "small-gamma1.10-s2"]);
         let root = Path::new("v");
         let c = &selected(&["small-gamma1.10-s2".into()])[0];

@@ -1,5 +1,6 @@
-//! The peer tier's cases: a heap both codes start from, driven at a Gamma from two starts
-//! (seed 1: the heap as it is; seed 2: every grain's velocity kicked by up to `NOISE` sqrt(g d)),
+//! The peer tier's cases: a heap both codes start from, driven at a Gamma from two or more starts
+//! (seed 1: the heap as it is; seed k > 1: every grain's velocity kicked by up to `NOISE` sqrt(g d),
+//! drawn from seed k),
 //! and the peer's reference series for each, made by running LAMMPS (`make_reference`) on the
 //! same start. The heaps ([`HEAPS`]): the peer's own settled heap (`quarter`, 11,958 grains, 20
 //! periods at Gamma 0.62, 1.10, 2.47: the first regime) and the quick tier's settled heap
@@ -18,8 +19,8 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Heap {
     pub name: &'static str,
-    /// The Gamma it is driven at (a = 1 d).
-    pub gammas: &'static [&'static str],
+    /// The Gamma it is driven at (a = 1 d), each with its number of starts (seeds 1 to K).
+    pub gammas: &'static [(&'static str, u64)],
     /// Periods compared (and driven by the peer).
     pub periods: usize,
     /// Whether the periods reach the second regime (t0 + 16 T), so that m and n are checked.
@@ -30,20 +31,19 @@ pub struct Heap {
 pub const HEAPS: [Heap; 2] = [
     Heap {
         name: "quarter",
-        gammas: &["0.62", "1.10", "2.47"],
+        // Gamma 1.10 has a third start: its two-seed gains left the model error at the bar.
+        gammas: &[("0.62", 2), ("1.10", 3), ("2.47", 2)],
         periods: 20,
         exponents: false,
     },
     Heap {
         name: "small",
-        gammas: &["1.10"],
+        gammas: &[("1.10", 2)],
         periods: 32,
         exponents: true,
     },
 ];
-/// The two starts of each Gamma.
-pub const SEEDS: [u64; 2] = [1, 2];
-/// The second start's `velocity_noise`, in sqrt(g d) (the noise floor of the settings bench).
+/// The later starts' `velocity_noise`, in sqrt(g d) (the noise floor of the settings bench).
 pub const NOISE: f64 = 1e-4;
 /// Steps between the peer's frames: 0.5 time units, as its own reference run.
 pub const PEER_FRAME_STEPS: u64 = 5000;
@@ -62,10 +62,10 @@ impl Case {
         HEAPS
             .iter()
             .flat_map(|h| {
-                h.gammas.iter().flat_map(move |g| {
-                    SEEDS.iter().map(move |&seed| Case {
+                h.gammas.iter().flat_map(move |&(gamma, seeds)| {
+                    (1..=seeds).map(move |seed| Case {
                         heap: *h,
-                        gamma: g,
+                        gamma,
                         seed,
                     })
                 })
@@ -114,8 +114,8 @@ impl Case {
         }
     }
 
-    /// The case's scenario (seed 2: `seed` 2, `velocity_noise` NOISE, `_s2` on the name) and
-    /// its text.
+    /// The case's scenario (seed k > 1: `seed` k, `velocity_noise` NOISE, `_s<k>` on the name)
+    /// and its text.
     pub fn scenario(&self, root: &Path) -> Result<(Scenario, String), String> {
         let path = self.scenario_path(root);
         let (mut s, text) = scenario::load_file(&path).map_err(|e| e.to_string())?;
