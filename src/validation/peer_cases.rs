@@ -100,6 +100,16 @@ impl Case {
         ))
     }
 
+    /// Where `make_reference` writes the peer's centre profiles of this case (gzipped CSV: t, x,
+    /// z, one row per bin and frame, as the peer's own `gamma1.10-profiles.csv.gz`), from which
+    /// other width rules can be taken (`scripts/front-rule.py`).
+    pub fn made_profiles(&self, root: &Path) -> PathBuf {
+        root.join(format!(
+            "peer/{}/gamma{}-s{}-profiles.csv.gz",
+            self.heap.name, self.gamma, self.seed
+        ))
+    }
+
     /// The peer's H and W of this case: the one `make_reference` made, or for Gamma 1.10 seed 1
     /// (the heap as settled, w = 1.05: the run the peer made itself with the heap) the peer's
     /// own `gamma1.10-HW.csv` until the project's command has made it again.
@@ -130,7 +140,8 @@ impl Case {
 
 /// Runs the peer (LAMMPS `in.vibrate` from `inputs`, unchanged) on the case's start in `work`
 /// and writes its H and W by the centre rule, every 0.5 time units, to `case.reference(root)`
-/// (gzipped); the dumps are removed afterwards. Returns LAMMPS' loop time in s.
+/// and its centre profiles to `case.made_profiles(root)` (both gzipped); the dumps are removed
+/// afterwards. Returns LAMMPS' loop time in s.
 pub fn make_reference(
     case: &Case,
     root: &Path,
@@ -188,6 +199,7 @@ pub fn make_reference(
         nrun,
     )?;
     let mut csv = String::from("t,t_over_T,H,W\n");
+    let mut profiles = String::from("t,x,z\n");
     for k in 0..frames {
         let step = k * PEER_FRAME_STEPS;
         let dump = work.join(format!("dump.vib.{step}"));
@@ -203,8 +215,12 @@ pub fn make_reference(
         let (h, w) = centre_rule::height_width(&bins).unwrap_or((0.0, 0.0));
         let t = step as f64 * PEER_DT;
         let _ = writeln!(csv, "{t:.3},{:.4},{h:.4},{w:.4}", t / der.period);
+        for (x, z) in &bins {
+            let _ = writeln!(profiles, "{t:.3},{x:.4},{z:.4}");
+        }
         let _ = std::fs::remove_file(&dump);
     }
+    write_gz(&case.made_profiles(root), &profiles)?;
     let out = case.made_reference(root);
     write_gz(&out, &csv)?;
     Ok(loop_s)
