@@ -326,8 +326,8 @@ impl ContactHooks {
                     Vector::ZERO
                 }
             };
-            let a_n = (f(b1) - f(b2)).dot(*m.normal) as f64;
             let n = *m.normal;
+            let a_n = (f(b1) - f(b2)).dot(n) as f64;
             // The fastest new contact's approach speed at the step's start and when it closes.
             let mut fastest: Option<(f64, f64)> = None;
             for c in m.solver_contacts.iter().filter(|c| is_new(c)) {
@@ -396,13 +396,7 @@ impl ContactHooks {
         let mut fresh = false;
         let slide = law.mu_p * (1.0 + law.e_n) * TANGENTIAL_MASS_RATIO;
         for c in m.solver_contacts.iter_mut() {
-            let id = c.contact_indices()[0] as usize;
-            let new = m
-                .manifold
-                .points
-                .get(id)
-                .is_none_or(|p| p.data.impulse == 0.0);
-            if !new {
+            if !is_new(c) {
                 continue;
             }
             let v = vel(b1, c.anchor1) - vel(b2, c.anchor2);

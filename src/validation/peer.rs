@@ -116,7 +116,7 @@ fn standard_error(v: &[f64]) -> Option<f64> {
     if k < 2 {
         return None;
     }
-    let mean = v.iter().sum::<f64>() / k as f64;
+    let mean = side_mean(v)?;
     let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (k - 1) as f64;
     Some((var / k as f64).sqrt())
 }
