@@ -7,7 +7,7 @@ use super::across::across_checks;
 use super::checks::{checks_table, run_checks, write_report, Check, Tally, Validation};
 use super::reference::load_reference;
 use crate::analysis::analyzer::Report;
-use crate::analysis::spreading::{fold_seeds, Spreading};
+use crate::analysis::spreading::{exponent_band, fold_seeds, Spreading};
 use crate::io::atomic_file::AtomicFile;
 use crate::io::series_csv::RunSeries;
 use crate::output::across_figures::{collapse_figures, m_n_figures, COLLAPSE_PERIODS};
@@ -84,6 +84,21 @@ fn relayed_run(out: &Path, name: &str) -> bool {
         .ok()
         .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
         .is_some_and(|v| v["relays"].as_array().is_some_and(|a| !a.is_empty()))
+}
+
+/// The report with its exponent band: an analysis written before the band was kept
+/// (`Report::exponent_band` missing) gets it from its own T/8 series, W(t0) moved by one profile
+/// cell (2 r_max = `diameter_max`), as the analyser computes it.
+fn with_band(mut r: Report, w: &RunSeries, diameter_max: f64) -> Report {
+    if r.exponent_band.is_none() && !w.width.is_empty() {
+        r.exponent_band = Some(exponent_band(
+            &w.t_over_period,
+            &w.width,
+            &r.spreading,
+            diameter_max,
+        ));
+    }
+    r
 }
 
 /// Whether `out` holds the live analysis (`<name>.analysis/analysis.json`) and the summary of a
@@ -272,13 +287,15 @@ pub fn validate(
                     .map_err(|e| e.to_string())
                     .and_then(|t| serde_json::from_str(&t).map_err(|e| e.to_string()));
                 let w = RunSeries::read(&series);
-                report.and_then(|r| w.map(|w| (r, w))).map_err(|e| Check {
-                    finding: format!("{}: analysis", s.name),
-                    study: "-".into(),
-                    grainspread: format!("no analysis: {e}"),
-                    tolerance: "-".into(),
-                    pass: Some(false),
-                })
+                report
+                    .and_then(|r| w.map(|w| (with_band(r, &w, s.grains.diameter_max), w)))
+                    .map_err(|e| Check {
+                        finding: format!("{}: analysis", s.name),
+                        study: "-".into(),
+                        grainspread: format!("no analysis: {e}"),
+                        tolerance: "-".into(),
+                        pass: Some(false),
+                    })
             }
             Err(e) => Err(Check {
                 finding: format!("{}: run", s.name),
@@ -407,9 +424,69 @@ fn gallery_sections(runs: &[(Report, RunSeries)], across: &[String], out: &Path)
     sections
 }
 
+/// Two runs of one scene: the same Gamma (to 1e-6) on the same plate (lambda).
+fn same_scene(a: &Report, b: &Report) -> bool {
+    (a.gamma - b.gamma).abs() < 1e-6 && a.lambda == b.lambda
+}
+
 #[cfg(test)]
 mod tests {
-    use super::relayed_run;
+    use super::{relayed_run, with_band};
+    use crate::analysis::analyzer::Report;
+    use crate::analysis::spreading::{exponent_band, spreading_of_run, Regimes};
+    use crate::io::series_csv::RunSeries;
+
+    /// An analysis written before the band was kept gets the band the analyser would have
+    /// written from the same W(t) (a broken law, m 0.8 then n 0.45, in whole 1.2 d cells); one
+    /// that has its band keeps it.
+    #[test]
+    fn an_analysis_without_its_band_gets_it_from_its_series() {
+        let r = Regimes {
+            t0_periods: 5.0,
+            break_periods: 16.0,
+            min_periods: 0.5,
+        };
+        let t: Vec<f64> = (0..=320).map(|k| k as f64 / 8.0).collect();
+        let w: Vec<f64> = t
+            .iter()
+            .map(|&t| {
+                let tau = (t - 5.0).max(0.0);
+                let law = if tau <= 16.0 {
+                    3.0 * tau.powf(0.8)
+                } else {
+                    3.0 * 16f64.powf(0.35) * tau.powf(0.45)
+                };
+                ((55.0 + law) / 1.2).round() * 1.2
+            })
+            .collect();
+        let spreading = spreading_of_run(&t, &w, r);
+        let json = serde_json::json!({
+            "name": "a", "n_grains": 1, "lambda": 1.0, "gamma": 1.1, "omega": 1.0,
+            "inertial_number": 1.0, "period": 6.0, "frames": t.len(), "first": null,
+            "last": null, "spreading": spreading, "shape_at_3t": null, "shape_last": null,
+            "mu_plateau": null, "mu_max": null, "first_mu": null, "phi_plateau": null,
+            "velocity_fields": [],
+        });
+        let old: Report = serde_json::from_value(json).unwrap();
+        assert_eq!(old.exponent_band, None);
+        let series = RunSeries {
+            t_over_period: t.clone(),
+            width: w.clone(),
+            height: vec![1.0; t.len()],
+            phi: vec![0.6; t.len()],
+        };
+        let want = exponent_band(&t, &w, &spreading, 1.2);
+        assert!(want.m.unwrap() > 0.0 && want.n.unwrap() > 0.0, "{want:?}");
+        let mended = with_band(old.clone(), &series, 1.2);
+        assert_eq!(mended.exponent_band, Some(want));
+        let kept = with_band(mended.clone(), &series, 2.4);
+        assert_eq!(kept.exponent_band, Some(want), "a band it had is kept");
+        // No series: nothing to compute it from.
+        assert_eq!(
+            with_band(old, &RunSeries::default(), 1.2).exponent_band,
+            None
+        );
+    }
 
     #[test]
     fn a_run_is_relayed_when_its_summary_lists_relays() {
@@ -427,9 +504,4 @@ mod tests {
         }
         let _ = std::fs::remove_dir_all(&dir);
     }
-}
-
-/// Two runs of one scene: the same Gamma (to 1e-6) on the same plate (lambda).
-fn same_scene(a: &Report, b: &Report) -> bool {
-    (a.gamma - b.gamma).abs() < 1e-6 && a.lambda == b.lambda
 }
