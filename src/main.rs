@@ -163,6 +163,11 @@ enum Command {
         /// Change a field, written as in the file: --set grains.heap=Count(20000) (repeat).
         #[arg(long = "set", value_name = "FIELD=VALUE")]
         set: Vec<String>,
+        /// Instead of the protocol: this prepared heap (of the same box and grain count, on
+        /// another plate) put onto the scenario's plate, its grains shifted as one in z to rest
+        /// on it, then relaxed there (the protocol's final stage; docs/preparation.md).
+        #[arg(long, value_name = "HEAP")]
+        reseat_from: Option<PathBuf>,
         #[command(flatten)]
         chunks: Chunks,
     },
@@ -403,13 +408,21 @@ fn main() -> ExitCode {
         Some(Command::Prepare {
             scenario,
             set,
+            reseat_from,
             chunks,
         }) => match load_with(&scenario, &set).and_then(|(s, t)| {
             scenario::check_for_preparation(&s, &t, &scenario.display().to_string())
                 .map_err(report_scenario_error)
                 .map(|_| s)
         }) {
-            Ok(s) => prepare::prepare_cmd(&s, &cli.out, !cli.quiet, cli.force, &chunks),
+            Ok(s) => prepare::prepare_cmd(
+                &s,
+                &cli.out,
+                !cli.quiet,
+                cli.force,
+                &chunks,
+                reseat_from.as_deref(),
+            ),
             Err(code) => code,
         },
         Some(Command::Relay { action }) => match action {

@@ -21,12 +21,15 @@ pub fn prep_checkpoint_path(heap: &Path) -> PathBuf {
     heap.with_file_name(format!("{stem}.checkpoint"))
 }
 
+/// `prepare`: the heap of `s` by its protocol, or (`reseat_from`, a prepared heap of another
+/// plate) from that heap's grains put onto the plate of `s` and relaxed there.
 pub fn prepare_cmd(
     s: &Scenario,
     out: &Path,
     progress: bool,
     force: bool,
     chunks: &Chunks,
+    reseat_from: Option<&Path>,
 ) -> ExitCode {
     use crate::io::heap_file;
     let path = if out.extension().is_some_and(|e| e == "json") {
@@ -34,11 +37,11 @@ pub fn prepare_cmd(
     } else {
         heap_file::cache_path(s, out)
     };
-    prepare_at(s, &path, progress, force, chunks, None)
+    prepare_at(s, &path, progress, force, chunks, None, reseat_from)
 }
 
 /// `prepare` into the heap file `path`, from the checkpoint `from` (a `resume`) or from the one
-/// beside the heap, or from the start.
+/// beside the heap, or from the start (the protocol, or the reseat of the heap `reseat_from`).
 pub fn prepare_at(
     s: &Scenario,
     path: &Path,
@@ -46,6 +49,7 @@ pub fn prepare_at(
     force: bool,
     chunks: &Chunks,
     from: Option<Checkpoint>,
+    reseat_from: Option<&Path>,
 ) -> ExitCode {
     use crate::pipeline::prepare::{PrepError, PrepOptions};
     use crate::pipeline::start::StartError;
@@ -98,7 +102,10 @@ pub fn prepare_at(
         interrupt,
         checkpoints: Some(ckpt),
     };
-    let result = crate::pipeline::start::prepare_to_file_from(s, path, &opts, from.as_ref());
+    let result = match (&from, reseat_from) {
+        (None, Some(heap)) => crate::pipeline::start::reseat_to_file(s, path, &opts, heap),
+        _ => crate::pipeline::start::prepare_to_file_from(s, path, &opts, from.as_ref()),
+    };
     if let Err(e @ StartError::Prep(PrepError::Stopped { .. })) = &result {
         eprintln!(
             "{e}\nresume with: {resume_command}\n   (or: grainspread resume {})",
@@ -134,8 +141,8 @@ pub fn prepare_at(
             }
             let f = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
             println!(
-                "  heap    : W = {:.1} d, H = {:.2} d, flat top {:.1} d, packing fraction {:.3}, slopes {:.1} / {:.1} deg",
-                f("width"), f("height"), f("top_width"), f("packing_fraction"), f("slope_left_deg"), f("slope_right_deg")
+                "  heap    : W = {:.1} d, H = {:.2} d, flat top {:.1} d, packing fraction {:.3}, bottom layer covers {:.3} of the plate, slopes {:.1} / {:.1} deg",
+                f("width"), f("height"), f("top_width"), f("packing_fraction"), f("bottom_layer_coverage"), f("slope_left_deg"), f("slope_right_deg")
             );
             println!(
                 "  walls   : gap {:.1} d, removed at |x| = {:.1} d; wall time {:.1} s, peak memory {:.0} MiB",

@@ -52,7 +52,7 @@ pub fn resume_cmd(path: &Path, progress: bool, chunks: &Chunks) -> ExitCode {
         return match checkpoint::open(path, "prepare", None, chunks.allow_other_build) {
             Ok((c, s)) => {
                 let heap = c.header.out_dir.clone();
-                prepare_at(&s, &heap, progress, false, chunks, Some(c))
+                prepare_at(&s, &heap, progress, false, chunks, Some(c), None)
             }
             Err(e) => {
                 eprintln!("error: {e}");

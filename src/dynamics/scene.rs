@@ -4,7 +4,7 @@
 use super::periodic::{self, PeriodicY};
 use super::ColliderKind;
 use crate::geometry::{heap, plate, Sphere};
-use crate::scenario::{DriveMethod, HookPairs, Plate, Scenario, YBoundary};
+use crate::scenario::{DriveMethod, HookPairs, Scenario, YBoundary};
 use rapier3d::prelude::*;
 
 /// Half thickness of the plate's backing slab and of the walls, in d. Thick, so that no grain
@@ -144,11 +144,7 @@ impl Scene {
                 .active_hooks(plate_hooks)
         };
         let (half_x, ly, lz) = (s.domain.lx / 2.0, s.domain.ly, s.domain.lz);
-        let backing_top = match s.plate {
-            Plate::Smooth => 0.0,
-            // Below the bumps' equator: grains never reach it unless they tunnel.
-            Plate::Bumpy { lambda } => -0.4 * lambda,
-        };
+        let backing_top = plate::backing_top(&s.plate);
         // Periodic: the y-invariant slab reaches past the seam and only real grains touch it.
         let slab_half_y = if periodic_y {
             ly / 2.0 + 2.0 * SLAB_HALF

@@ -2,6 +2,7 @@
 
 pub mod heap;
 pub mod plate;
+pub mod plate_floor;
 
 /// A sphere: centre (x, y, z) and radius, in d.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -5,6 +5,15 @@ use crate::scenario::{Derived, Plate, Scenario};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 
+/// Top of the plate's backing slab, in d: z = 0 for the smooth plate; below the bumps' equator
+/// (-0.4 lambda) for a bumpy one, where grains never reach it unless they tunnel.
+pub fn backing_top(plate: &Plate) -> f64 {
+    match plate {
+        Plate::Smooth => 0.0,
+        Plate::Bumpy { lambda } => -0.4 * lambda,
+    }
+}
+
 /// Bumps of the plate, centres at z = 0, in the plate frame. Empty for a smooth plate.
 ///
 /// x step 1.1 d_s, from -(lx/2 - a - 2) to +(lx/2 - a - 2); y step adjusted to divide ly,

@@ -80,6 +80,46 @@ pub fn prepare_to_file_from(
         Some(c) => crate::pipeline::prepare::protocol::resume(s, c, opts)?,
         None => prepare(s, opts)?,
     };
+    write_prepared(s, path, heap, log, opts)
+}
+
+/// The heap of `s` made from the prepared heap in file `from` (`prepare --reseat-from`): its
+/// grains put onto the plate of `s` and relaxed there (`prepare::reseat`), written to `path`
+/// as `prepare_to_file` writes a prepared heap. A heap that cannot be read, or whose box or
+/// grain count differ from those of `s`, is bad input (exit code 2).
+pub fn reseat_to_file(
+    s: &Scenario,
+    path: &Path,
+    opts: &PrepOptions,
+    from: &Path,
+) -> Result<(HeapFile, Vec<KeSample>, Vec<PathBuf>), StartError> {
+    use crate::pipeline::prepare::reseat::{check_reseatable, reseat};
+    let name = from.display().to_string();
+    let old = HeapFile::read(from)?;
+    check_reseatable(&old, s, &name)?;
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|error| StartError::Io {
+            path: path.to_path_buf(),
+            error,
+        })?;
+    }
+    let (heap, log) = reseat(s, &old, &name, opts)?;
+    write_prepared(s, path, heap, log, opts)
+}
+
+/// Writes a prepared heap to `path` (atomically) with its KE log beside it, and removes the
+/// preparation's checkpoint.
+fn write_prepared(
+    s: &Scenario,
+    path: &Path,
+    heap: HeapFile,
+    log: Vec<KeSample>,
+    opts: &PrepOptions,
+) -> Result<(HeapFile, Vec<KeSample>, Vec<PathBuf>), StartError> {
+    let io = |error| StartError::Io {
+        path: path.to_path_buf(),
+        error,
+    };
     let mut files = vec![AtomicFile::write_all(path, heap.to_json().as_bytes()).map_err(io)?];
     let title = format!(
         "{}: preparation of {} grains ({})",
@@ -87,6 +127,8 @@ pub fn prepare_to_file_from(
         heap.grains.len(),
         if heap.protocol == "study" {
             "study protocol"
+        } else if heap.protocol.starts_with("reseated") {
+            "reseated from another plate's heap"
         } else {
             "modified protocol"
         }

@@ -74,3 +74,36 @@ pub fn core_packing_fraction(
         .sum();
     vol / ((x_hi - x_lo) * (z_hi - z_lo) * ly)
 }
+
+/// How close a grain's centre must be to its lowest place on the plate to count as resting on
+/// it, in d: about the gaps a settled heap's bottom layer shows, far below a grain's size.
+pub const ON_PLATE_GAP: f64 = 0.02;
+
+/// The bottom layer's packing: the plate area covered by grains resting on the plate (centre
+/// within [`ON_PLATE_GAP`] of its lowest place there, `floor`) with centres in the core
+/// |x - centre| < W/4, as the sum of pi r^2 over that area (W/2 x ly). NaN without a core.
+pub fn bottom_layer_coverage(
+    positions: &[[f32; 3]],
+    radii: &[f32],
+    p: &Profile,
+    floor: &crate::geometry::plate_floor::PlateFloor,
+    ly: f64,
+) -> f64 {
+    let half = p.width / 4.0;
+    if !(half > 0.0 && ly > 0.0) {
+        return f64::NAN;
+    }
+    let covered: f64 = positions
+        .iter()
+        .zip(radii)
+        .filter(|(q, &r)| {
+            let g = crate::geometry::Sphere {
+                centre: [q[0] as f64, q[1] as f64, q[2] as f64],
+                radius: r as f64,
+            };
+            (g.centre[0] - p.centre).abs() < half && floor.gap(&g) < ON_PLATE_GAP
+        })
+        .map(|(_, &r)| std::f64::consts::PI * (r as f64).powi(2))
+        .sum();
+    covered / (2.0 * half * ly)
+}

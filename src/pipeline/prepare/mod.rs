@@ -11,7 +11,8 @@
 //!
 //! Files: `report` (options, errors and what a preparation reports), `walls` (the pouring lattice
 //! and the walled box), `protocol` (the stages and their step loop), `heap` (a simulation's grains
-//! as a heap file), `measures` (the heap's shape: flat top, slip faces, core packing), `relay`
+//! as a heap file), `reseat` (a prepared heap's grains put onto another plate and relaxed there),
+//! `measures` (the heap's shape: flat top, slip faces, core packing), `relay`
 //! (a checkpoint small enough to carry to another machine in the repository).
 
 pub mod heap;
@@ -19,6 +20,7 @@ pub mod measures;
 pub mod protocol;
 pub mod relay;
 pub mod report;
+pub mod reseat;
 pub mod walls;
 
 pub use crate::output::prep_log::KeSample;

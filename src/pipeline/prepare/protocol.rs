@@ -1,11 +1,13 @@
 //! The protocol's stages (pour, shake, relax, open, final) and their step loop with checkpoints,
 //! from the start (`prepare`) or from a checkpoint (`resume`).
 
-use super::measures::{core_packing_fraction, slopes, top_width};
+use super::measures::{bottom_layer_coverage, core_packing_fraction, slopes, top_width};
 use super::report::{PrepError, PrepOptions, PrepReport, StageReport, STAGES};
+use super::reseat::Reseated;
 use super::walls::{add_walls, pour_lattice, walled, WALL_HALF};
 use super::KeSample;
 use crate::dynamics::scene::Scene;
+use crate::geometry::plate_floor::PlateFloor;
 use crate::io::heap_file::{self, HeapFile};
 use crate::output::progress::Progress;
 use crate::pipeline::simulation::profile_grid;
@@ -62,6 +64,10 @@ pub(super) struct PrepLoop {
     /// Wall seconds of the current stage in the earlier chunks (so that a stage's `wall_s` in
     /// the report is the whole stage's, not its last chunk's).
     pub(super) stage_wall_before: f64,
+    /// Where the grains came from when this is a reseat (`reseat`): the first four stages are
+    /// then the prepared heap's.
+    #[serde(default)]
+    pub(super) reseated: Option<Reseated>,
 }
 
 /// A preparation's checkpoint, written by reference.
@@ -407,6 +413,7 @@ pub fn prepare(s: &Scenario, opts: &PrepOptions) -> Result<(HeapFile, Vec<KeSamp
         lattice_top,
         wall_before: 0.0,
         stage_wall_before: 0.0,
+        reseated: None,
     };
     protocol(s, sim, st, opts)
 }
@@ -427,7 +434,7 @@ pub fn resume(
 }
 
 /// The stages from where `st` is, then the heap and its report.
-fn protocol(
+pub(super) fn protocol(
     s: &Scenario,
     sim: Simulation,
     st: PrepLoop,
@@ -471,8 +478,11 @@ fn protocol(
     let grid = profile_grid(sim);
     let profile = grid.measure(&frame.positions, &frame.radii, 0.0);
     let (slope_left_deg, slope_right_deg) = slopes(&profile);
+    let reseated = prep.st.reseated.clone();
     let report = PrepReport {
-        protocol: s.preparation.protocol_label(),
+        protocol: reseated
+            .as_ref()
+            .map_or_else(|| s.preparation.protocol_label(), Reseated::label),
         n_grains: n,
         n_plate_spheres: sim.scene.bumps.len(),
         wall_gap: gap,
@@ -489,15 +499,29 @@ fn protocol(
             sim.derived.plate_top,
             s.domain.ly,
         ),
+        bottom_layer_coverage: bottom_layer_coverage(
+            &frame.positions,
+            &frame.radii,
+            &profile,
+            &PlateFloor::new(
+                &sim.scene.bumps,
+                crate::geometry::plate::backing_top(&s.plate),
+                s.grains.diameter_max / 2.0,
+            ),
+            s.domain.ly,
+        ),
         slope_left_deg,
         slope_right_deg,
         wall_s: prep.st.wall_before + wall0.elapsed().as_secs_f64(),
         peak_memory_mib: crate::pipeline::process_stats::peak_mem_mib(),
     };
-    let heap = sim.heap_file(
-        s,
-        report.protocol.clone(),
-        serde_json::to_value(&report).unwrap_or_default(),
-    );
+    let mut report_json = serde_json::to_value(&report).unwrap_or_default();
+    if let (Some(r), Some(m)) = (&reseated, report_json.as_object_mut()) {
+        m.insert(
+            "reseated".into(),
+            serde_json::to_value(r).unwrap_or_default(),
+        );
+    }
+    let heap = sim.heap_file(s, report.protocol.clone(), report_json);
     Ok((heap, prep.st.log))
 }

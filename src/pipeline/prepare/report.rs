@@ -142,6 +142,9 @@ pub struct PrepReport {
     /// Packing fraction of the core: grain volume with centres in |x| < W/4,
     /// plate_top + 1 d < z < profile top - 1 d, over that box's volume.
     pub packing_fraction: f64,
+    /// The bottom layer's packing: plate area covered by the grains resting on the plate with
+    /// centres in |x| < W/4, over that area (`measures::bottom_layer_coverage`).
+    pub bottom_layer_coverage: f64,
     /// Angles of the two slip faces, degrees: straight-line fit of the profile where it is
     /// between 20 % and 80 % of H.
     pub slope_left_deg: f64,

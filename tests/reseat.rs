@@ -1,0 +1,120 @@
+//! `prepare --reseat-from HEAP`: a prepared heap's grains put onto another plate and relaxed
+//! there. On a small prepared heap (`common::small`, 6 shake periods, 400 grains on the lambda 1
+//! plate): the new heap is on the scenario's plate, carries the first four stages of the old
+//! one, no grain overlaps the new plate, its shape stays near the old one's; bad input exits 2
+//! naming the file and what differs, and nothing there is overwritten.
+
+mod common;
+use grainspread::geometry::plate::{backing_top, bumps};
+use grainspread::geometry::plate_floor::PlateFloor;
+use grainspread::io::heap_file::HeapFile;
+use grainspread::scenario::{Plate, Scenario};
+
+/// The small scenario (400 grains) on `plate`, written to `dir/<name>.ron`.
+fn on_plate(dir: &std::path::Path, name: &str, plate: Plate) -> (std::path::PathBuf, Scenario) {
+    on_plate_with(dir, name, plate, 400)
+}
+
+fn on_plate_with(
+    dir: &std::path::Path,
+    name: &str,
+    plate: Plate,
+    grains: u64,
+) -> (std::path::PathBuf, Scenario) {
+    let mut s = common::small(name, grains, 1.0);
+    s.preparation.shake_periods = 6.0;
+    s.plate = plate;
+    let sc = dir.join(format!("{name}.ron"));
+    std::fs::write(&sc, s.to_ron()).unwrap();
+    (sc, s)
+}
+
+#[test]
+fn a_heap_reseated_onto_another_plate_rests_on_it_and_keeps_its_shape() {
+    let dir = common::temp_dir("reseat");
+    let (sc1, _) = on_plate(&dir, "one", Plate::Bumpy { lambda: 1.0 });
+    let old_path = dir.join("one.heap.json");
+    let o = common::prepare(&sc1, &old_path, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let old = HeapFile::read(&old_path).unwrap();
+
+    let (sc2, s2) = on_plate(&dir, "half", Plate::Bumpy { lambda: 0.5 });
+    let new_path = dir.join("half.heap.json");
+    let from = old_path.to_str().unwrap();
+    let o = common::prepare(&sc2, &new_path, &["--reseat-from", from]);
+    let out = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(
+        o.status.success(),
+        "{out}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(out.contains("bottom layer covers"), "{out}");
+    let new = HeapFile::read(&new_path).unwrap();
+    println!("{out}");
+
+    // On the scenario's plate, named for what it is, with the old heap's first four stages.
+    assert_eq!(new.plate, Plate::Bumpy { lambda: 0.5 });
+    assert_eq!(new.grains.len(), old.grains.len());
+    assert!(
+        new.protocol.starts_with("reseated onto this plate from"),
+        "{}",
+        new.protocol
+    );
+    let (ro, rn) = (&old.report, &new.report);
+    for k in 0..4 {
+        assert_eq!(ro["stages"][k], rn["stages"][k], "stage {k} carried");
+    }
+    assert_eq!(rn["stages"][4]["name"], "final");
+    assert_eq!(rn["stages"][4]["converged"], true, "{}", rn["stages"][4]);
+    let shift = rn["reseated"]["shift"].as_f64().unwrap();
+    assert!(shift.abs() < 1.0, "shift {shift}");
+    assert_eq!(rn["reseated"]["from"], from);
+
+    // No grain overlaps the new plate by more than a settled contact does.
+    let floor = PlateFloor::new(
+        &bumps(&s2),
+        backing_top(&s2.plate),
+        s2.grains.diameter_max / 2.0,
+    );
+    let deepest = new
+        .spheres()
+        .iter()
+        .map(|g| floor.gap(g))
+        .fold(f64::INFINITY, f64::min);
+    assert!(deepest > -0.01, "a grain overlaps the plate by {deepest} d");
+    // The shape: a relaxation on another plate, not a new heap (measured: W and H within a
+    // few per cent on the quick scenario's 1000 grains; the bound here is loose for 400).
+    let f = |r: &serde_json::Value, k: &str| r[k].as_f64().unwrap();
+    for k in ["width", "height"] {
+        let rel = f(rn, k) / f(ro, k) - 1.0;
+        assert!(rel.abs() < 0.2, "{k}: {} against {}", f(rn, k), f(ro, k));
+    }
+    let cov = f(rn, "bottom_layer_coverage");
+    assert!(cov > 0.3 && cov < 0.91, "coverage {cov}");
+
+    // The output is there: kept unless --force.
+    let o = common::prepare(&sc2, &new_path, &["--reseat-from", from]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(HeapFile::read(&new_path).unwrap().grains, new.grains);
+
+    // A heap of another grain count: exit 2 naming the file and the count.
+    let (sc3, _) = on_plate_with(&dir, "other", Plate::Bumpy { lambda: 0.5 }, 399);
+    let o = common::prepare(&sc3, &dir.join("other.heap.json"), &["--reseat-from", from]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(from) && err.contains("the heap has 400 grains, the run asks for 399"),
+        "{err}"
+    );
+    assert!(!dir.join("other.heap.json").exists());
+    // A file that is not there: exit 2 naming it.
+    let o = common::prepare(
+        &sc2,
+        &dir.join("x.heap.json"),
+        &["--reseat-from", "/nonexistent/h.heap.json"],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("/nonexistent/h.heap.json"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
