@@ -1,7 +1,8 @@
 //! `prepare --reseat-from HEAP`: a prepared heap's grains put onto another plate and relaxed
 //! there. On a small prepared heap (`common::small`, 6 shake periods, 400 grains on the lambda 1
 //! plate): the new heap is on the scenario's plate, carries the first four stages of the old
-//! one, no grain overlaps the new plate, its shape stays near the old one's; bad input exits 2
+//! one, no grain overlaps the new plate, its shape stays near the old one's, a reseat stopped
+//! in a chunk goes on as one; bad input exits 2
 //! naming the file and what differs, and nothing there is overwritten.
 
 mod common;
@@ -91,6 +92,29 @@ fn a_heap_reseated_onto_another_plate_rests_on_it_and_keeps_its_shape() {
     }
     let cov = f(rn, "bottom_layer_coverage");
     assert!(cov > 0.3 && cov < 0.91, "coverage {cov}");
+
+    // Stopped in its relaxation, it goes on from its checkpoint as a reseat, to the same heap.
+    let chunked = dir.join("chunked.heap.json");
+    let o = common::prepare(
+        &sc2,
+        &chunked,
+        &["--reseat-from", from, "--max-steps", "300"],
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(75),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = common::prepare(&sc2, &chunked, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let goes_on = HeapFile::read(&chunked).unwrap();
+    assert_eq!(goes_on.protocol, new.protocol);
+    assert_eq!(goes_on.report["reseated"], rn["reseated"]);
+    assert_eq!(
+        goes_on.report["stages"][4]["steps"],
+        rn["stages"][4]["steps"]
+    );
 
     // The output is there: kept unless --force.
     let o = common::prepare(&sc2, &new_path, &["--reseat-from", from]);
