@@ -2,8 +2,7 @@
 //! from the start (`prepare`) or from a checkpoint (`resume`).
 
 use super::measures::{bottom_layer_coverage, core_packing_fraction, slopes, top_width};
-use super::report::{PrepError, PrepOptions, PrepReport, StageReport, STAGES};
-use super::reseat::Reseated;
+use super::report::{PrepError, PrepOptions, PrepReport, Reseated, StageReport, STAGES};
 use super::walls::{add_walls, pour_lattice, walled, WALL_HALF};
 use super::KeSample;
 use crate::dynamics::scene::Scene;

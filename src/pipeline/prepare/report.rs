@@ -153,3 +153,27 @@ pub struct PrepReport {
     /// Peak resident memory of the process, in MiB (Linux VmHWM; 0 elsewhere).
     pub peak_memory_mib: f64,
 }
+
+/// Where a reseated heap's grains came from (kept in the preparation's checkpoint, so that a
+/// stopped reseat goes on as one).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct Reseated {
+    /// The prepared heap file, as given.
+    pub from: String,
+    /// Its protocol (`"study"` or the modified one's label).
+    pub from_protocol: String,
+    /// The plate it settled on, as written in a scenario.
+    pub from_plate: String,
+    /// The shift of every grain in z, in d (negative: down).
+    pub shift: f64,
+}
+
+impl Reseated {
+    /// The new heap's `protocol`.
+    pub fn label(&self) -> String {
+        format!(
+            "reseated onto this plate from {} ({}, protocol: {}), shifted {:+.3} d, then the final relaxation",
+            self.from, self.from_plate, self.from_protocol, self.shift
+        )
+    }
+}

@@ -6,7 +6,7 @@
 //! the grains came from.
 
 use super::protocol::protocol;
-use super::report::{PrepError, PrepOptions, StageReport, STAGES};
+use super::report::{PrepError, PrepOptions, Reseated, StageReport, STAGES};
 use super::walls::walled;
 use super::KeSample;
 use crate::dynamics::scene::Scene;
@@ -16,31 +16,6 @@ use crate::geometry::Sphere;
 use crate::io::heap_file::{HeapError, HeapFile};
 use crate::pipeline::simulation::Simulation;
 use crate::scenario::Scenario;
-use serde::{Deserialize, Serialize};
-
-/// Where a reseated heap's grains came from (kept in the preparation's checkpoint, so that a
-/// stopped reseat goes on as one).
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-pub struct Reseated {
-    /// The prepared heap file, as given.
-    pub from: String,
-    /// Its protocol (`"study"` or the modified one's label).
-    pub from_protocol: String,
-    /// The plate it settled on, as written in a scenario.
-    pub from_plate: String,
-    /// The shift of every grain in z, in d (negative: down).
-    pub shift: f64,
-}
-
-impl Reseated {
-    /// The new heap's `protocol`.
-    pub fn label(&self) -> String {
-        format!(
-            "reseated onto this plate from {} ({}, protocol: {}), shifted {:+.3} d, then the final relaxation",
-            self.from, self.from_plate, self.from_protocol, self.shift
-        )
-    }
-}
 
 /// Gap kept between the lowest grain and the new plate, in d.
 const CLEARANCE: f64 = 1e-3;
