@@ -1,0 +1,114 @@
+#!/usr/bin/env bash
+# The time step against its error over 40 periods (issue 39, item 2): on the Ly 5 heap
+# (validation/relays/ly5.heap.json.gz, 23,500 grains), at Gamma G, the default step (dt 0.01,
+# 4 substeps) from two starts (seed 1 as the heap is; seed 2 with velocity_noise 1e-4) and the
+# larger step (the candidate) from the seed-1 start, 40 periods each, one thread each, the two
+# default runs side by side; then `grainspread compare` of the candidate against the seed-1 run
+# with the seed-2 run as the noise (DIR/g<G>-compare/), and each run's overlap counts beside.
+#
+#   scripts/dt-rule.sh --gamma 1.10|2.47 --max-wall 2h40m [--runs DIR] [--dry-run]
+#
+# Candidates: Gamma 1.10 dt 0.04 / 8 substeps, Gamma 2.47 dt 0.03 / 6 (the drive's limit there
+# is 0.033), both soft CCD 0.1, contact damping 2: the settings of the 120-period runs. At Gamma
+# 1.10 that run exists (validation/relays/ly5-full_lambda_1_gamma_1.10.tar.gz, the same heap and
+# settings) and is unpacked instead of run again.
+#
+# DIR (default $HOME/grainspread-runs/dtrule) holds the heap, the binary that started the runs
+# (DIR/gs, copied from $GS, default target/release/grainspread of this checkout; a checkpoint
+# resumes only under the build that wrote it) and one folder per run. Every run stops at the
+# deadline with a checkpoint (exit 75); the same command goes on. Gamma 1.10's default runs keep
+# the folders and names they started with (DIR/s1, DIR/s2: ly5_dt001_s1, ly5_dt001_s2).
+# Exit: 0 done; 75 stopped at the deadline (run again); 2 bad usage; else the failing step's code.
+set -u
+repo=$(cd "$(dirname "$0")/.." && pwd)
+runs=$HOME/grainspread-runs/dtrule
+gamma="" wall="" dry=false
+while [ $# -gt 0 ]; do
+    case "$1" in
+        --gamma) gamma=${2:-}; shift 2 || { echo "error: --gamma needs 1.10 or 2.47" >&2; exit 2; } ;;
+        --max-wall) wall=${2:-}; shift 2 || { echo "error: --max-wall needs a duration" >&2; exit 2; } ;;
+        --runs) runs=${2:-}; shift 2 || { echo "error: --runs needs a folder" >&2; exit 2; } ;;
+        --dry-run) dry=true; shift ;;
+        *) echo "error: unknown argument '$1' (usage: $0 --gamma 1.10|2.47 --max-wall 2h40m [--runs DIR] [--dry-run])" >&2; exit 2 ;;
+    esac
+done
+case $gamma in
+    1.10) cdt=0.04 csub=8 ;;
+    2.47) cdt=0.03 csub=6 ;;
+    *) echo "error: --gamma: '$gamma' is not 1.10 or 2.47" >&2; exit 2 ;;
+esac
+[[ $wall =~ ^([0-9]+h)?([0-9]+m)?([0-9]+s)?$ && -n $wall ]] \
+    || { echo "error: --max-wall: '$wall' is not a duration like 2h40m, 45m or 90s" >&2; exit 2; }
+total=0
+for u in h m s; do
+    if [[ $wall =~ ([0-9]+)$u ]]; then
+        case $u in h) total=$((total + BASH_REMATCH[1] * 3600)) ;; m) total=$((total + BASH_REMATCH[1] * 60)) ;; s) total=$((total + BASH_REMATCH[1])) ;; esac
+    fi
+done
+deadline=$(( $(date +%s) + total ))
+scenario=$repo/validation/full/lambda_1_gamma_$gamma.ron
+heap=$runs/ly5.heap.json
+mkdir -p "$runs" || exit 2
+if [ ! -x "$runs/gs" ] && ! $dry; then
+    src=${GS:-$repo/target/release/grainspread}
+    [ -x "$src" ] || { echo "error: no grainspread binary at $src (cargo build --release, or set GS)" >&2; exit 2; }
+    cp "$src" "$runs/gs" && git -C "$repo" rev-parse --short HEAD > "$runs/gs.commit"
+fi
+if [ ! -f "$heap" ] && ! $dry; then
+    gzip -dc "$repo/validation/relays/ly5.heap.json.gz" > "$heap.partial" && mv "$heap.partial" "$heap" || exit 1
+fi
+common=(--set "start=HeapFile(\"$heap\")" --set 'grains.heap=Count(23500)' --set box.ly=5
+        --set duration_periods=40 --set output.grains_every_frames=8 --set output.scene_every_frames=80)
+if [ "$gamma" = 1.10 ]; then
+    d1=s1 n1=ly5_dt001_s1 d2=s2 n2=ly5_dt001_s2
+else
+    d1=g$gamma-s1 n1=ly5_g${gamma}_dt001_s1 d2=g$gamma-s2 n2=ly5_g${gamma}_dt001_s2
+fi
+# Runs `gs run` of one of the runs in folder $1 with name $2 (more --set's after), one thread;
+# skipped when its analysis is there and its checkpoint is not.
+one() {
+    local dir=$1 name=$2; shift 2
+    if [ -f "$runs/$dir/$name.analysis/analysis.json" ] && [ ! -f "$runs/$dir/$name.checkpoint" ]; then
+        echo "dt-rule: $name is done"
+        return 0
+    fi
+    local left=$(( deadline - $(date +%s) - 30 ))
+    if [ "$left" -lt 60 ]; then
+        echo "$(date -Is) dt-rule: deadline reached before $name"
+        return 75
+    fi
+    echo "$(date -Is) dt-rule: $name in $runs/$dir"
+    $dry && return 0
+    (cd "$runs" && RAYON_NUM_THREADS=1 ./gs run "$scenario" --out "$dir" "${common[@]}" \
+        --set "name=\"$name\"" "$@" --quiet --max-wall "${left}s" > "$dir.log" 2>&1)
+}
+one "$d1" "$n1" & p1=$!
+one "$d2" "$n2" --set seed=2 --set velocity_noise=0.0001 & p2=$!
+wait $p1; r1=$?
+wait $p2; r2=$?
+cand=g$gamma-candidate cname=full_lambda_1_gamma_$gamma
+if [ "$gamma" = 1.10 ]; then
+    if [ ! -f "$runs/$cand/$cname.analysis/analysis.json" ] && ! $dry; then
+        mkdir -p "$runs/$cand" && tar -xzf "$repo/validation/relays/ly5-full_lambda_1_gamma_1.10.tar.gz" -C "$runs/$cand" || exit 1
+    fi
+elif [ "$r1" -eq 0 ] && [ "$r2" -eq 0 ]; then
+    one "$cand" "$cname" --set solver.dt=$cdt --set solver.substeps=$csub \
+        --set solver.soft_ccd=0.1 --set solver.contact_damping=2
+    rc=$?
+    [ "$rc" -eq 0 ] || exit "$rc"
+fi
+for r in $r1 $r2; do [ "$r" -eq 0 ] || exit "$r"; done
+$dry && exit 0
+"$runs/gs" --out "$runs" compare --name "g$gamma-compare" \
+    --reference "$runs/$d1/$n1.analysis" --candidate "$runs/$cand/$cname.analysis" \
+    --noise "$runs/$d2/$n2.analysis" || exit $?
+# The overlap (criterion (i)): touching pair-steps deeper than 0.01 d, of all touching ones.
+for s in "$runs/$d1/$n1.summary.json" "$runs/$d2/$n2.summary.json" "$runs/$cand/$cname.summary.json"; do
+    python3 -c '
+import json, sys
+s = json.load(open(sys.argv[1])); c = s["max_overlap"]["counts"]
+print(f"dt-rule: {s[\"name\"]}: {c[\"above\"][2]} of {c[\"touching\"]} touching pair-steps deeper than 0.01 d "
+      f"({c[\"above\"][2] / max(c[\"touching\"], 1):.2e}); {s[\"run_wall_s\"]:.0f} s, {s[\"us_per_grain_step\"]:.2f} us per grain-step")
+' "$s" | tee -a "$runs/g$gamma-compare/overlap.txt"
+done
+echo "dt-rule: done: $runs/g$gamma-compare/comparison.md"
