@@ -6,7 +6,7 @@
 //! naming the file and what differs, and nothing there is overwritten.
 
 mod common;
-use grainspread::geometry::plate::{backing_top, bumps};
+use grainspread::geometry::plate::bumps;
 use grainspread::geometry::plate_floor::PlateFloor;
 use grainspread::io::heap_file::HeapFile;
 use grainspread::scenario::{Plate, Scenario};
@@ -72,11 +72,7 @@ fn a_heap_reseated_onto_another_plate_rests_on_it_and_keeps_its_shape() {
     assert_eq!(rn["reseated"]["from"], from);
 
     // No grain overlaps the new plate by more than a settled contact does.
-    let floor = PlateFloor::new(
-        &bumps(&s2),
-        backing_top(&s2.plate),
-        s2.grains.diameter_max / 2.0,
-    );
+    let floor = PlateFloor::of(&s2, &bumps(&s2));
     let deepest = new
         .spheres()
         .iter()

@@ -3,6 +3,7 @@
 //! heap onto another plate (`prepare --reseat-from`) and to count the heap's bottom layer.
 
 use super::Sphere;
+use crate::scenario::Scenario;
 use std::collections::HashMap;
 
 /// The plate as the grains meet it: its bumps (fixed spheres, plate frame at rest) binned in x
@@ -34,6 +35,16 @@ impl PlateFloor {
             bins,
             backing_top,
         }
+    }
+
+    /// The floor of the plate of `s` with the given `bumps` (the scene's, or `plate::bumps(s)`)
+    /// for the grains of `s` (r_max = diameter_max / 2).
+    pub fn of(s: &Scenario, bumps: &[Sphere]) -> PlateFloor {
+        PlateFloor::new(
+            bumps,
+            super::plate::backing_top(&s.plate),
+            s.grains.diameter_max / 2.0,
+        )
     }
 
     /// The lowest centre height, in d, of a sphere of radius `r` at (`x`, `y`) that overlaps

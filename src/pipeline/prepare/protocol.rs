@@ -502,25 +502,19 @@ pub(super) fn protocol(
             &frame.positions,
             &frame.radii,
             &profile,
-            &PlateFloor::new(
-                &sim.scene.bumps,
-                crate::geometry::plate::backing_top(&s.plate),
-                s.grains.diameter_max / 2.0,
-            ),
+            &PlateFloor::of(s, &sim.scene.bumps),
             s.domain.ly,
         ),
         slope_left_deg,
         slope_right_deg,
         wall_s: prep.st.wall_before + wall0.elapsed().as_secs_f64(),
         peak_memory_mib: crate::pipeline::process_stats::peak_mem_mib(),
+        reseated,
     };
-    let mut report_json = serde_json::to_value(&report).unwrap_or_default();
-    if let (Some(r), Some(m)) = (&reseated, report_json.as_object_mut()) {
-        m.insert(
-            "reseated".into(),
-            serde_json::to_value(r).unwrap_or_default(),
-        );
-    }
-    let heap = sim.heap_file(s, report.protocol.clone(), report_json);
+    let heap = sim.heap_file(
+        s,
+        report.protocol.clone(),
+        serde_json::to_value(&report).unwrap_or_default(),
+    );
     Ok((heap, prep.st.log))
 }

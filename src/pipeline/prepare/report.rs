@@ -152,6 +152,9 @@ pub struct PrepReport {
     pub wall_s: f64,
     /// Peak resident memory of the process, in MiB (Linux VmHWM; 0 elsewhere).
     pub peak_memory_mib: f64,
+    /// Where the grains came from, for a reseated heap (`reseat`); absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reseated: Option<Reseated>,
 }
 
 /// Where a reseated heap's grains came from (kept in the preparation's checkpoint, so that a

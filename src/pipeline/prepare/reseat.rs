@@ -10,7 +10,7 @@ use super::report::{PrepError, PrepOptions, Reseated, StageReport, STAGES};
 use super::walls::walled;
 use super::KeSample;
 use crate::dynamics::scene::Scene;
-use crate::geometry::plate::{backing_top, bumps};
+use crate::geometry::plate::bumps;
 use crate::geometry::plate_floor::PlateFloor;
 use crate::geometry::Sphere;
 use crate::io::heap_file::{HeapError, HeapFile};
@@ -49,11 +49,7 @@ pub fn reseat(
     opts: &PrepOptions,
 ) -> Result<(HeapFile, Vec<KeSample>), PrepError> {
     let walled = walled(s);
-    let floor = PlateFloor::new(
-        &bumps(s),
-        backing_top(&s.plate),
-        s.grains.diameter_max / 2.0,
-    );
+    let floor = PlateFloor::of(s, &bumps(s));
     let mut grains = heap.spheres();
     let shift = shift_onto(&grains, &floor);
     for g in &mut grains {
