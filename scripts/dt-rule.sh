@@ -6,12 +6,18 @@
 # default runs side by side; then `grainspread compare` of the candidate against the seed-1 run
 # with the seed-2 run as the noise (DIR/g<G>-compare/), and each run's overlap counts beside.
 #
-#   scripts/dt-rule.sh --gamma 1.10|2.47 --max-wall 2h40m [--runs DIR] [--dry-run]
+#   scripts/dt-rule.sh --gamma 1.10|2.47 --max-wall 2h40m [--candidate DT/SUB] [--runs DIR] [--dry-run]
 #
-# Candidates: Gamma 1.10 dt 0.04 / 8 substeps, Gamma 2.47 dt 0.03 / 6 (the drive's limit there
-# is 0.033), both soft CCD 0.1, contact damping 2: the settings of the 120-period runs. At Gamma
-# 1.10 that run exists (validation/relays/ly5-full_lambda_1_gamma_1.10.tar.gz, the same heap and
-# settings) and is unpacked instead of run again.
+# Candidates: by default Gamma 1.10 dt 0.04 / 8 substeps, Gamma 2.47 dt 0.03 / 6 (the drive's
+# limit there is 0.033), both soft CCD 0.1, contact damping 2: the settings of the 120-period
+# runs. At Gamma 1.10 that run exists (validation/relays/ly5-full_lambda_1_gamma_1.10.tar.gz, the
+# same heap and settings) and is unpacked instead of run again. `--candidate 0.04/6` runs another
+# dt / substeps (soft CCD 0.1, damping 2), in DIR/g<G>-dt<DT>x<SUB>, compared in
+# DIR/g<G>-dt<DT>x<SUB>-compare; it runs on every core once the default runs are done.
+#
+# The default runs' analyses (analysis.json, series.csv, summary) are kept in the repository,
+# validation/speed/dt_rule/g<G>/, once they finish; on a machine without them in DIR they are
+# taken from there, so that a new candidate costs only its own run.
 #
 # DIR (default $HOME/grainspread-runs/dtrule) holds the heap, the binary that started the runs
 # (DIR/gs, copied from $GS, default target/release/grainspread of this checkout; a checkpoint
@@ -22,14 +28,15 @@
 set -u
 repo=$(cd "$(dirname "$0")/.." && pwd)
 runs=$HOME/grainspread-runs/dtrule
-gamma="" wall="" dry=false
+gamma="" wall="" dry=false cand_set=
 while [ $# -gt 0 ]; do
     case "$1" in
         --gamma) gamma=${2:-}; shift 2 || { echo "error: --gamma needs 1.10 or 2.47" >&2; exit 2; } ;;
         --max-wall) wall=${2:-}; shift 2 || { echo "error: --max-wall needs a duration" >&2; exit 2; } ;;
         --runs) runs=${2:-}; shift 2 || { echo "error: --runs needs a folder" >&2; exit 2; } ;;
+        --candidate) cand_set=${2:-}; shift 2 || { echo "error: --candidate needs DT/SUB, e.g. 0.04/6" >&2; exit 2; } ;;
         --dry-run) dry=true; shift ;;
-        *) echo "error: unknown argument '$1' (usage: $0 --gamma 1.10|2.47 --max-wall 2h40m [--runs DIR] [--dry-run])" >&2; exit 2 ;;
+        *) echo "error: unknown argument '$1' (usage: $0 --gamma 1.10|2.47 --max-wall 2h40m [--candidate DT/SUB] [--runs DIR] [--dry-run])" >&2; exit 2 ;;
     esac
 done
 case $gamma in
@@ -37,6 +44,14 @@ case $gamma in
     2.47) cdt=0.03 csub=6 ;;
     *) echo "error: --gamma: '$gamma' is not 1.10 or 2.47" >&2; exit 2 ;;
 esac
+own_cand=false
+if [ -n "$cand_set" ]; then
+    [[ $cand_set =~ ^(0\.[0-9]+)/([1-9][0-9]?)$ ]] \
+        || { echo "error: --candidate: '$cand_set' is not DT/SUB like 0.04/6" >&2; exit 2; }
+    if [ "${BASH_REMATCH[1]}" != "$cdt" ] || [ "${BASH_REMATCH[2]}" != "$csub" ]; then
+        cdt=${BASH_REMATCH[1]} csub=${BASH_REMATCH[2]} own_cand=true
+    fi
+fi
 [[ $wall =~ ^([0-9]+h)?([0-9]+m)?([0-9]+s)?$ && -n $wall ]] \
     || { echo "error: --max-wall: '$wall' is not a duration like 2h40m, 45m or 90s" >&2; exit 2; }
 total=0
@@ -79,27 +94,53 @@ one() {
     fi
     echo "$(date -Is) dt-rule: $name in $runs/$dir"
     $dry && return 0
-    (cd "$runs" && RAYON_NUM_THREADS=1 ./gs run "$scenario" --out "$dir" "${common[@]}" \
+    (cd "$runs" && RAYON_NUM_THREADS=${threads:-1} ./gs run "$scenario" --out "$dir" "${common[@]}" \
         --set "name=\"$name\"" "$@" --quiet --max-wall "${left}s" > "$dir.log" 2>&1)
 }
+kept=$repo/validation/speed/dt_rule/g$gamma
+# A default run's analysis kept in the repository stands in for running it here.
+for dn in "$d1/$n1" "$d2/$n2"; do
+    d=${dn%/*} n=${dn#*/}
+    if [ -f "$kept/$n.analysis/analysis.json" ] && [ ! -f "$runs/$d/$n.analysis/analysis.json" ] && ! $dry; then
+        mkdir -p "$runs/$d/$n.analysis" && cp "$kept/$n.analysis/"* "$runs/$d/$n.analysis/" \
+            && cp "$kept/$n.summary.json" "$runs/$d/" || exit 1
+        echo "dt-rule: $n from $kept"
+    fi
+done
 one "$d1" "$n1" & p1=$!
 one "$d2" "$n2" --set seed=2 --set velocity_noise=0.0001 & p2=$!
 wait $p1; r1=$?
 wait $p2; r2=$?
-cand=g$gamma-candidate cname=full_lambda_1_gamma_$gamma
-if [ "$gamma" = 1.10 ]; then
+# Keep each finished default run's analysis in the repository (never over one already there).
+for dn in "$d1/$n1" "$d2/$n2"; do
+    d=${dn%/*} n=${dn#*/}
+    if [ -f "$runs/$d/$n.analysis/analysis.json" ] && [ ! -f "$runs/$d/$n.checkpoint" ] \
+        && [ ! -e "$kept/$n.analysis" ] && ! $dry; then
+        mkdir -p "$kept/$n.analysis" && cp "$runs/$d/$n.analysis/"{analysis.json,series.csv} "$kept/$n.analysis/" \
+            && cp "$runs/$d/$n.summary.json" "$kept/" || exit 1
+        echo "dt-rule: kept $n's analysis in $kept"
+    fi
+done
+cand=g$gamma-candidate cname=full_lambda_1_gamma_$gamma cmp=g$gamma-compare
+if $own_cand; then
+    cand=g$gamma-dt${cdt}x$csub cmp=g$gamma-dt${cdt}x$csub-compare
+fi
+if [ "$gamma" = 1.10 ] && ! $own_cand; then
     if [ ! -f "$runs/$cand/$cname.analysis/analysis.json" ] && ! $dry; then
         mkdir -p "$runs/$cand" && tar -xzf "$repo/validation/relays/ly5-full_lambda_1_gamma_1.10.tar.gz" -C "$runs/$cand" || exit 1
     fi
 elif [ "$r1" -eq 0 ] && [ "$r2" -eq 0 ]; then
-    one "$cand" "$cname" --set solver.dt=$cdt --set solver.substeps=$csub \
+    threads=$(nproc) one "$cand" "$cname" --set solver.dt=$cdt --set solver.substeps=$csub \
         --set solver.soft_ccd=0.1 --set solver.contact_damping=2
     rc=$?
     [ "$rc" -eq 0 ] || exit "$rc"
 fi
 for r in $r1 $r2; do [ "$r" -eq 0 ] || exit "$r"; done
 $dry && exit 0
-"$runs/gs" --out "$runs" compare --name "g$gamma-compare" \
+# The comparison reads only the analyses: this checkout's build where there is one.
+cmp_gs=$repo/target/release/grainspread
+[ -x "$cmp_gs" ] || cmp_gs=$runs/gs
+"$cmp_gs" --out "$runs" compare --name "$cmp" \
     --reference "$runs/$d1/$n1.analysis" --candidate "$runs/$cand/$cname.analysis" \
     --noise "$runs/$d2/$n2.analysis" || exit $?
 # The overlap (criterion (i)): touching pair-steps deeper than 0.01 d, of all touching ones.
@@ -109,6 +150,6 @@ import json, sys
 s = json.load(open(sys.argv[1])); c = s["max_overlap"]["counts"]
 print(f"dt-rule: {s[\"name\"]}: {c[\"above\"][2]} of {c[\"touching\"]} touching pair-steps deeper than 0.01 d "
       f"({c[\"above\"][2] / max(c[\"touching\"], 1):.2e}); {s[\"run_wall_s\"]:.0f} s, {s[\"us_per_grain_step\"]:.2f} us per grain-step")
-' "$s" | tee -a "$runs/g$gamma-compare/overlap.txt"
+' "$s" | tee -a "$runs/$cmp/overlap.txt"
 done
-echo "dt-rule: done: $runs/g$gamma-compare/comparison.md"
+echo "dt-rule: done: $runs/$cmp/comparison.md"

@@ -13,12 +13,13 @@ use std::process::Command;
 const PERIODS: usize = 40;
 
 /// An analysis folder: 8 samples a period over 40 periods and one at 40 T, W = (100 + 3 max(t/T
-/// - 5, 0)^e) f(k), H = (20 - 0.1 t/T) f(k), phi = 0.6 f(k) with f of the period k; the first
-/// sample of each period has no phi (left out of the means). analysis.json holds the regimes.
+/// - 5, 0)^e) f(k), H = (20 - 0.1 t/T) f(k), phi = 0.6 f(k), mu = 0.3 f(k) from 7 T on (none
+/// before, as a run measures it only after t0 + 2 T) with f of the period k; the first sample of
+/// each period has no phi (left out of the means). analysis.json holds the regimes.
 fn folder(root: &Path, name: &str, f: impl Fn(usize) -> f64, e: f64) -> PathBuf {
     let dir = root.join(format!("{name}.analysis"));
     std::fs::create_dir_all(&dir).unwrap();
-    let mut csv = String::from("t,t_over_T,H,W,centre,phi\n");
+    let mut csv = String::from("t,t_over_T,H,W,centre,phi,mu\n");
     // Like a run: samples from t = 0 to t = 40 T inclusive (the last opens period 40, not compared).
     for k in 0..=PERIODS {
         for j in 0..if k == PERIODS { 1 } else { 8 } {
@@ -28,8 +29,13 @@ fn folder(root: &Path, name: &str, f: impl Fn(usize) -> f64, e: f64) -> PathBuf 
             } else {
                 format!("{}", 0.6 * f(k))
             };
+            let mu = if t < 7.0 {
+                String::new()
+            } else {
+                format!("{}", 0.3 * f(k))
+            };
             csv += &format!(
-                "{},{t},{},{},0,{phi}\n",
+                "{},{t},{},{},0,{phi},{mu}\n",
                 t * 6.0,
                 (20.0 - 0.1 * t) * f(k),
                 (100.0 + 3.0 * (t - 5.0).max(0.0).powf(e)) * f(k)
@@ -68,6 +74,8 @@ fn the_candidate_is_judged_against_the_noise_of_the_reference() {
         None,
     );
     assert_eq!(c.periods, PERIODS);
+    let names: Vec<&str> = c.quantities.iter().map(|q| q.name).collect();
+    assert_eq!(names, ["H", "W", "phi", "mu"]);
     for q in &c.quantities {
         let n = q.noise.as_ref().unwrap();
         assert!(
@@ -92,6 +100,17 @@ fn the_candidate_is_judged_against_the_noise_of_the_reference() {
         assert!((q.ratio.unwrap() - 3.0).abs() < 1e-6, "{}", q.name);
     }
     assert!(3.0 > NOISE_FACTOR && 1.2 < NOISE_FACTOR);
+    // A reference written before mu was (no such column): H, W and phi only.
+    let before_mu = folder(&root, "before-mu", |_| 1.0, 0.8);
+    let csv = std::fs::read_to_string(before_mu.join("series.csv")).unwrap();
+    let cut: String = csv
+        .lines()
+        .map(|l| format!("{}\n", l.rsplit_once(',').unwrap().0))
+        .collect();
+    std::fs::write(before_mu.join("series.csv"), cut).unwrap();
+    let c = compare_runs(read("r", &before_mu), read("c", &near), None, None);
+    let names: Vec<&str> = c.quantities.iter().map(|q| q.name).collect();
+    assert_eq!(names, ["H", "W", "phi"]);
     // Without a noise run there is no verdict.
     let c = compare_runs(read("r", &reference), read("c", &far), None, None);
     assert!(c.quantities.iter().all(|q| q.within_noise.is_none()));

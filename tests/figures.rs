@@ -114,6 +114,7 @@ fn no_data_point_of_any_run_figure_falls_inside_its_legend() {
         height: a.rows.iter().map(|r| r.height).collect(),
         width: a.rows.iter().map(|r| r.width).collect(),
         phi: a.rows.iter().map(|r| r.phi.unwrap_or(f64::NAN)).collect(),
+        mu: vec![f64::NAN; a.rows.len()],
     };
     let at = |gamma: f64, lambda: f64| {
         let mut x = r.clone();

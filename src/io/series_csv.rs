@@ -37,12 +37,17 @@ pub struct RunSeries {
     pub height: Vec<f64>,
     pub width: Vec<f64>,
     pub phi: Vec<f64>,
+    /// The basal friction mu (column `mu`, `analysis::basal_friction`); NaN where a row has
+    /// none (before it is measured) and everywhere in a series without the column.
+    pub mu: Vec<f64>,
 }
 
 impl RunSeries {
-    /// Reads columns `t_over_T`, `H`, `W`, `phi` (rows without phi keep NaN there).
+    /// Reads columns `t_over_T`, `H`, `W`, `phi` and, where the file has it, `mu` (rows without
+    /// phi or mu keep NaN there).
     pub fn read(path: &Path) -> Result<RunSeries, String> {
-        let (_, [ct, ch, cw, cp], lines) = read_csv(path, ["t_over_T", "H", "W", "phi"])?;
+        let (head, [ct, ch, cw, cp], lines) = read_csv(path, ["t_over_T", "H", "W", "phi"])?;
+        let cm = head.iter().position(|h| h == "mu");
         let mut s = RunSeries::default();
         for l in &lines {
             let c: Vec<&str> = l.split(',').collect();
@@ -52,6 +57,7 @@ impl RunSeries {
                 s.height.push(h);
                 s.width.push(w);
                 s.phi.push(get(cp).unwrap_or(f64::NAN));
+                s.mu.push(cm.and_then(get).unwrap_or(f64::NAN));
             }
         }
         Ok(s)

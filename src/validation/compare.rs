@@ -4,7 +4,7 @@
 //! instead of 10 d) move H, W, phi and the spreading exponents by more than two equally valid
 //! realisations of the reference differ?
 //!
-//! Per quantity (H, W, phi): the period means (samples with k <= t/T < k + 1), the relative
+//! Per quantity (H, W, phi, and the basal friction mu where the reference's series has it): the period means (samples with k <= t/T < k + 1), the relative
 //! difference (run - reference) / reference per period, its mean and largest |.| over the periods
 //! both have. **Within the noise** when the candidate's mean |relative difference| is at most
 //! `NOISE_FACTOR` times the noise run's: with one noise realisation its own mean scatters, so a
@@ -93,6 +93,7 @@ impl RunAnalysis {
         let v = match quantity {
             "H" => &s.height,
             "W" => &s.width,
+            "mu" => &s.mu,
             _ => &s.phi,
         };
         period_means_of(&s.t_over_period, v, periods)
@@ -154,8 +155,11 @@ pub fn compare_runs(
 ) -> Comparison {
     let periods =
         periods.unwrap_or_else(|| covered_periods(&reference, &candidate, noise.as_ref()));
-    let quantities = ["H", "W", "phi"]
+    // mu only where the reference measured it (a series written before mu was has no column).
+    let has_mu = reference.series.mu.iter().any(|v| !v.is_nan());
+    let quantities = ["H", "W", "phi", "mu"]
         .into_iter()
+        .filter(|name| *name != "mu" || has_mu)
         .map(|name| {
             let r = reference.means(name, periods);
             let c = compare(candidate.means(name, periods), r.clone());

@@ -474,6 +474,7 @@ mod tests {
             width: w.clone(),
             height: vec![1.0; t.len()],
             phi: vec![0.6; t.len()],
+            mu: vec![f64::NAN; t.len()],
         };
         let want = exponent_band(&t, &w, &spreading, 1.2);
         assert!(want.m.unwrap() > 0.0 && want.n.unwrap() > 0.0, "{want:?}");
