@@ -538,8 +538,46 @@ fn heap_without_wall_times(path: &Path) -> serde_json::Value {
 
 #[test]
 fn a_preparation_stopped_in_chunks_gives_the_heap_of_one_never_stopped() {
-    let dir = common::temp_dir("ck-prepare");
-    let sc = common::small_prep_file(&dir, "ckprep", 200);
+    chunks_give_the_whole_heap("ckprep", None);
+}
+
+/// With `preparation.after_pour_dt` the stages after the pour step at it, the pour at the
+/// settling step, and a preparation stopped in any stage goes on at that stage's step.
+#[test]
+fn a_preparation_at_its_after_pour_step_stopped_in_chunks_gives_the_same_heap() {
+    let whole = chunks_give_the_whole_heap("ckprep-fast", Some(0.02));
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&whole).unwrap()).unwrap();
+    let stages = v["report"]["stages"].as_array().unwrap();
+    assert_eq!(stages.len(), 5);
+    let settle_dt = common::small("x", 200, 1.0).settle_dt();
+    assert!(settle_dt < 0.015, "the pour's step {settle_dt}");
+    for st in stages {
+        let (t, n) = (st["time"].as_f64().unwrap(), st["steps"].as_f64().unwrap());
+        let want = if st["name"] == "pour" {
+            settle_dt
+        } else {
+            0.02
+        };
+        assert!((t / n - want).abs() < 1e-9, "{st}");
+    }
+    // Six shake periods of 2 pi / sqrt(4.38) at 0.02.
+    let period = 2.0 * std::f64::consts::PI / 4.38f64.sqrt();
+    assert_eq!(
+        stages[1]["steps"].as_u64().unwrap(),
+        (6.0 * period / 0.02).round() as u64
+    );
+}
+
+/// Prepares `name` (the small scenario, 200 grains, 6 shake periods, `after_pour_dt`) once
+/// whole and once stopped every 300 steps; the two heaps and KE logs are the same. Returns the
+/// whole heap's path.
+fn chunks_give_the_whole_heap(name: &str, after_pour_dt: Option<f64>) -> PathBuf {
+    let dir = common::temp_dir(&format!("ck-prepare-{name}"));
+    let mut s = common::small(name, 200, 1.0);
+    s.preparation.shake_periods = 6.0;
+    s.preparation.after_pour_dt = after_pour_dt;
+    let sc = dir.join(format!("{name}.ron"));
+    std::fs::write(&sc, s.to_ron()).unwrap();
     let prepare = |heap: &Path, extra: &[&str]| common::prepare(&sc, heap, extra);
     let whole = dir.join("whole.heap.json");
     let o = prepare(&whole, &["--checkpoint-every-minutes", "0"]);
@@ -593,4 +631,5 @@ fn a_preparation_stopped_in_chunks_gives_the_heap_of_one_never_stopped() {
             heap.display()
         );
     }
+    whole
 }

@@ -247,9 +247,14 @@ fn heaps_that_do_not_match_the_run_are_refused_and_the_hash_follows_the_preparat
     r.seed = 9;
     let mut t = s.clone();
     t.solver.impact_speed = 0.05;
-    for other in [p, q, r, t] {
+    let mut u = s.clone();
+    u.preparation.after_pour_dt = Some(0.02);
+    for other in [p, q, r, t, u] {
         assert_ne!(heap_file::preparation_hash(&other), base);
     }
+    // Unset, the step after the pour stays out of the key (every earlier key stands).
+    let key = heap_file::preparation_key(&s);
+    assert!(key["preparation"].get("after_pour_dt").is_none(), "{key}");
     // A solver field at its default stays out of the key (so a field added with a default leaves
     // every key alone): the default solver's key holds just the fields every key always held.
     let key = heap_file::preparation_key(&s);
@@ -286,6 +291,21 @@ fn bad_preparation_values_name_the_field_and_line() {
     let e = grainspread::scenario::parse_str(&text, "bad.ron").unwrap_err();
     assert_eq!(e.field, "preparation.wall_speed", "{e}");
     assert!(e.message.contains("allowed: (0, 10]"), "{e}");
+    // The stages after the pour: above the shake's limit (v_shake = 2 sqrt(4.38) sqrt(g d)).
+    let text = common::quick_with(&[(
+        "shake_periods: 10.0",
+        "shake_periods: 10.0, after_pour_dt: Some(0.04)",
+    )]);
+    let e = grainspread::scenario::parse_str(&text, "bad.ron").unwrap_err();
+    assert_eq!(e.field, "preparation.after_pour_dt", "{e}");
+    assert_eq!(e.line, line, "{e}");
+    assert!(
+        e.message.contains("value 0.04 is beyond the stable step")
+            && e.message.contains("allowed: (0, 0.0248]")
+            && e.message
+                .contains("v_shake = 2 sqrt(shake_gamma shake_amplitude) = 4.186"),
+        "{e}"
+    );
     let text = common::quick_with(&[("start: Generated", "start: Heap(\"x\")")]);
     let e = grainspread::scenario::parse_str(&text, "bad.ron").unwrap_err();
     assert_eq!(e.field, "start", "{e}");

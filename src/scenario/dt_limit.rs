@@ -1,4 +1,5 @@
-//! The largest stable time steps of a scenario: of the driven run and of the quick settle.
+//! The largest stable time steps of a scenario: of the driven run, of the quick settle, and of
+//! the preparation's stages after its pour.
 //!
 //! rapier detects contacts once per step (the substeps only iterate the solver), so two grains
 //! closing at speed v overlap by up to about v dt before their contact acts. The limit keeps the
@@ -15,7 +16,11 @@
 //!   generated lattice (h_drop = its height above the plate, in d). A run that starts from a
 //!   settled heap (heap file, LAMMPS data file) does not settle, so only v_drive applies.
 //!
-//! The study's preparation (`start: Prepared`) steps at the settling step too. When settling uses
+//! - the preparation's stages after its pour (`preparation.after_pour_dt`): v_shake = 2 a_s w_s,
+//!   the compacting shake's largest speed (no grain moves faster once the pour has settled).
+//!
+//! The study's preparation (`start: Prepared`) steps at the settling step too (the pour, and the
+//! later stages unless `preparation.after_pour_dt`). When settling uses
 //! `solver.dt` (no `settle.dt`), `solver.dt` must meet both limits. Fewer
 //! than 4 substeps overlap more at the same dt (measured), hence the square-root factor.
 //! DT_SAFETY is calibrated by `grainspread stability` (validation/stability/stability.md): at dt_limit the
@@ -46,6 +51,11 @@ pub struct DtLimit {
     pub v_fall: f64,
     /// Smallest grain diameter, in d.
     pub d_min: f64,
+    /// Largest accepted `preparation.after_pour_dt` (the stages after the pour), in sqrt(d/g):
+    /// the rule at the preparation's shake speed `v_shake`.
+    pub after_pour_dt: f64,
+    /// The preparation's shake speed 2 a_s w_s = 2 sqrt(Gamma_s a_s g), in sqrt(g d).
+    pub v_shake: f64,
 }
 
 impl DtLimit {
@@ -65,6 +75,8 @@ impl DtLimit {
         let settles = matches!(s.start, Start::Generated | Start::Prepared);
         let shared = settles && s.settle.dt.is_none();
         let v_ref = if shared { v_drive.max(v_fall) } else { v_drive };
+        let p = &s.preparation;
+        let v_shake = 2.0 * (p.shake_gamma * p.shake_amplitude).max(0.0).sqrt();
         DtLimit {
             dt: limit(v_ref),
             settle_dt: settles.then(|| limit(v_fall)),
@@ -72,6 +84,8 @@ impl DtLimit {
             v_drive,
             v_fall,
             d_min,
+            after_pour_dt: limit(v_shake),
+            v_shake,
         }
     }
 
@@ -93,6 +107,20 @@ impl DtLimit {
                     self.dt, self.d_min, self.v_ref, self.v_drive, self.v_fall, s.solver.substeps
                 ),
             ));
+        }
+        if let Some(adt) = s.preparation.after_pour_dt {
+            if adt > self.after_pour_dt * (1.0 + 1e-9) {
+                return Some((
+                    "preparation.after_pour_dt",
+                    format!(
+                        "value {adt} is beyond the stable step of the preparation after its pour; \
+                         allowed: (0, {:.4}] (DT_SAFETY d_min / v_shake x sqrt(min(substeps, 4) / 4) \
+                         with d_min = {}, v_shake = 2 sqrt(shake_gamma shake_amplitude) = {:.3}, \
+                         substeps = {})",
+                        self.after_pour_dt, self.d_min, self.v_shake, s.solver.substeps
+                    ),
+                ));
+            }
         }
         let (Some(lim), Some(sdt)) = (self.settle_dt, s.settle.dt) else {
             return None;

@@ -76,6 +76,14 @@ pub struct Preparation {
     /// Longest time of one relaxation stage, in sqrt(d/g); the stage ends there, reported as
     /// not converged.
     pub relax_max_time: f64,
+    /// The time step of the stages after the pour (shake, relax, open, final), in sqrt(d/g).
+    /// None: the pour's step throughout (`settle.dt`, else `solver.dt`). The pour needs the
+    /// smallest step (grains fall from the lattice's top); after it no grain moves faster than
+    /// the shake drives it, so this step's limit is the drive's rule at the shake's speed
+    /// 2 a_s w_s (`dt_limit`). A numerical setting, not a stage of the study's protocol: it
+    /// does not enter `protocol_label`, only the heap's cache key (when set).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub after_pour_dt: Option<f64>,
 }
 
 impl Default for Preparation {
@@ -92,6 +100,7 @@ impl Default for Preparation {
             ke_threshold: 1e-4,
             steady_time: 5.0,
             relax_max_time: 300.0,
+            after_pour_dt: None,
         }
     }
 }
@@ -171,6 +180,9 @@ pub(crate) fn validate(p: &Preparation, diameter_max: f64) -> Result<(), (String
     check("ke_threshold", p.ke_threshold, 0.0, true, 1e3)?;
     check("steady_time", p.steady_time, 0.0, false, 1e5)?;
     check("relax_max_time", p.relax_max_time, 0.0, true, 1e6)?;
+    if let Some(dt) = p.after_pour_dt {
+        check("after_pour_dt", dt, 0.0, true, super::dt_limit::DT_MAX)?;
+    }
     Ok(())
 }
 

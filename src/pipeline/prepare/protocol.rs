@@ -155,6 +155,21 @@ impl Prep<'_> {
         self.sim.scenario.solver.dt
     }
 
+    /// Steps stage `stage` at its time step: the pour at the settling step (`walled`), the
+    /// later stages at `preparation.after_pour_dt` where it is set. Sets rapier's step, the
+    /// hook's and the sampling interval (every SAMPLE_EVERY), also when a checkpoint resumes.
+    fn use_stage_step(&mut self, stage: &str) {
+        let pour = self.original.settle_dt();
+        let dt = match self.original.preparation.after_pour_dt {
+            Some(dt) if stage != "pour" => dt,
+            _ => pour,
+        };
+        self.sim.scenario.solver.dt = dt;
+        self.sim.scene.world.integration_parameters.dt = dt as Real;
+        self.sim.hooks.dt = dt;
+        self.every = ((SAMPLE_EVERY / dt).round() as u64).max(1);
+    }
+
     fn ke(&self) -> f64 {
         self.sim.frame().kinetic_energy_per_grain()
     }
@@ -460,6 +475,7 @@ pub(super) fn protocol(
             if i < prep.st.stages.len() {
                 continue;
             }
+            prep.use_stage_step(name);
             match *name {
                 "shake" => prep.shake()?,
                 "open" => prep.open()?,
