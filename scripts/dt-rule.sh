@@ -17,7 +17,9 @@
 #
 # The default runs' analyses (analysis.json, series.csv, summary) are kept in the repository,
 # validation/speed/dt_rule/g<G>/, once they finish; on a machine without them in DIR they are
-# taken from there, so that a new candidate costs only its own run.
+# taken from there, so that a new candidate costs only its own run. A run stopped at the
+# deadline leaves its run relay there (<name>.run-relay, `grainspread relay pack`), from which
+# a machine without its checkpoint goes on; it is removed when the run finishes.
 #
 # DIR (default $HOME/grainspread-runs/dtrule) holds the heap, the binary that started the runs
 # (DIR/gs, copied from $GS, default target/release/grainspread of this checkout; a checkpoint
@@ -94,8 +96,22 @@ one() {
     fi
     echo "$(date -Is) dt-rule: $name in $runs/$dir"
     $dry && return 0
+    local ck=$runs/$dir/$name.checkpoint relay=$kept/$name.run-relay rc
+    if [ ! -f "$ck" ] && [ -f "$relay" ]; then
+        mkdir -p "$runs/$dir" && "$runs/gs" relay unpack "$relay" "$ck" > /dev/null || return 1
+        echo "$(date -Is) dt-rule: $name goes on from the run relay $relay"
+    fi
     (cd "$runs" && RAYON_NUM_THREADS=${threads:-1} ./gs run "$scenario" --out "$dir" "${common[@]}" \
         --set "name=\"$name\"" "$@" --quiet --max-wall "${left}s" > "$dir.log" 2>&1)
+    rc=$?
+    if [ "$rc" -eq 0 ]; then
+        rm -f "$relay"
+    elif [ -f "$ck" ]; then
+        # Stopped in a chunk: carried in the repository, so that another machine goes on.
+        mkdir -p "$kept" && "$runs/gs" relay pack "$ck" "$relay" --force > /dev/null || return 1
+        echo "$(date -Is) dt-rule: $name stopped; carried in $relay (commit it)"
+    fi
+    return "$rc"
 }
 kept=$repo/validation/speed/dt_rule/g$gamma
 # A default run's analysis kept in the repository stands in for running it here.
