@@ -6,7 +6,11 @@
 # default runs side by side; then `grainspread compare` of the candidate against the seed-1 run
 # with the seed-2 run as the noise (DIR/g<G>-compare/), and each run's overlap counts beside.
 #
-#   scripts/dt-rule.sh --gamma 1.10|2.47 --max-wall 2h40m [--candidate DT/SUB] [--runs DIR] [--dry-run]
+#   scripts/dt-rule.sh --gamma G --max-wall 2h40m [--candidate DT/SUB] [--runs DIR] [--dry-run]
+#
+# G is one of the full tier's Gamma on lambda 1 (validation/full/lambda_1_gamma_G.ron: 0.39 to
+# 6.32); at any but 1.10 and 2.47 the candidate must be named (`grainspread check` of that
+# scenario prints the drive's limit on dt; a candidate above it exits 2 when it starts).
 #
 # Candidates: by default Gamma 1.10 dt 0.04 / 8 substeps, Gamma 2.47 dt 0.03 / 6 (the drive's
 # limit there is 0.033), both soft CCD 0.1, contact damping 2: the settings of the 120-period
@@ -18,7 +22,7 @@
 # The default runs' analyses (analysis.json, series.csv, summary) are kept in the repository,
 # validation/speed/dt_rule/g<G>/, once they finish; on a machine without them in DIR they are
 # taken from there, so that a new candidate costs only its own run. A run stopped at the
-# deadline leaves its run relay there (<name>.run-relay, `grainspread relay pack`), from which
+# deadline leaves its run relay there (<folder>-<name>.run-relay, `grainspread relay pack`), from which
 # a machine without its checkpoint goes on; it is removed when the run finishes.
 #
 # DIR (default $HOME/grainspread-runs/dtrule) holds the heap, the binary that started the runs
@@ -33,18 +37,25 @@ runs=$HOME/grainspread-runs/dtrule
 gamma="" wall="" dry=false cand_set=
 while [ $# -gt 0 ]; do
     case "$1" in
-        --gamma) gamma=${2:-}; shift 2 || { echo "error: --gamma needs 1.10 or 2.47" >&2; exit 2; } ;;
+        --gamma) gamma=${2:-}; shift 2 || { echo "error: --gamma needs a Gamma of the full tier, e.g. 1.10" >&2; exit 2; } ;;
         --max-wall) wall=${2:-}; shift 2 || { echo "error: --max-wall needs a duration" >&2; exit 2; } ;;
         --runs) runs=${2:-}; shift 2 || { echo "error: --runs needs a folder" >&2; exit 2; } ;;
         --candidate) cand_set=${2:-}; shift 2 || { echo "error: --candidate needs DT/SUB, e.g. 0.04/6" >&2; exit 2; } ;;
         --dry-run) dry=true; shift ;;
-        *) echo "error: unknown argument '$1' (usage: $0 --gamma 1.10|2.47 --max-wall 2h40m [--candidate DT/SUB] [--runs DIR] [--dry-run])" >&2; exit 2 ;;
+        *) echo "error: unknown argument '$1' (usage: $0 --gamma G --max-wall 2h40m [--candidate DT/SUB] [--runs DIR] [--dry-run])" >&2; exit 2 ;;
     esac
 done
+cdt="" csub=""
 case $gamma in
     1.10) cdt=0.04 csub=8 ;;
     2.47) cdt=0.03 csub=6 ;;
-    *) echo "error: --gamma: '$gamma' is not 1.10 or 2.47" >&2; exit 2 ;;
+    *)
+        if [ -z "$gamma" ] || [ ! -f "$repo/validation/full/lambda_1_gamma_$gamma.ron" ]; then
+            echo "error: --gamma: '$gamma' is not a Gamma of the full tier (validation/full/lambda_1_gamma_<G>.ron: $(cd "$repo/validation/full" && ls lambda_1_gamma_*.ron | sed 's/lambda_1_gamma_//; s/\.ron//' | tr '\n' ' '))" >&2
+            exit 2
+        fi
+        [ -n "$cand_set" ] || { echo "error: --gamma $gamma: name the candidate (--candidate DT/SUB; \`grainspread check validation/full/lambda_1_gamma_$gamma.ron\` prints the drive's limit on dt)" >&2; exit 2; }
+        ;;
 esac
 own_cand=false
 if [ -n "$cand_set" ]; then
@@ -96,7 +107,7 @@ one() {
     fi
     echo "$(date -Is) dt-rule: $name in $runs/$dir"
     $dry && return 0
-    local ck=$runs/$dir/$name.checkpoint relay=$kept/$name.run-relay rc
+    local ck=$runs/$dir/$name.checkpoint relay=$kept/$dir-$name.run-relay rc
     if [ ! -f "$ck" ] && [ -f "$relay" ]; then
         mkdir -p "$runs/$dir" && "$runs/gs" relay unpack "$relay" "$ck" > /dev/null || return 1
         echo "$(date -Is) dt-rule: $name goes on from the run relay $relay"
