@@ -171,6 +171,7 @@ cmp_gs=$repo/target/release/grainspread
     --reference "$runs/$d1/$n1.analysis" --candidate "$runs/$cand/$cname.analysis" \
     --noise "$runs/$d2/$n2.analysis" || exit $?
 # The overlap (criterion (i)): touching pair-steps deeper than 0.01 d, of all touching ones.
+: > "$runs/$cmp/overlap.txt"
 for s in "$runs/$d1/$n1.summary.json" "$runs/$d2/$n2.summary.json" "$runs/$cand/$cname.summary.json"; do
     python3 -c '
 import json, sys
@@ -179,4 +180,7 @@ print(f"dt-rule: {s[\"name\"]}: {c[\"above\"][2]} of {c[\"touching\"]} touching 
       f"({c[\"above\"][2] / max(c[\"touching\"], 1):.2e}); {s[\"run_wall_s\"]:.0f} s, {s[\"us_per_grain_step\"]:.2f} us per grain-step")
 ' "$s" | tee -a "$runs/$cmp/overlap.txt"
 done
-echo "dt-rule: done: $runs/$cmp/comparison.md"
+# Kept in the repository beside the default runs (replacing an earlier comparison of this candidate).
+keep=$kept/compare-dt${cdt}x$csub
+rm -rf "$keep" && mkdir -p "$keep" && cp "$runs/$cmp/"* "$keep/" || exit 1
+echo "dt-rule: done: $runs/$cmp/comparison.md (kept in $keep)"
