@@ -175,9 +175,12 @@ cmp_gs=$repo/target/release/grainspread
 for s in "$runs/$d1/$n1.summary.json" "$runs/$d2/$n2.summary.json" "$runs/$cand/$cname.summary.json"; do
     python3 -c '
 import json, sys
-s = json.load(open(sys.argv[1])); c = s["max_overlap"]["counts"]
-print(f"dt-rule: {s[\"name\"]}: {c[\"above\"][2]} of {c[\"touching\"]} touching pair-steps deeper than 0.01 d "
-      f"({c[\"above\"][2] / max(c[\"touching\"], 1):.2e}); {s[\"run_wall_s\"]:.0f} s, {s[\"us_per_grain_step\"]:.2f} us per grain-step")
+s = json.load(open(sys.argv[1]))
+c = s["max_overlap"]["counts"]
+deep, touching = c["above"][2], c["touching"]
+name, wall, us = s["name"], s["run_wall_s"], s["us_per_grain_step"]
+print(f"dt-rule: {name}: {deep} of {touching} touching pair-steps deeper than 0.01 d "
+      f"({deep / max(touching, 1):.2e}); {wall:.0f} s, {us:.2f} us per grain-step")
 ' "$s" | tee -a "$runs/$cmp/overlap.txt"
 done
 # Kept in the repository beside the default runs (replacing an earlier comparison of this candidate).
