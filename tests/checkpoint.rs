@@ -573,11 +573,9 @@ fn a_preparation_at_its_after_pour_step_stopped_in_chunks_gives_the_same_heap() 
 /// whole heap's path.
 fn chunks_give_the_whole_heap(name: &str, after_pour_dt: Option<f64>) -> PathBuf {
     let dir = common::temp_dir(&format!("ck-prepare-{name}"));
-    let mut s = common::small(name, 200, 1.0);
-    s.preparation.shake_periods = 6.0;
+    let mut s = common::small_prep(name, 200);
     s.preparation.after_pour_dt = after_pour_dt;
-    let sc = dir.join(format!("{name}.ron"));
-    std::fs::write(&sc, s.to_ron()).unwrap();
+    let sc = common::small_prep_file_of(&dir, &s);
     let prepare = |heap: &Path, extra: &[&str]| common::prepare(&sc, heap, extra);
     let whole = dir.join("whole.heap.json");
     let o = prepare(&whole, &["--checkpoint-every-minutes", "0"]);

@@ -22,12 +22,9 @@ fn on_plate_with(
     plate: Plate,
     grains: u64,
 ) -> (std::path::PathBuf, Scenario) {
-    let mut s = common::small(name, grains, 1.0);
-    s.preparation.shake_periods = 6.0;
+    let mut s = common::small_prep(name, grains);
     s.plate = plate;
-    let sc = dir.join(format!("{name}.ron"));
-    std::fs::write(&sc, s.to_ron()).unwrap();
-    (sc, s)
+    (common::small_prep_file_of(dir, &s), s)
 }
 
 #[test]

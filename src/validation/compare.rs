@@ -4,9 +4,9 @@
 //! instead of 10 d) move H, W, phi and the spreading exponents by more than two equally valid
 //! realisations of the reference differ?
 //!
-//! Per quantity (H, W, phi, and the basal friction mu where the reference's series has it): the period means (samples with k <= t/T < k + 1), the relative
-//! difference (run - reference) / reference per period, its mean and largest |.| over the periods
-//! both have. **Within the noise** when the candidate's mean |relative difference| is at most
+//! Per quantity (H, W, phi, and the basal friction mu where the reference's series has it): the
+//! period means (samples with k <= t/T < k + 1), the relative difference (run - reference) /
+//! reference per period, its mean and largest |.| over the periods both have. **Within the noise** when the candidate's mean |relative difference| is at most
 //! `NOISE_FACTOR` times the noise run's: with one noise realisation its own mean scatters, so a
 //! candidate exactly as far from the reference as a reseeded reference passes with room to spare,
 //! and one twice as far does not. Exponents m and n, fitted again on each run's W over the

@@ -167,8 +167,19 @@ pub fn grainspread_in(dir: &std::path::Path, args: &[&str]) -> (i32, String, Str
 
 /// A small preparation's scenario (`small`, 6 shake periods) written to `dir/<name>.ron`.
 pub fn small_prep_file(dir: &std::path::Path, name: &str, grains: u64) -> std::path::PathBuf {
+    small_prep_file_of(dir, &small_prep(name, grains))
+}
+
+/// The small scenario with `grains` grains and 6 shake periods (what `small_prep_file` writes).
+pub fn small_prep(name: &str, grains: u64) -> Scenario {
     let mut s = small(name, grains, 1.0);
     s.preparation.shake_periods = 6.0;
+    s
+}
+
+/// Writes scenario `s` to `dir/<its name>.ron` and returns the path.
+pub fn small_prep_file_of(dir: &std::path::Path, s: &Scenario) -> std::path::PathBuf {
+    let name = &s.name;
     let sc = dir.join(format!("{name}.ron"));
     std::fs::write(&sc, s.to_ron()).unwrap();
     sc
