@@ -3,7 +3,9 @@
 use clap::{Parser, Subcommand};
 use grainspread::commands::chunks::Chunks;
 use grainspread::commands::run::{resume_cmd, run_cmd};
-use grainspread::commands::{analyze, bench, bench_scale, compare, files, prepare, validate};
+use grainspread::commands::{
+    analyze, bench, bench_scale, compare, dt_rule, files, prepare, validate,
+};
 use grainspread::commands::{load_with, quick, report_scenario_error};
 use grainspread::scenario;
 use std::path::PathBuf;
@@ -194,6 +196,16 @@ enum Command {
         #[arg(short, long)]
         output: Option<PathBuf>,
     },
+    /// The time step's evidence (scripts/dt-rule.sh's kept comparisons) judged by its criteria:
+    /// overlap, H / W / phi / mu within the noise, m and n; the step accepted at each Gamma.
+    DtRule {
+        /// The folder of g<Gamma>/ evidence.
+        #[arg(long, default_value = "validation/speed/dt_rule")]
+        evidence: PathBuf,
+        /// Where the table goes.
+        #[arg(long, default_value = "validation/speed/dt_rule/rule.md")]
+        table: PathBuf,
+    },
     /// The hard cases (shaking hard, tiny bumps, deep piles, fast impacts, large time steps,
     /// watchdog and CCD cost); prints a table and writes it to validation/stability.md.
     Stability {
@@ -338,6 +350,7 @@ fn main() -> ExitCode {
         }
         Some(Command::Recover { input, output }) => files::recover_cmd(&input, output, cli.force),
         Some(Command::Stability { table }) => validate::stability_cmd(table),
+        Some(Command::DtRule { evidence, table }) => dt_rule::dt_rule_cmd(&evidence, &table),
         Some(Command::BenchScale {
             scenario,
             grains,

@@ -9,6 +9,7 @@ pub mod bench_basal;
 pub mod bench_scale;
 pub mod chunks;
 pub mod compare;
+pub mod dt_rule;
 pub mod files;
 pub mod prepare;
 pub mod relay;

@@ -8,6 +8,7 @@ pub mod across;
 pub mod checks;
 pub mod compare;
 pub mod contact_fidelity;
+pub mod dt_rule;
 pub mod peer;
 pub mod peer_cases;
 pub mod reference;

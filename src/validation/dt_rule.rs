@@ -1,0 +1,367 @@
+//! The time step's evidence: what `scripts/dt-rule.sh` measured and kept per Gamma
+//! (`validation/speed/dt_rule/g<G>/`), read back and judged by the three criteria of a larger
+//! step against the default dt 0.01 over 40 periods from the same heap:
+//! (i) touching pair-steps deeper than 0.01 d at most [`DEEP_SHARE_MAX`] of all touching ones;
+//! (ii) H, W, phi and the basal friction mu within the noise (`grainspread compare`'s verdict:
+//! the candidate's mean |relative difference| of the period means at most 1.5 times the noise
+//! run's); (iii) the exponents m and n within their noise. A candidate is accepted when all three
+//! hold; a criterion that was not measured (no overlap counts, mu not compared) does not hold.
+//!
+//! Layout read: `g<G>/compare-dt<DT>x<SUB>/comparison.json` (`compare`'s) and
+//! `candidate.summary.json` (the candidate run's summary: overlap counts, cost), and the default
+//! runs' summaries `g<G>/<name>.summary.json`.
+
+use crate::analysis::overlap::OVERLAP_LEVELS;
+use serde_json::Value;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Criterion (i): the largest share of touching pair-steps deeper than [`DEEP_LEVEL`] d.
+pub const DEEP_SHARE_MAX: f64 = 1e-5;
+/// The depth of criterion (i), in d: 0.01, the peer's contact has essentially no pair beyond it.
+pub const DEEP_LEVEL: f64 = 0.01;
+/// The quantities criterion (ii) names.
+pub const FIELDS: [&str; 4] = ["H", "W", "phi", "mu"];
+
+/// A run's overlap counts and cost, from its `summary.json`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunFacts {
+    pub name: String,
+    /// Touching pair-steps deeper than [`DEEP_LEVEL`], and all touching ones.
+    pub deep: u64,
+    pub touching: u64,
+    pub wall_s: f64,
+    pub us_per_grain_step: f64,
+}
+
+impl RunFacts {
+    /// The share of criterion (i).
+    pub fn deep_share(&self) -> f64 {
+        self.deep as f64 / self.touching.max(1) as f64
+    }
+
+    /// Reads a run's `summary.json`; errors name the file and the missing field.
+    pub fn read(path: &Path) -> Result<RunFacts, String> {
+        let json = read_json(path)?;
+        let level = OVERLAP_LEVELS
+            .iter()
+            .position(|&l| (l - DEEP_LEVEL).abs() < 1e-12)
+            .expect("OVERLAP_LEVELS holds 0.01 d");
+        let counts = &json["max_overlap"]["counts"];
+        let field =
+            |v: Option<f64>, name: &str| v.ok_or_else(|| format!("{}: no {name}", path.display()));
+        Ok(RunFacts {
+            name: json["name"].as_str().unwrap_or("run").to_string(),
+            deep: field(
+                counts["above"][level].as_u64().map(|v| v as f64),
+                "max_overlap.counts.above",
+            )? as u64,
+            touching: field(
+                counts["touching"].as_u64().map(|v| v as f64),
+                "max_overlap.counts.touching",
+            )? as u64,
+            wall_s: field(json["run_wall_s"].as_f64(), "run_wall_s")?,
+            us_per_grain_step: field(json["us_per_grain_step"].as_f64(), "us_per_grain_step")?,
+        })
+    }
+}
+
+/// One quantity's or exponent's verdict from `comparison.json`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Verdict {
+    pub name: String,
+    /// Quantities: the candidate's mean |relative difference| over the noise run's. Exponents:
+    /// the candidate's value.
+    pub value: Option<f64>,
+    pub within_noise: Option<bool>,
+}
+
+/// One larger step measured against the default at one Gamma.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Candidate {
+    pub dt: f64,
+    pub substeps: u32,
+    /// The folder it was read from (`compare-dt<DT>x<SUB>`).
+    pub folder: PathBuf,
+    /// Whole periods compared.
+    pub periods: usize,
+    pub fields: Vec<Verdict>,
+    pub exponents: Vec<Verdict>,
+    /// None when the folder has no `candidate.summary.json`.
+    pub run: Option<RunFacts>,
+}
+
+impl Candidate {
+    /// Criterion (i); None when not measured.
+    pub fn overlap_ok(&self) -> Option<bool> {
+        self.run.as_ref().map(|r| r.deep_share() <= DEEP_SHARE_MAX)
+    }
+
+    /// Criterion (ii): every quantity of [`FIELDS`] compared and within the noise.
+    pub fn fields_ok(&self) -> bool {
+        FIELDS.iter().all(|f| {
+            self.fields
+                .iter()
+                .any(|v| v.name == *f && v.within_noise == Some(true))
+        })
+    }
+
+    /// Criterion (iii): m and n both within their noise.
+    pub fn exponents_ok(&self) -> bool {
+        ["m", "n"].iter().all(|f| {
+            self.exponents
+                .iter()
+                .any(|v| v.name == *f && v.within_noise == Some(true))
+        })
+    }
+
+    /// All three criteria hold, and over at least 40 periods less the first (39 whole ones).
+    pub fn accepted(&self) -> bool {
+        self.periods >= MIN_PERIODS
+            && self.overlap_ok() == Some(true)
+            && self.fields_ok()
+            && self.exponents_ok()
+    }
+}
+
+/// The fewest whole periods a comparison must cover: 40 periods, the last one partly sampled.
+pub const MIN_PERIODS: usize = 39;
+
+/// What was measured at one Gamma.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GammaEvidence {
+    pub gamma: f64,
+    /// The two default runs (dt 0.01, 4 substeps): the reference and the noise.
+    pub defaults: Vec<RunFacts>,
+    /// Larger steps, by dt then substeps.
+    pub candidates: Vec<Candidate>,
+}
+
+impl GammaEvidence {
+    /// The fastest accepted step: the largest dt, then the fewest substeps.
+    pub fn chosen(&self) -> Option<&Candidate> {
+        self.candidates
+            .iter()
+            .filter(|c| c.accepted())
+            .max_by(|a, b| {
+                a.dt.total_cmp(&b.dt)
+                    .then_with(|| b.substeps.cmp(&a.substeps))
+            })
+    }
+}
+
+fn read_json(path: &Path) -> Result<Value, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: not JSON: {e}", path.display()))
+}
+
+/// `dt<DT>x<SUB>` of a comparison folder's name, e.g. `compare-dt0.04x6` -> (0.04, 6).
+pub fn step_of_folder(name: &str) -> Option<(f64, u32)> {
+    let rest = name.strip_prefix("compare-dt")?;
+    let (dt, sub) = rest.split_once('x')?;
+    Some((dt.parse().ok()?, sub.parse().ok()?))
+}
+
+fn verdicts(json: &Value, key: &str, value: impl Fn(&Value) -> Option<f64>) -> Vec<Verdict> {
+    json[key]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .map(|q| Verdict {
+                    name: q["name"].as_str().unwrap_or("").to_string(),
+                    value: value(q),
+                    within_noise: q["within_noise"].as_bool(),
+                })
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+fn read_candidate(folder: &Path, dt: f64, substeps: u32) -> Result<Candidate, String> {
+    let path = folder.join("comparison.json");
+    let json = read_json(&path)?;
+    let periods = json["periods"]
+        .as_u64()
+        .ok_or_else(|| format!("{}: no periods", path.display()))? as usize;
+    let summary = folder.join("candidate.summary.json");
+    let run = if summary.is_file() {
+        Some(RunFacts::read(&summary)?)
+    } else {
+        None
+    };
+    Ok(Candidate {
+        dt,
+        substeps,
+        folder: folder.to_path_buf(),
+        periods,
+        fields: verdicts(&json, "quantities", |q| q["ratio"].as_f64()),
+        exponents: verdicts(&json, "exponents", |q| q["candidate"]["value"].as_f64()),
+        run,
+    })
+}
+
+fn sorted_entries(dir: &Path) -> Result<Vec<PathBuf>, String> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| format!("{}: {e}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
+    v.sort();
+    Ok(v)
+}
+
+/// Reads every `g<G>/` folder under `root`, by Gamma.
+pub fn read_evidence(root: &Path) -> Result<Vec<GammaEvidence>, String> {
+    let mut out = Vec::new();
+    for g_dir in sorted_entries(root)? {
+        let name = g_dir.file_name().map(|n| n.to_string_lossy().to_string());
+        let Some(gamma) = name
+            .as_deref()
+            .and_then(|n| n.strip_prefix('g'))
+            .and_then(|g| g.parse::<f64>().ok())
+        else {
+            continue;
+        };
+        if !g_dir.is_dir() {
+            continue;
+        }
+        let mut ev = GammaEvidence {
+            gamma,
+            defaults: Vec::new(),
+            candidates: Vec::new(),
+        };
+        for p in sorted_entries(&g_dir)? {
+            let file = p
+                .file_name()
+                .map_or(String::new(), |n| n.to_string_lossy().to_string());
+            if p.is_dir() {
+                if let Some((dt, sub)) = step_of_folder(&file) {
+                    ev.candidates.push(read_candidate(&p, dt, sub)?);
+                }
+            } else if file.ends_with(".summary.json") {
+                ev.defaults.push(RunFacts::read(&p)?);
+            }
+        }
+        ev.candidates.sort_by(|a, b| {
+            a.dt.total_cmp(&b.dt)
+                .then_with(|| a.substeps.cmp(&b.substeps))
+        });
+        out.push(ev);
+    }
+    out.sort_by(|a, b| a.gamma.total_cmp(&b.gamma));
+    Ok(out)
+}
+
+fn share(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else {
+        format!("{v:.1e}")
+    }
+}
+
+fn mark(v: Option<bool>) -> &'static str {
+    match v {
+        Some(true) => "pass",
+        Some(false) => "FAIL",
+        None => "not measured",
+    }
+}
+
+/// The evidence table (Markdown): per Gamma the default runs, each candidate with its three
+/// criteria, and the step the rule takes there.
+pub fn table_md(evidence: &[GammaEvidence]) -> String {
+    let mut t = String::from(
+        "# The time step against dt 0.01 over 40 periods\n\n\
+         Written by `grainspread dt-rule` from the measurements kept here (`scripts/dt-rule.sh`: \
+         the Ly 5 heap, 23,500 grains, lambda 1; two default runs, dt 0.01 / 4 substeps, the \
+         second from seed 2 with velocity noise 1e-4 as the noise; each candidate with soft CCD \
+         0.1 and contact damping 2). A candidate is accepted when (i) at most 1e-5 of its \
+         touching pair-steps are deeper than 0.01 d, (ii) H, W, phi and mu are each within 1.5 \
+         times the noise (the ratio shown), and (iii) m and n are within their noise, over at \
+         least 39 whole periods.\n\n\
+         | Gamma | step | periods | (i) deeper than 0.01 d | (ii) H / W / phi / mu, times the noise | (iii) m, n | us per grain-step (threads) | verdict |\n\
+         |---|---|---|---|---|---|---|---|\n",
+    );
+    for ev in evidence {
+        for d in &ev.defaults {
+            // scripts/dt-rule.sh names the reference `..._s1` and the noise run `..._s2`.
+            let role = if d.name.ends_with("_s1") {
+                "the reference"
+            } else {
+                "the noise"
+            };
+            let _ = writeln!(
+                t,
+                "| {:.2} | dt 0.01 / 4 ({}) | | {} | {role} | | {:.2} (1, two side by side) | the default |",
+                ev.gamma,
+                d.name,
+                share(d.deep_share()),
+                d.us_per_grain_step
+            );
+        }
+        for c in &ev.candidates {
+            let ratio = |f: &str| {
+                c.fields
+                    .iter()
+                    .find(|v| v.name == f)
+                    .map_or("-".into(), |v| {
+                        let r = v.value.map_or("-".into(), |r| format!("{r:.2}"));
+                        if v.within_noise == Some(false) {
+                            format!("**{r}**")
+                        } else {
+                            r
+                        }
+                    })
+            };
+            let fields: Vec<String> = FIELDS.iter().map(|f| ratio(f)).collect();
+            let exps: Vec<String> = ["m", "n"]
+                .iter()
+                .map(|f| {
+                    c.exponents
+                        .iter()
+                        .find(|v| v.name == *f)
+                        .map_or("-".into(), |v| {
+                            v.value.map_or("-".into(), |x| format!("{x:.3}"))
+                        })
+                })
+                .collect();
+            let _ = writeln!(
+                t,
+                "| {:.2} | dt {} / {} | {} | {} ({}) | {} ({}) | {} ({}) | {} | {} |",
+                ev.gamma,
+                c.dt,
+                c.substeps,
+                if c.periods >= MIN_PERIODS {
+                    c.periods.to_string()
+                } else {
+                    format!("{} (FAIL)", c.periods)
+                },
+                c.run.as_ref().map_or("-".into(), |r| share(r.deep_share())),
+                mark(c.overlap_ok()),
+                fields.join(" / "),
+                mark(Some(c.fields_ok())),
+                exps.join(", "),
+                mark(Some(c.exponents_ok())),
+                c.run.as_ref().map_or("-".into(), |r| format!(
+                    "{:.2} (every core)",
+                    r.us_per_grain_step
+                )),
+                if c.accepted() { "accepted" } else { "rejected" }
+            );
+        }
+    }
+    t.push_str("\n| Gamma | the rule's step |\n|---|---|\n");
+    for ev in evidence {
+        let _ = writeln!(
+            t,
+            "| {:.2} | {} |",
+            ev.gamma,
+            ev.chosen()
+                .map_or("dt 0.01 / 4 (no larger step accepted)".into(), |c| format!(
+                    "dt {} / {}, soft CCD 0.1, contact damping 2",
+                    c.dt, c.substeps
+                ))
+        );
+    }
+    t
+}

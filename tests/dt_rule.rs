@@ -1,0 +1,225 @@
+//! `grainspread dt-rule`: the time step's kept evidence judged by its three criteria. On
+//! constructed folders each criterion rejects the candidate that fails it alone (and one not
+//! measured), and the fastest accepted step is the rule's; the repository's table is the one
+//! its evidence gives; bad input exits 2 naming the folder or file.
+
+mod common;
+
+use grainspread::validation::dt_rule::{read_evidence, step_of_folder, table_md};
+use std::path::Path;
+use std::process::Command;
+
+fn write(path: &Path, text: &str) {
+    std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+    std::fs::write(path, text).unwrap();
+}
+
+fn summary(name: &str, deep: u64, touching: u64) -> String {
+    format!(
+        r#"{{"name": "{name}", "max_overlap": {{"counts": {{"touching": {touching}, "above": [900, 90, {deep}, 1, 0]}}}},
+            "run_wall_s": 1000.0, "us_per_grain_step": 10.5}}"#
+    )
+}
+
+/// A comparison.json: H, W, phi, mu with the given ratios (within at <= 1.5), m and n verdicts.
+fn comparison(periods: usize, ratios: [f64; 4], exps_ok: bool) -> String {
+    let q: Vec<String> = ["H", "W", "phi", "mu"]
+        .iter()
+        .zip(ratios)
+        .map(|(n, r)| {
+            format!(
+                r#"{{"name": "{n}", "ratio": {r}, "within_noise": {}}}"#,
+                r <= 1.5
+            )
+        })
+        .collect();
+    let e: Vec<String> = [("m", 0.82), ("n", 0.46)]
+        .iter()
+        .map(|(n, v)| {
+            format!(r#"{{"name": "{n}", "candidate": {{"value": {v}, "err": 0.01}}, "within_noise": {exps_ok}}}"#)
+        })
+        .collect();
+    format!(
+        r#"{{"periods": {periods}, "noise_factor": 1.5, "quantities": [{}], "exponents": [{}]}}"#,
+        q.join(","),
+        e.join(",")
+    )
+}
+
+fn candidate(
+    root: &Path,
+    folder: &str,
+    periods: usize,
+    ratios: [f64; 4],
+    exps_ok: bool,
+    deep: Option<u64>,
+) {
+    let dir = root.join("g1.10").join(folder);
+    write(
+        &dir.join("comparison.json"),
+        &comparison(periods, ratios, exps_ok),
+    );
+    if let Some(deep) = deep {
+        write(
+            &dir.join("candidate.summary.json"),
+            &summary("cand", deep, 100_000_000),
+        );
+    }
+}
+
+#[test]
+fn each_criterion_rejects_alone_and_the_fastest_accepted_step_is_the_rules() {
+    let tmp = common::temp_dir("dt-rule-criteria");
+    let root = tmp.as_path();
+    write(
+        &root.join("g1.10/ly5_dt001_s1.summary.json"),
+        &summary("ly5_dt001_s1", 2, 900_000_000),
+    );
+    write(
+        &root.join("g1.10/ly5_dt001_s2.summary.json"),
+        &summary("ly5_dt001_s2", 0, 900_000_000),
+    );
+    let ok = [1.0, 1.2, 0.9, 1.4];
+    // Accepted: 1e-6 deeper than 0.01 d, every ratio <= 1.5, m and n within.
+    candidate(root, "compare-dt0.02x4", 39, ok, true, Some(100));
+    candidate(root, "compare-dt0.03x6", 39, ok, true, Some(100));
+    // (i) alone: 2e-5 of pair-steps deeper.
+    candidate(root, "compare-dt0.04x8", 39, ok, true, Some(2_000));
+    // (ii) alone: mu 1.6 times the noise.
+    candidate(
+        root,
+        "compare-dt0.04x6",
+        39,
+        [1.0, 1.2, 0.9, 1.6],
+        true,
+        Some(100),
+    );
+    // (iii) alone.
+    candidate(root, "compare-dt0.05x8", 39, ok, false, Some(100));
+    // Too short: 20 periods.
+    candidate(root, "compare-dt0.05x6", 20, ok, true, Some(100));
+    // (i) not measured: no candidate summary.
+    candidate(root, "compare-dt0.06x8", 39, ok, true, None);
+    // Not a comparison of a step: ignored.
+    write(&root.join("g1.10/notes/comparison.json"), "{}");
+
+    let ev = read_evidence(root).unwrap();
+    assert_eq!(ev.len(), 1);
+    let g = &ev[0];
+    assert!((g.gamma - 1.10).abs() < 1e-12);
+    assert_eq!(g.defaults.len(), 2);
+    let verdict: Vec<(f64, u32, bool)> = g
+        .candidates
+        .iter()
+        .map(|c| (c.dt, c.substeps, c.accepted()))
+        .collect();
+    assert_eq!(
+        verdict,
+        vec![
+            (0.02, 4, true),
+            (0.03, 6, true),
+            (0.04, 6, false),
+            (0.04, 8, false),
+            (0.05, 6, false),
+            (0.05, 8, false),
+            (0.06, 8, false)
+        ]
+    );
+    let by = |dt: f64, sub: u32| {
+        g.candidates
+            .iter()
+            .find(|c| c.dt == dt && c.substeps == sub)
+            .unwrap()
+    };
+    assert_eq!(by(0.04, 8).overlap_ok(), Some(false));
+    assert!(by(0.04, 8).fields_ok() && by(0.04, 8).exponents_ok());
+    assert!(!by(0.04, 6).fields_ok() && by(0.04, 6).overlap_ok() == Some(true));
+    assert!(!by(0.05, 8).exponents_ok() && by(0.05, 8).fields_ok());
+    assert_eq!(by(0.06, 8).overlap_ok(), None);
+    let chosen = g.chosen().unwrap();
+    assert_eq!((chosen.dt, chosen.substeps), (0.03, 6));
+
+    let table = table_md(&ev);
+    assert!(
+        table.contains("| 1.10 | dt 0.03 / 6, soft CCD 0.1, contact damping 2 |"),
+        "{table}"
+    );
+    assert!(
+        table.contains("| 1.10 | dt 0.05 / 6 | 20 (FAIL) |"),
+        "{table}"
+    );
+    assert!(table.contains("**1.60**"), "{table}");
+    assert!(
+        table.contains("| 1.10 | dt 0.06 / 8 | 39 | - (not measured)"),
+        "{table}"
+    );
+
+    // Nothing accepted: the rule keeps the default.
+    for f in ["compare-dt0.02x4", "compare-dt0.03x6"] {
+        std::fs::remove_dir_all(root.join("g1.10").join(f)).unwrap();
+    }
+    let ev = read_evidence(root).unwrap();
+    assert!(ev[0].chosen().is_none());
+    assert!(table_md(&ev).contains("| 1.10 | dt 0.01 / 4 (no larger step accepted) |"));
+}
+
+#[test]
+fn folder_names_give_the_step() {
+    assert_eq!(step_of_folder("compare-dt0.04x6"), Some((0.04, 6)));
+    assert_eq!(step_of_folder("compare-dt0.03x12"), Some((0.03, 12)));
+    assert_eq!(step_of_folder("compare-0.04x6"), None);
+    assert_eq!(step_of_folder("compare-dtx6"), None);
+}
+
+/// The committed table is the one the committed evidence gives (it cannot drift from it).
+#[test]
+fn the_repositorys_table_is_its_evidences() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("validation/speed/dt_rule");
+    let ev = read_evidence(&root).unwrap();
+    assert!(!ev.is_empty());
+    let kept = std::fs::read_to_string(root.join("rule.md")).unwrap();
+    assert_eq!(
+        kept,
+        table_md(&ev),
+        "run `grainspread dt-rule` and commit validation/speed/dt_rule/rule.md"
+    );
+}
+
+#[test]
+fn bad_evidence_exits_2_naming_what() {
+    let tmp = common::temp_dir("dt-rule-bad");
+    let bin = env!("CARGO_BIN_EXE_grainspread");
+    let run = |ev: &Path| {
+        Command::new(bin)
+            .args(["dt-rule", "--evidence"])
+            .arg(ev)
+            .arg("--table")
+            .arg(tmp.as_path().join("rule.md"))
+            .output()
+            .unwrap()
+    };
+    let missing = tmp.as_path().join("nothing");
+    let o = run(&missing);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("nothing"));
+
+    let empty = tmp.as_path().join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let o = run(&empty);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no g<Gamma>/ folder"));
+
+    let bad = tmp.as_path().join("bad");
+    write(
+        &bad.join("g2.47/compare-dt0.03x6/comparison.json"),
+        "{ not json",
+    );
+    let o = run(&bad);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("compare-dt0.03x6/comparison.json") && err.contains("not JSON"),
+        "{err}"
+    );
+    assert!(!tmp.as_path().join("rule.md").exists());
+}
