@@ -205,6 +205,9 @@ enum Command {
         /// Where the table goes.
         #[arg(long, default_value = "validation/speed/dt_rule/rule.md")]
         table: PathBuf,
+        /// Where the rule goes (embedded in the next build).
+        #[arg(long, default_value = "scenarios/rules/dt_rule.ron")]
+        rule: PathBuf,
     },
     /// The hard cases (shaking hard, tiny bumps, deep piles, fast impacts, large time steps,
     /// watchdog and CCD cost); prints a table and writes it to validation/stability.md.
@@ -350,7 +353,11 @@ fn main() -> ExitCode {
         }
         Some(Command::Recover { input, output }) => files::recover_cmd(&input, output, cli.force),
         Some(Command::Stability { table }) => validate::stability_cmd(table),
-        Some(Command::DtRule { evidence, table }) => dt_rule::dt_rule_cmd(&evidence, &table),
+        Some(Command::DtRule {
+            evidence,
+            table,
+            rule,
+        }) => dt_rule::dt_rule_cmd(&evidence, &table, &rule),
         Some(Command::BenchScale {
             scenario,
             grains,

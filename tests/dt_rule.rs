@@ -5,7 +5,8 @@
 
 mod common;
 
-use grainspread::validation::dt_rule::{read_evidence, step_of_folder, table_md};
+use grainspread::scenario::step_rule::{StepRule, RULE_RON};
+use grainspread::validation::dt_rule::{read_evidence, rule_of, step_of_folder, table_md};
 use std::path::Path;
 use std::process::Command;
 
@@ -141,9 +142,17 @@ fn each_criterion_rejects_alone_and_the_fastest_accepted_step_is_the_rules() {
 
     let table = table_md(&ev);
     assert!(
-        table.contains("| 1.10 | dt 0.03 / 6, soft CCD 0.1, contact damping 2 |"),
+        table.contains("| 1.10 | dt 0.03 / 6 substeps, soft CCD 0.1, contact damping 2 (the fastest accepted) |"),
         "{table}"
     );
+    let rule = rule_of(&ev);
+    assert_eq!(rule.rows.len(), 1);
+    let r = rule.rows[0];
+    assert_eq!(
+        (r.gamma, r.dt, r.substeps, r.soft_ccd, r.contact_damping),
+        (1.10, 0.03, 6, 0.1, 2.0)
+    );
+    assert_eq!(StepRule::parse(&rule.to_ron()).unwrap(), rule);
     assert!(
         table.contains("| 1.10 | dt 0.05 / 6 | 20 (FAIL) |"),
         "{table}"
@@ -160,7 +169,14 @@ fn each_criterion_rejects_alone_and_the_fastest_accepted_step_is_the_rules() {
     }
     let ev = read_evidence(root).unwrap();
     assert!(ev[0].chosen().is_none());
-    assert!(table_md(&ev).contains("| 1.10 | dt 0.01 / 4 (no larger step accepted) |"));
+    assert!(table_md(&ev).contains(
+        "| 1.10 | dt 0.01 / 4 substeps, soft CCD 0, contact damping 10 (the default: no larger step accepted) |"
+    ));
+    let r = rule_of(&ev).rows[0];
+    assert_eq!(
+        (r.dt, r.substeps, r.soft_ccd, r.contact_damping),
+        (0.01, 4, 0.0, 10.0)
+    );
 }
 
 #[test]
@@ -171,18 +187,21 @@ fn folder_names_give_the_step() {
     assert_eq!(step_of_folder("compare-dtx6"), None);
 }
 
-/// The committed table is the one the committed evidence gives (it cannot drift from it).
+/// The committed table and the embedded rule are the ones the committed evidence gives (neither
+/// can drift from it, nor be edited by hand).
 #[test]
-fn the_repositorys_table_is_its_evidences() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("validation/speed/dt_rule");
+fn the_repositorys_table_and_rule_are_its_evidences() {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = repo.join("validation/speed/dt_rule");
     let ev = read_evidence(&root).unwrap();
     assert!(!ev.is_empty());
     let kept = std::fs::read_to_string(root.join("rule.md")).unwrap();
-    assert_eq!(
-        kept,
-        table_md(&ev),
-        "run `grainspread dt-rule` and commit validation/speed/dt_rule/rule.md"
-    );
+    let again = "run `grainspread dt-rule` and commit validation/speed/dt_rule/rule.md and scenarios/rules/dt_rule.ron";
+    assert_eq!(kept, table_md(&ev), "{again}");
+    let rule = std::fs::read_to_string(repo.join("scenarios/rules/dt_rule.ron")).unwrap();
+    assert_eq!(rule, rule_of(&ev).to_ron(), "{again}");
+    assert_eq!(RULE_RON, rule, "the build embeds the file");
+    assert_eq!(StepRule::embedded(), rule_of(&ev));
 }
 
 #[test]
@@ -195,6 +214,8 @@ fn bad_evidence_exits_2_naming_what() {
             .arg(ev)
             .arg("--table")
             .arg(tmp.as_path().join("rule.md"))
+            .arg("--rule")
+            .arg(tmp.as_path().join("rule.ron"))
             .output()
             .unwrap()
     };
@@ -222,4 +243,5 @@ fn bad_evidence_exits_2_naming_what() {
         "{err}"
     );
     assert!(!tmp.as_path().join("rule.md").exists());
+    assert!(!tmp.as_path().join("rule.ron").exists());
 }

@@ -2,13 +2,13 @@
 //! three criteria (`validation::dt_rule`), printed and written beside it.
 
 use crate::commands::write_table;
-use crate::validation::dt_rule::{read_evidence, table_md};
+use crate::validation::dt_rule::{read_evidence, rule_of, table_md};
 use std::path::Path;
 use std::process::ExitCode;
 
-/// Reads `evidence/g<G>/`, prints the table and writes it to `table`. Exit 2 when the folder or
-/// a file in it cannot be read (named), 1 when the table cannot be written.
-pub fn dt_rule_cmd(evidence: &Path, table: &Path) -> ExitCode {
+/// Reads `evidence/g<G>/`, prints the table and writes it to `table`, the rule to `rule`. Exit 2
+/// when the folder or a file in it cannot be read (named), 1 when a file cannot be written.
+pub fn dt_rule_cmd(evidence: &Path, table: &Path, rule: &Path) -> ExitCode {
     match read_evidence(evidence) {
         Ok(ev) if ev.is_empty() => {
             eprintln!(
@@ -20,7 +20,11 @@ pub fn dt_rule_cmd(evidence: &Path, table: &Path) -> ExitCode {
         Ok(ev) => {
             let report = table_md(&ev);
             print!("{report}");
-            write_table(table, &report)
+            let code = write_table(table, &report);
+            if code != ExitCode::SUCCESS {
+                return code;
+            }
+            write_table(rule, &rule_of(&ev).to_ron())
         }
         Err(e) => {
             eprintln!("error: --evidence: {e}");

@@ -13,6 +13,9 @@ pub fn check_cmd(scenario: PathBuf, set: Vec<String>) -> ExitCode {
         Ok((s, _)) => {
             warn_dt(&s);
             println!("// {}: valid. Resolved scenario:", scenario.display());
+            if let Some(step) = crate::scenario::step_rule::describe(&s) {
+                println!("// Time step: {step}");
+            }
             println!("{}", s.to_ron());
             println!("// Derived values:");
             let d = Derived::of(&s);

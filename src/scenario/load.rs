@@ -102,7 +102,7 @@ pub fn parse_str(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
         ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
     let mut de = ron::Deserializer::from_str_with_options(text, &options)
         .map_err(|e| spanned(file, "", e))?;
-    let scenario: Scenario = match serde_path_to_error::deserialize(&mut de) {
+    let mut scenario: Scenario = match serde_path_to_error::deserialize(&mut de) {
         Ok(s) => s,
         Err(e) => {
             let field = clean_path(&e.path().to_string());
@@ -111,6 +111,9 @@ pub fn parse_str(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
         }
     };
     de.end().map_err(|e| spanned(file, "", de.span_error(e)))?;
+    super::step_rule::resolve(&mut scenario).map_err(|(field, message)| {
+        refused(text, file, super::validate::Invalid { field, message })
+    })?;
     super::validate::validate(&scenario).map_err(|v| refused(text, file, v))?;
     Ok(scenario)
 }

@@ -10,6 +10,7 @@ pub mod dt_limit;
 mod load;
 pub mod overrides;
 pub mod preparation;
+pub mod step_rule;
 mod validate;
 
 pub use analysis::Analysis;
@@ -370,6 +371,15 @@ pub struct Solver {
     /// relative acceleration along the normal from the step's body force and tau the time at
     /// which the contact's gap closes (docs/contact-model.md).
     pub restitution_at_impact: bool,
+    /// Take dt, substeps, soft_ccd and contact_damping from the measured time-step rule at the
+    /// drive's Gamma (`scenarios/rules/dt_rule.ron`, docs/speed.md) instead of this section (default
+    /// false). With it set, those four fields must be left out (or hold the rule's values).
+    #[serde(skip_serializing_if = "is_false")]
+    pub dt_rule: bool,
+}
+
+fn is_false(v: &bool) -> bool {
+    !*v
 }
 
 /// Which contact pairs run the contact hook.
@@ -415,6 +425,7 @@ impl Default for Solver {
             impact_speed: 0.0,
             plate_impact_speed: 0.0,
             restitution_at_impact: false,
+            dt_rule: false,
         }
     }
 }

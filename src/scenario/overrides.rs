@@ -15,6 +15,8 @@ pub fn apply(s: &Scenario, sets: &[String]) -> Result<Scenario, ScenarioError> {
         return Ok(s.clone());
     }
     let mut tree = serde_json::to_value(s).map_err(|e| refused("--set", "", e.to_string()))?;
+    // The rule's step is taken again after the overrides (one may change the Gamma).
+    super::step_rule::unresolve(&mut tree);
     for set in sets {
         let what = format!("--set {set}");
         let (path, text) = set.split_once('=').ok_or_else(|| {
@@ -34,13 +36,17 @@ pub fn apply(s: &Scenario, sets: &[String]) -> Result<Scenario, ScenarioError> {
         })?;
         set_at(&mut tree, path, value).map_err(|m| refused(&what, path, m))?;
         // Each override on its own: its type error or range is named with it.
-        let parsed: Scenario = serde_path_to_error::deserialize(tree.clone()).map_err(|e| {
+        let mut parsed: Scenario = serde_path_to_error::deserialize(tree.clone()).map_err(|e| {
             let field = e.path().to_string();
             refused(&what, &field, e.into_inner().to_string())
         })?;
+        super::step_rule::resolve(&mut parsed).map_err(|(f, m)| refused(&what, &f, m))?;
         super::validate::validate(&parsed).map_err(|v| refused(&what, &v.field, v.message))?;
     }
-    serde_json::from_value(tree).map_err(|e| refused("--set", "", e.to_string()))
+    let mut out: Scenario =
+        serde_json::from_value(tree).map_err(|e| refused("--set", "", e.to_string()))?;
+    super::step_rule::resolve(&mut out).map_err(|(f, m)| refused("--set", &f, m))?;
+    Ok(out)
 }
 
 /// The scenario text as written, with the overrides recorded at its end (a log's source).

@@ -12,6 +12,7 @@
 //! runs' summaries `g<G>/<name>.summary.json`.
 
 use crate::analysis::overlap::OVERLAP_LEVELS;
+use crate::scenario::step_rule::{StepRow, StepRule};
 use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -20,6 +21,10 @@ use std::path::{Path, PathBuf};
 pub const DEEP_SHARE_MAX: f64 = 1e-5;
 /// The depth of criterion (i), in d: 0.01, the peer's contact has essentially no pair beyond it.
 pub const DEEP_LEVEL: f64 = 0.01;
+/// The soft CCD distance (d) and contact damping zeta every candidate of `scripts/dt-rule.sh`
+/// runs with (its folder names carry only dt and the substeps).
+pub const CANDIDATE_SOFT_CCD: f64 = 0.1;
+pub const CANDIDATE_CONTACT_DAMPING: f64 = 2.0;
 /// The quantities criterion (ii) names.
 pub const FIELDS: [&str; 4] = ["H", "W", "phi", "mu"];
 
@@ -92,6 +97,17 @@ pub struct Candidate {
 }
 
 impl Candidate {
+    /// The step as the rule holds it.
+    pub fn row(&self, gamma: f64) -> StepRow {
+        StepRow {
+            gamma,
+            dt: self.dt,
+            substeps: self.substeps,
+            soft_ccd: CANDIDATE_SOFT_CCD,
+            contact_damping: CANDIDATE_CONTACT_DAMPING,
+        }
+    }
+
     /// Criterion (i); None when not measured.
     pub fn overlap_ok(&self) -> Option<bool> {
         self.run.as_ref().map(|r| r.deep_share() <= DEEP_SHARE_MAX)
@@ -147,6 +163,19 @@ impl GammaEvidence {
                 a.dt.total_cmp(&b.dt)
                     .then_with(|| b.substeps.cmp(&a.substeps))
             })
+    }
+}
+
+/// The rule the evidence gives: per Gamma the chosen step, else the default's.
+pub fn rule_of(evidence: &[GammaEvidence]) -> StepRule {
+    StepRule {
+        rows: evidence
+            .iter()
+            .map(|ev| {
+                ev.chosen()
+                    .map_or(StepRow::default_at(ev.gamma), |c| c.row(ev.gamma))
+            })
+            .collect(),
     }
 }
 
@@ -350,18 +379,17 @@ pub fn table_md(evidence: &[GammaEvidence]) -> String {
             );
         }
     }
-    t.push_str("\n| Gamma | the rule's step |\n|---|---|\n");
-    for ev in evidence {
-        let _ = writeln!(
-            t,
-            "| {:.2} | {} |",
-            ev.gamma,
-            ev.chosen()
-                .map_or("dt 0.01 / 4 (no larger step accepted)".into(), |c| format!(
-                    "dt {} / {}, soft CCD 0.1, contact damping 2",
-                    c.dt, c.substeps
-                ))
-        );
+    t.push_str(
+        "\nThe rule (`scenarios/rules/dt_rule.ron`, taken by a scenario with `solver.dt_rule: true`):\n\n\
+         | Gamma | the rule's step |\n|---|---|\n",
+    );
+    for (ev, row) in evidence.iter().zip(rule_of(evidence).rows) {
+        let why = if ev.chosen().is_some() {
+            "the fastest accepted"
+        } else {
+            "the default: no larger step accepted"
+        };
+        let _ = writeln!(t, "| {:.2} | {} ({why}) |", ev.gamma, row.label());
     }
     t
 }
