@@ -19,6 +19,10 @@
 # dt / substeps (soft CCD 0.1, damping 2), in DIR/g<G>-dt<DT>x<SUB>, compared in
 # DIR/g<G>-dt<DT>x<SUB>-compare; it runs on every core once the default runs are done.
 #
+# The comparison is kept beside them with the candidate's summary (candidate.summary.json: its
+# overlap counts and cost), and `grainspread dt-rule` then judges every kept candidate by the
+# three criteria and writes the rule (validation/speed/dt_rule/rule.md, scenarios/rules/dt_rule.ron).
+#
 # The default runs' analyses (analysis.json, series.csv, summary) are kept in the repository,
 # validation/speed/dt_rule/g<G>/, once they finish; on a machine without them in DIR they are
 # taken from there, so that a new candidate costs only its own run. A run stopped at the
@@ -185,5 +189,12 @@ print(f"dt-rule: {name}: {deep} of {touching} touching pair-steps deeper than 0.
 done
 # Kept in the repository beside the default runs (replacing an earlier comparison of this candidate).
 keep=$kept/compare-dt${cdt}x$csub
-rm -rf "$keep" && mkdir -p "$keep" && cp "$runs/$cmp/"* "$keep/" || exit 1
+rm -rf "$keep" && mkdir -p "$keep" && cp "$runs/$cmp/"* "$keep/" \
+    && cp "$runs/$cand/$cname.summary.json" "$keep/candidate.summary.json" || exit 1
 echo "dt-rule: done: $runs/$cmp/comparison.md (kept in $keep)"
+# The evidence judged again: validation/speed/dt_rule/rule.md and scenarios/rules/dt_rule.ron
+# (the next build embeds the rule).
+if [ "$cmp_gs" = "$repo/target/release/grainspread" ]; then
+    (cd "$repo" && "$cmp_gs" dt-rule > /dev/null) || exit $?
+    echo "dt-rule: the rule written: validation/speed/dt_rule/rule.md, scenarios/rules/dt_rule.ron (commit them; rebuild to embed it)"
+fi

@@ -177,6 +177,17 @@ fn each_criterion_rejects_alone_and_the_fastest_accepted_step_is_the_rules() {
         (r.dt, r.substeps, r.soft_ccd, r.contact_damping),
         (0.01, 4, 0.0, 10.0)
     );
+    // A Gamma with only its default runs: the default, no larger step measured.
+    write(
+        &root.join("g2.47/ly5_g2.47_dt001_s1.summary.json"),
+        &summary("ly5_g2.47_dt001_s1", 0, 900_000_000),
+    );
+    let ev = read_evidence(root).unwrap();
+    assert_eq!(ev.len(), 2);
+    assert!(table_md(&ev).contains(
+        "| 2.47 | dt 0.01 / 4 substeps, soft CCD 0, contact damping 10 (the default: no larger step measured) |"
+    ));
+    assert_eq!(rule_of(&ev).rows[1].gamma, 2.47);
 }
 
 #[test]

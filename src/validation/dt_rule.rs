@@ -386,6 +386,8 @@ pub fn table_md(evidence: &[GammaEvidence]) -> String {
     for (ev, row) in evidence.iter().zip(rule_of(evidence).rows) {
         let why = if ev.chosen().is_some() {
             "the fastest accepted"
+        } else if ev.candidates.is_empty() {
+            "the default: no larger step measured"
         } else {
             "the default: no larger step accepted"
         };
