@@ -373,7 +373,8 @@ pub struct Solver {
     pub restitution_at_impact: bool,
     /// Take dt, substeps, soft_ccd and contact_damping from the measured time-step rule at the
     /// drive's Gamma (`scenarios/rules/dt_rule.ron`, docs/speed.md) instead of this section (default
-    /// false). With it set, those four fields must be left out (or hold the rule's values).
+    /// false). Only where all four are left at their defaults: a scenario that sets any of them
+    /// keeps its own step (`scenario::step_rule`).
     #[serde(skip_serializing_if = "is_false")]
     pub dt_rule: bool,
 }

@@ -35,14 +35,7 @@ impl StepRow {
     /// The default solver's step (dt 0.01, 4 substeps, no soft CCD, zeta 10) at `gamma`: the
     /// rule's row where no larger step was accepted.
     pub fn default_at(gamma: f64) -> StepRow {
-        let d = Solver::default();
-        StepRow {
-            gamma,
-            dt: d.dt,
-            substeps: d.substeps,
-            soft_ccd: d.soft_ccd,
-            contact_damping: d.contact_damping,
-        }
+        StepRow::of(&Solver::default(), gamma)
     }
 
     fn of(s: &Solver, gamma: f64) -> StepRow {

@@ -11,7 +11,7 @@
 //! `candidate.summary.json` (the candidate run's summary: overlap counts, cost), and the default
 //! runs' summaries `g<G>/<name>.summary.json`.
 
-use crate::analysis::overlap::OVERLAP_LEVELS;
+use crate::analysis::overlap::{OverlapCounts, OVERLAP_LEVELS};
 use crate::scenario::step_rule::{StepRow, StepRule};
 use serde_json::Value;
 use std::fmt::Write as _;
@@ -32,41 +32,32 @@ pub const FIELDS: [&str; 4] = ["H", "W", "phi", "mu"];
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunFacts {
     pub name: String,
-    /// Touching pair-steps deeper than [`DEEP_LEVEL`], and all touching ones.
-    pub deep: u64,
-    pub touching: u64,
-    pub wall_s: f64,
+    /// Its touching pair-steps and those deeper than each of [`OVERLAP_LEVELS`].
+    pub counts: OverlapCounts,
     pub us_per_grain_step: f64,
 }
 
 impl RunFacts {
-    /// The share of criterion (i).
+    /// The share of criterion (i): touching pair-steps deeper than [`DEEP_LEVEL`].
     pub fn deep_share(&self) -> f64 {
-        self.deep as f64 / self.touching.max(1) as f64
+        let level = OVERLAP_LEVELS
+            .iter()
+            .position(|&l| (l - DEEP_LEVEL).abs() < 1e-12)
+            .expect("OVERLAP_LEVELS holds 0.01 d");
+        self.counts.percent_above(level) / 100.0
     }
 
     /// Reads a run's `summary.json`; errors name the file and the missing field.
     pub fn read(path: &Path) -> Result<RunFacts, String> {
         let json = read_json(path)?;
-        let level = OVERLAP_LEVELS
-            .iter()
-            .position(|&l| (l - DEEP_LEVEL).abs() < 1e-12)
-            .expect("OVERLAP_LEVELS holds 0.01 d");
-        let counts = &json["max_overlap"]["counts"];
-        let field =
-            |v: Option<f64>, name: &str| v.ok_or_else(|| format!("{}: no {name}", path.display()));
+        let counts = serde_json::from_value(json["max_overlap"]["counts"].clone())
+            .map_err(|e| format!("{}: max_overlap.counts: {e}", path.display()))?;
         Ok(RunFacts {
             name: json["name"].as_str().unwrap_or("run").to_string(),
-            deep: field(
-                counts["above"][level].as_u64().map(|v| v as f64),
-                "max_overlap.counts.above",
-            )? as u64,
-            touching: field(
-                counts["touching"].as_u64().map(|v| v as f64),
-                "max_overlap.counts.touching",
-            )? as u64,
-            wall_s: field(json["run_wall_s"].as_f64(), "run_wall_s")?,
-            us_per_grain_step: field(json["us_per_grain_step"].as_f64(), "us_per_grain_step")?,
+            counts,
+            us_per_grain_step: json["us_per_grain_step"]
+                .as_f64()
+                .ok_or_else(|| format!("{}: no us_per_grain_step", path.display()))?,
         })
     }
 }
@@ -86,8 +77,6 @@ pub struct Verdict {
 pub struct Candidate {
     pub dt: f64,
     pub substeps: u32,
-    /// The folder it was read from (`compare-dt<DT>x<SUB>`).
-    pub folder: PathBuf,
     /// Whole periods compared.
     pub periods: usize,
     pub fields: Vec<Verdict>,
@@ -115,20 +104,12 @@ impl Candidate {
 
     /// Criterion (ii): every quantity of [`FIELDS`] compared and within the noise.
     pub fn fields_ok(&self) -> bool {
-        FIELDS.iter().all(|f| {
-            self.fields
-                .iter()
-                .any(|v| v.name == *f && v.within_noise == Some(true))
-        })
+        all_within(&self.fields, &FIELDS)
     }
 
     /// Criterion (iii): m and n both within their noise.
     pub fn exponents_ok(&self) -> bool {
-        ["m", "n"].iter().all(|f| {
-            self.exponents
-                .iter()
-                .any(|v| v.name == *f && v.within_noise == Some(true))
-        })
+        all_within(&self.exponents, &["m", "n"])
     }
 
     /// All three criteria hold, and over at least 40 periods less the first (39 whole ones).
@@ -138,6 +119,15 @@ impl Candidate {
             && self.fields_ok()
             && self.exponents_ok()
     }
+}
+
+/// Every one of `names` is among `verdicts` and within the noise.
+fn all_within(verdicts: &[Verdict], names: &[&str]) -> bool {
+    names.iter().all(|n| {
+        verdicts
+            .iter()
+            .any(|v| v.name == *n && v.within_noise == Some(true))
+    })
 }
 
 /// The fewest whole periods a comparison must cover: 40 periods, the last one partly sampled.
@@ -221,7 +211,6 @@ fn read_candidate(folder: &Path, dt: f64, substeps: u32) -> Result<Candidate, St
     Ok(Candidate {
         dt,
         substeps,
-        folder: folder.to_path_buf(),
         periods,
         fields: verdicts(&json, "quantities", |q| q["ratio"].as_f64()),
         exponents: verdicts(&json, "exponents", |q| q["candidate"]["value"].as_f64()),
