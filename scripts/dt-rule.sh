@@ -89,8 +89,11 @@ fi
 if [ ! -f "$heap" ] && ! $dry; then
     gzip -dc "$repo/validation/relays/ly5.heap.json.gz" > "$heap.partial" && mv "$heap.partial" "$heap" || exit 1
 fi
+# Every run sets its step by hand (the default runs dt 0.01 / 4 even where the full tier's file
+# takes the time-step rule): solver.dt_rule is off in all of them.
 common=(--set "start=HeapFile(\"$heap\")" --set 'grains.heap=Count(23500)' --set box.ly=5
-        --set duration_periods=40 --set output.grains_every_frames=8 --set output.scene_every_frames=80)
+        --set duration_periods=40 --set output.grains_every_frames=8 --set output.scene_every_frames=80
+        --set solver.dt_rule=false)
 if [ "$gamma" = 1.10 ]; then
     d1=s1 n1=ly5_dt001_s1 d2=s2 n2=ly5_dt001_s2
 else

@@ -266,7 +266,7 @@ fn settling_and_the_driven_run_have_their_own_time_step_limits() {
         ])
     };
     let s = parse_str(&with("dt: 0.01", "0.01"), "q").unwrap();
-    assert_eq!(s.settle_dt(), 0.01);
+    assert_eq!(grainspread::scenario::settling::dt(&s), 0.01);
     let lim = grainspread::scenario::dt_limit::DtLimit::of(&s);
     let drive = 0.13 * 0.8 / (2.0 * 1.10f64.sqrt());
     assert!((lim.dt - drive).abs() < 1e-9, "{lim:?}");

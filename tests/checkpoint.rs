@@ -549,7 +549,7 @@ fn a_preparation_at_its_after_pour_step_stopped_in_chunks_gives_the_same_heap() 
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&whole).unwrap()).unwrap();
     let stages = v["report"]["stages"].as_array().unwrap();
     assert_eq!(stages.len(), 5);
-    let settle_dt = common::small("x", 200, 1.0).settle_dt();
+    let settle_dt = grainspread::scenario::settling::dt(&common::small("x", 200, 1.0));
     assert!(settle_dt < 0.015, "the pour's step {settle_dt}");
     for st in stages {
         let (t, n) = (st["time"].as_f64().unwrap(), st["steps"].as_f64().unwrap());

@@ -188,3 +188,51 @@ fn check_exits_2_where_the_rule_has_no_step() {
     assert!(err.contains("no step measured for Gamma 60"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The rule sets the driven run's step only: a prepared run at a Gamma the rule covers pours and
+/// settles at the default's step, with the heap (and its cache key) of the same scenario without
+/// the rule, and is accepted, where the same step set by hand would pour at dt 0.03 and is
+/// refused by the fall's limit.
+#[test]
+fn the_preparation_keeps_the_default_step_under_the_rule() {
+    use grainspread::io::heap_file::preparation_hash;
+    use grainspread::scenario::dt_limit::DtLimit;
+    use grainspread::scenario::settling;
+    let embedded = StepRule::embedded();
+    // The measured Gamma whose step is not the default's (the rule's point).
+    let row = *embedded
+        .rows
+        .iter()
+        .find(|r| r.dt != 0.01)
+        .expect("the rule holds a step larger than the default");
+    let text = std::fs::read_to_string("validation/full/lambda_1_gamma_2.47.ron")
+        .unwrap()
+        .replace("gamma: 2.47,", &format!("gamma: {:?},", row.gamma));
+    let file = parse_str(&text, "full 2.47").unwrap();
+    assert_eq!(file.start, grainspread::scenario::Start::Prepared);
+    let set = |v: &str| overrides::apply(&file, &[format!("solver.dt_rule={v}")]).unwrap();
+    let (plain, ruled) = (set("false"), set("true"));
+    assert_eq!(step(&plain), (0.01, 4, 0.0, 10.0));
+    assert_eq!(
+        step(&ruled),
+        (row.dt, row.substeps, row.soft_ccd, row.contact_damping)
+    );
+    assert!(grainspread::scenario::step_rule::took_rule(&ruled));
+    assert_eq!(settling::solver(&ruled), settling::solver(&plain));
+    assert_eq!(settling::dt(&ruled), 0.01);
+    assert_eq!(preparation_hash(&ruled), preparation_hash(&plain));
+    assert_eq!(DtLimit::of(&ruled).refusal(&ruled), None);
+    // The same step by hand: the preparation would pour at it, beyond the fall's limit.
+    let hand = Scenario {
+        solver: grainspread::scenario::Solver {
+            dt_rule: false,
+            ..ruled.solver.clone()
+        },
+        ..ruled.clone()
+    };
+    assert!(!grainspread::scenario::step_rule::took_rule(&hand));
+    assert_eq!(settling::dt(&hand), row.dt);
+    let (field, msg) = DtLimit::of(&hand).refusal(&hand).unwrap();
+    assert_eq!(field, "solver.dt", "{msg}");
+    assert!(msg.contains("settling uses solver.dt"), "{msg}");
+}

@@ -207,7 +207,7 @@ pub const ALWAYS_KEYED: [&str; 6] = [
 
 /// The cache key of a scenario's prepared heap: FNV-1a 64 of the JSON of everything the heap
 /// depends on (heap format version, seed, grains, box, plate, drive amplitude (it sets the plate's
-/// extent), contacts, solver (at the settling step, `Scenario::settle_dt`), preparation), as 16
+/// extent), contacts, solver (the settling solver, `scenario::settling`), preparation), as 16
 /// hex digits. The run's name, drive frequency, duration, output, the driven run's time step and
 /// the quick-settle settings do not enter: runs at other Gamma share a heap.
 pub fn preparation_hash(s: &Scenario) -> String {
@@ -219,9 +219,9 @@ pub fn preparation_hash(s: &Scenario) -> String {
 
 /// The fields `preparation_hash` hashes, as JSON.
 pub fn preparation_key(s: &Scenario) -> serde_json::Value {
-    // The preparation steps at the settling step: the driven run's solver.dt does not enter.
-    let mut solver = s.solver.clone();
-    solver.dt = s.settle_dt();
+    // The preparation steps with the settling solver: the driven run's solver.dt does not enter,
+    // nor the time-step rule's step.
+    let solver = crate::scenario::settling::solver(s);
     // The solver fields of the first cached heaps always enter; any other enters only when it
     // differs from its default, so that a field added with a default leaves every key as it was.
     let mut solver = serde_json::to_value(&solver).unwrap_or_default();

@@ -289,7 +289,7 @@ pub fn run_with(
     let summary_path = opts.out_dir.join(format!("{}.summary.json", s.name));
 
     // Settling (t < 0): gravity only.
-    let settle_dt = s.settle_dt();
+    let settle_dt = crate::scenario::settling::dt(&s);
     let max_steps = (s.settle.max_time / settle_dt).ceil() as u64;
     progress.stage("settle", max_steps);
     // A heap from a file or the preparation is already at rest: t = 0 is now.

@@ -134,7 +134,7 @@ impl Simulation {
             },
             ..self.hooks.clone()
         };
-        let dt = self.scenario.settle_dt();
+        let dt = crate::scenario::settling::dt(&self.scenario);
         let settling = settling.with_dt(dt);
         // Unhooked grain/grain pairs take e_n from the colliders: the settling value meanwhile.
         self.set_grain_restitution(e);
@@ -166,7 +166,7 @@ impl Simulation {
     }
 
     fn settle_inner(&mut self, mut tick: impl FnMut(f64, f64)) -> Result<SettleReport, SimError> {
-        let dt = self.scenario.settle_dt();
+        let dt = crate::scenario::settling::dt(&self.scenario);
         let check_every = ((0.5 / dt).round() as u64).max(1);
         let (threshold, max_time) = (
             self.scenario.settle.ke_threshold,

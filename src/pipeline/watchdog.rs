@@ -328,7 +328,7 @@ impl Watchdog {
         self.state.window = if driven {
             (der.period / 8.0 / s.solver.dt).round().max(1.0) as u64
         } else {
-            (0.5 / s.settle_dt()).round().max(1.0) as u64
+            (0.5 / crate::scenario::settling::dt(s)).round().max(1.0) as u64
         };
         self.state.since = 0;
         self.state.ke_ref = 0.0;

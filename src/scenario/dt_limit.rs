@@ -21,12 +21,12 @@
 //!
 //! The study's preparation (`start: Prepared`) steps at the settling step too (the pour, and the
 //! later stages unless `preparation.after_pour_dt`). When settling uses
-//! `solver.dt` (no `settle.dt`), `solver.dt` must meet both limits. Fewer
+//! `solver.dt` (no `settle.dt`, no time-step rule: `settling`), `solver.dt` must meet both limits. Fewer
 //! than 4 substeps overlap more at the same dt (measured), hence the square-root factor.
 //! DT_SAFETY is calibrated by `grainspread stability` (validation/stability/stability.md): at dt_limit the
 //! deepest overlap of a settling and driven heap stays below 0.05 d.
 
-use super::{Derived, Scenario, Start};
+use super::{settling, Derived, Scenario, Start};
 use serde::Serialize;
 
 /// Fraction of d_min a grain may travel per step at the reference speed.
@@ -69,17 +69,22 @@ impl DtLimit {
         let h_drop = der.heap_lattice_height + der.plate_top + s.grains.diameter_max;
         let v_fall = (2.0 * h_drop.max(0.0)).sqrt();
         let d_min = s.grains.diameter_min;
-        let sub = (s.solver.substeps.clamp(1, 4) as f64 / 4.0).sqrt();
-        let limit = |v: f64| (DT_SAFETY * d_min / v.max(1e-9) * sub).min(DT_MAX);
-        // The quick settle and the study's preparation step at settle.dt (else solver.dt).
+        let limit_at = |v: f64, substeps: u32| {
+            let sub = (substeps.clamp(1, 4) as f64 / 4.0).sqrt();
+            (DT_SAFETY * d_min / v.max(1e-9) * sub).min(DT_MAX)
+        };
+        let limit = |v: f64| limit_at(v, s.solver.substeps);
+        // The quick settle and the study's preparation step with the settling solver (settle.dt,
+        // else solver.dt; the default's step where the run's is the time-step rule's).
         let settles = matches!(s.start, Start::Generated | Start::Prepared);
-        let shared = settles && s.settle.dt.is_none();
+        let settling = settling::solver(s);
+        let shared = settles && settling::shares_solver_dt(s);
         let v_ref = if shared { v_drive.max(v_fall) } else { v_drive };
         let p = &s.preparation;
         let v_shake = 2.0 * (p.shake_gamma * p.shake_amplitude).max(0.0).sqrt();
         DtLimit {
             dt: limit(v_ref),
-            settle_dt: settles.then(|| limit(v_fall)),
+            settle_dt: settles.then(|| limit_at(v_fall, settling.substeps)),
             v_ref,
             v_drive,
             v_fall,
@@ -122,14 +127,20 @@ impl DtLimit {
                 ));
             }
         }
-        let (Some(lim), Some(sdt)) = (self.settle_dt, s.settle.dt) else {
+        let Some(lim) = self.settle_dt else {
             return None;
+        };
+        let sdt = settling::dt(s);
+        let unset = if s.settle.dt.is_none() {
+            " (unset: the default's step, as solver.dt is the time-step rule's)"
+        } else {
+            ""
         };
         (sdt > lim * (1.0 + 1e-9)).then(|| {
             (
                 "settle.dt",
                 format!(
-                    "value {sdt} is beyond the stable settling step of this scenario; allowed: (0, {lim:.4}] \
+                    "value {sdt}{unset} is beyond the stable settling step of this scenario; allowed: (0, {lim:.4}] \
                      (DT_SAFETY d_min / sqrt(2 g h_drop) x sqrt(min(substeps, 4) / 4) with d_min = {}, \
                      sqrt(2 g h_drop) = {:.3}: the fall from the generated lattice's top)",
                     self.d_min, self.v_fall

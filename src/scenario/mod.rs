@@ -10,6 +10,7 @@ pub mod dt_limit;
 mod load;
 pub mod overrides;
 pub mod preparation;
+pub mod settling;
 pub mod step_rule;
 mod validate;
 
@@ -445,18 +446,12 @@ pub struct Settle {
     /// instead of splashing outwards). The scenario's own e_n apply from t = 0.
     pub restitution: f64,
     /// Time step before t = 0, in sqrt(d/g): the quick settle and the study's preparation
-    /// (default: `solver.dt`). Settling a generated lattice needs a smaller step than the driven
+    /// (default: `solver.dt`, or the default's dt where the run's step is the time-step rule's:
+    /// `settling`). Settling a generated lattice needs a smaller step than the driven
     /// run (grains fall from its top: see `dt_limit`), so the driven run's `solver.dt` may then
     /// be larger.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub dt: Option<f64>,
-}
-
-impl Scenario {
-    /// The time step of the quick settle: `settle.dt`, else `solver.dt`.
-    pub fn settle_dt(&self) -> f64 {
-        self.settle.dt.unwrap_or(self.solver.dt)
-    }
 }
 
 impl Default for Settle {

@@ -156,6 +156,22 @@ pub fn applies(s: &Scenario) -> bool {
     s.solver.dt_rule && StepRow::of(&s.solver, 0.0).same_step(&StepRow::default_at(0.0))
 }
 
+/// Whether resolved `s` runs at the rule's step: `dt_rule` set and the four step fields at the
+/// embedded rule's row at its Gamma (the time before t = 0 then steps at the default's step:
+/// `settling`).
+pub fn took_rule(s: &Scenario) -> bool {
+    if !s.solver.dt_rule {
+        return false;
+    }
+    let d = &s.drive;
+    let Some(gamma) = gamma_of(d.amplitude, d.gamma, d.omega) else {
+        return false;
+    };
+    StepRule::embedded()
+        .step_at(gamma)
+        .is_ok_and(|row| row.same_step(&StepRow::of(&s.solver, gamma)))
+}
+
 /// For a resolved scenario with `dt_rule` set: which step it runs at and why (None without
 /// `dt_rule`), e.g. "the rule's step at Gamma 2.47: dt 0.03 / 6 substeps, ...".
 pub fn describe(s: &Scenario) -> Option<String> {

@@ -159,7 +159,7 @@ impl Prep<'_> {
     /// later stages at `preparation.after_pour_dt` where it is set. Sets rapier's step, the
     /// hook's and the sampling interval (every SAMPLE_EVERY), also when a checkpoint resumes.
     fn use_stage_step(&mut self, stage: &str) {
-        let pour = self.original.settle_dt();
+        let pour = crate::scenario::settling::dt(&self.original);
         let dt = match self.original.preparation.after_pour_dt {
             Some(dt) if stage != "pour" => dt,
             _ => pour,

@@ -92,12 +92,12 @@ pub(super) fn add_walls(sim: &mut Simulation, gap: f64, top: f64) -> [RigidBodyH
 }
 
 /// The copy of `s` the protocol runs: its own frictionless y walls (the periodic y boundary is
-/// not combined with preparation yet), stepped at the settling step (`settle.dt`, else
-/// `solver.dt`).
+/// not combined with preparation yet), stepped with the settling solver (`settle.dt`, else
+/// `solver.dt`; the default's step where the run's is the time-step rule's: `settling`).
 pub(super) fn walled(s: &Scenario) -> Scenario {
     let mut walled = s.clone();
     walled.domain.y_boundary = crate::scenario::YBoundary::Walls;
-    walled.solver.dt = s.settle_dt();
+    walled.solver = crate::scenario::settling::solver(s);
     walled.settle.dt = None;
     walled
 }
