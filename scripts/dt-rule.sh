@@ -31,22 +31,26 @@
 #
 # DIR (default $HOME/grainspread-runs/dtrule) holds the heap, the binary that started the runs
 # (DIR/gs, copied from $GS, default target/release/grainspread of this checkout; a checkpoint
-# resumes only under the build that wrote it) and one folder per run. Every run stops at the
+# resumes only under the build that wrote it; it must know solver.dt_rule, which every run sets
+# off) and one folder per run. Every run stops at the
 # deadline with a checkpoint (exit 75); the same command goes on. Gamma 1.10's default runs keep
 # the folders and names they started with (DIR/s1, DIR/s2: ly5_dt001_s1, ly5_dt001_s2).
+# `--noise-seed N` (N >= 3) instead runs a further noise run and judges the kept candidates again
+# against it (below, at "--noise-seed N").
 # Exit: 0 done; 75 stopped at the deadline (run again); 2 bad usage; else the failing step's code.
 set -u
 repo=$(cd "$(dirname "$0")/.." && pwd)
 runs=$HOME/grainspread-runs/dtrule
-gamma="" wall="" dry=false cand_set=
+gamma="" wall="" dry=false cand_set= noise_seed=
 while [ $# -gt 0 ]; do
     case "$1" in
         --gamma) gamma=${2:-}; shift 2 || { echo "error: --gamma needs a Gamma of the full tier, e.g. 1.10" >&2; exit 2; } ;;
         --max-wall) wall=${2:-}; shift 2 || { echo "error: --max-wall needs a duration" >&2; exit 2; } ;;
         --runs) runs=${2:-}; shift 2 || { echo "error: --runs needs a folder" >&2; exit 2; } ;;
         --candidate) cand_set=${2:-}; shift 2 || { echo "error: --candidate needs DT/SUB, e.g. 0.04/6" >&2; exit 2; } ;;
+        --noise-seed) noise_seed=${2:-}; shift 2 || { echo "error: --noise-seed needs a seed, e.g. 3" >&2; exit 2; } ;;
         --dry-run) dry=true; shift ;;
-        *) echo "error: unknown argument '$1' (usage: $0 --gamma G --max-wall 2h40m [--candidate DT/SUB] [--runs DIR] [--dry-run])" >&2; exit 2 ;;
+        *) echo "error: unknown argument '$1' (usage: $0 --gamma G --max-wall 2h40m [--candidate DT/SUB | --noise-seed N] [--runs DIR] [--dry-run])" >&2; exit 2 ;;
     esac
 done
 cdt="" csub=""
@@ -61,7 +65,13 @@ case $gamma in
         [ -n "$cand_set" ] || { echo "error: --gamma $gamma: name the candidate (--candidate DT/SUB; \`grainspread check validation/full/lambda_1_gamma_$gamma.ron\` prints the drive's limit on dt)" >&2; exit 2; }
         ;;
 esac
+if [ -n "$noise_seed" ]; then
+    [[ $noise_seed =~ ^[1-9][0-9]*$ && $noise_seed -ge 3 ]] \
+        || { echo "error: --noise-seed: '$noise_seed' is not a seed of 3 or more (1 is the reference, 2 the noise)" >&2; exit 2; }
+    [ -z "$cand_set" ] || { echo "error: --noise-seed and --candidate are separate calls" >&2; exit 2; }
+fi
 own_cand=false
+odt=$cdt osub=$csub
 if [ -n "$cand_set" ]; then
     [[ $cand_set =~ ^(0\.[0-9]+)/([1-9][0-9]?)$ ]] \
         || { echo "error: --candidate: '$cand_set' is not DT/SUB like 0.04/6" >&2; exit 2; }
@@ -155,7 +165,52 @@ for dn in "$d1/$n1" "$d2/$n2"; do
         echo "dt-rule: kept $n's analysis in $kept"
     fi
 done
-cand=g$gamma-candidate cname=full_lambda_1_gamma_$gamma cmp=g$gamma-compare
+cname=full_lambda_1_gamma_$gamma
+# --noise-seed N: a further noise run, dt 0.01 / 4 from seed N with velocity noise 1e-4, on every
+# core, kept in $kept/noise-sN/ (ignored by `grainspread dt-rule`): there it is compared as a
+# candidate against the reference with the seed-2 run as the noise (what criterion (ii) makes of a
+# run that differs by chance alone), and every candidate run in DIR against the reference with
+# it as the noise (the verdicts under a second noise realisation).
+if [ -n "$noise_seed" ]; then
+    for r in $r1 $r2; do [ "$r" -eq 0 ] || exit "$r"; done
+    if [ "$gamma" = 1.10 ]; then
+        d3=s$noise_seed n3=ly5_dt001_s$noise_seed
+    else
+        d3=g$gamma-s$noise_seed n3=ly5_g${gamma}_dt001_s$noise_seed
+    fi
+    nk=$kept/noise-s$noise_seed
+    if [ -f "$nk/$n3.analysis/analysis.json" ] && [ ! -f "$runs/$d3/$n3.analysis/analysis.json" ] && ! $dry; then
+        mkdir -p "$runs/$d3/$n3.analysis" && cp "$nk/$n3.analysis/"* "$runs/$d3/$n3.analysis/" \
+            && cp "$nk/$n3.summary.json" "$runs/$d3/" || exit 1
+        echo "dt-rule: $n3 from $nk"
+    fi
+    threads=$(nproc) one "$d3" "$n3" --set seed="$noise_seed" --set velocity_noise=0.0001 || exit $?
+    $dry && exit 0
+    if [ ! -e "$nk/$n3.analysis" ]; then
+        mkdir -p "$nk/$n3.analysis" && cp "$runs/$d3/$n3.analysis/"{analysis.json,series.csv} "$nk/$n3.analysis/" \
+            && cp "$runs/$d3/$n3.summary.json" "$nk/" || exit 1
+    fi
+    cmp_gs=$repo/target/release/grainspread
+    [ -x "$cmp_gs" ] || cmp_gs=$runs/gs
+    # Compares analysis $2 with the reference, noise $3, into $nk/$1 (tables, no figures).
+    judge() {
+        local into=$1 cand=$2 noise=$3 name=g$gamma-noise-s$noise_seed-$1
+        "$cmp_gs" --out "$runs" compare --name "$name" --reference "$runs/$d1/$n1.analysis" \
+            --candidate "$cand" --noise "$noise" > /dev/null || return $?
+        mkdir -p "$nk/$into" && cp "$runs/$name/"{comparison.md,comparison.json,periods.csv} "$nk/$into/" || return 1
+        echo "dt-rule: $into: $(grep -c 'OUTSIDE' "$nk/$into/comparison.md") quantities outside the noise ($nk/$into/comparison.md)"
+    }
+    judge "$n3-as-candidate" "$runs/$d3/$n3.analysis" "$runs/$d2/$n2.analysis" || exit $?
+    for c in "$runs/g$gamma-candidate" "$runs/g$gamma"-dt*x*; do
+        [ -f "$c/$cname.analysis/analysis.json" ] || continue
+        s=${c##*/g$gamma-}
+        [ "$s" = candidate ] && s=dt${odt}x$osub
+        judge "$s" "$c/$cname.analysis" "$runs/$d3/$n3.analysis" || exit $?
+    done
+    echo "dt-rule: done: $nk (commit it)"
+    exit 0
+fi
+cand=g$gamma-candidate cmp=g$gamma-compare
 if $own_cand; then
     cand=g$gamma-dt${cdt}x$csub cmp=g$gamma-dt${cdt}x$csub-compare
 fi
