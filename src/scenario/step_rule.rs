@@ -181,17 +181,16 @@ pub fn describe(s: &Scenario) -> Option<String> {
     let d = &s.drive;
     let gamma = gamma_of(d.amplitude, d.gamma, d.omega)?;
     let own = StepRow::of(&s.solver, gamma);
-    Some(match StepRule::embedded().step_at(gamma) {
-        Ok(row) if row.same_step(&own) => {
-            format!(
-                "the rule's step at Gamma {gamma} (scenarios/rules/dt_rule.ron): {}",
-                own.label()
-            )
-        }
-        _ => format!(
+    Some(if took_rule(s) {
+        format!(
+            "the rule's step at Gamma {gamma} (scenarios/rules/dt_rule.ron): {}",
+            own.label()
+        )
+    } else {
+        format!(
             "set by hand, {} (solver.dt_rule is set, but the scenario sets its step itself)",
             own.label()
-        ),
+        )
     })
 }
 
