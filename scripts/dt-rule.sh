@@ -4,7 +4,8 @@
 # 4 substeps) from two starts (seed 1 as the heap is; seed 2 with velocity_noise 1e-4) and the
 # larger step (the candidate) from the seed-1 start, 40 periods each, one thread each, the two
 # default runs side by side; then `grainspread compare` of the candidate against the seed-1 run
-# with the seed-2 run as the noise (DIR/g<G>-compare/), and each run's overlap counts beside.
+# with every noise run as the noise (the seed-2 run and each further one kept by --noise-seed;
+# criterion (ii) takes the widest), in DIR/g<G>-compare/, and each run's overlap counts beside.
 #
 #   scripts/dt-rule.sh --gamma G --max-wall 2h40m [--candidate DT/SUB] [--runs DIR] [--dry-run]
 #
@@ -20,8 +21,10 @@
 # DIR/g<G>-dt<DT>x<SUB>-compare; it runs on every core once the default runs are done.
 #
 # The comparison is kept beside them with the candidate's summary (candidate.summary.json: its
-# overlap counts and cost), and `grainspread dt-rule` then judges every kept candidate by the
-# three criteria and writes the rule (validation/speed/dt_rule/rule.md, scenarios/rules/dt_rule.ron).
+# overlap counts and cost) and analysis (candidate.analysis/), and `grainspread dt-rule` then
+# judges every kept candidate by the three criteria and writes the rule
+# (validation/speed/dt_rule/rule.md, scenarios/rules/dt_rule.ron). A candidate whose analysis is
+# kept is judged again without running it: the same command compares it anew.
 #
 # The default runs' analyses (analysis.json, series.csv, summary) are kept in the repository,
 # validation/speed/dt_rule/g<G>/, once they finish; on a machine without them in DIR they are
@@ -35,8 +38,8 @@
 # off) and one folder per run. Every run stops at the
 # deadline with a checkpoint (exit 75); the same command goes on. Gamma 1.10's default runs keep
 # the folders and names they started with (DIR/s1, DIR/s2: ly5_dt001_s1, ly5_dt001_s2).
-# `--noise-seed N` (N >= 3) instead runs a further noise run and judges the kept candidates again
-# against it (below, at "--noise-seed N").
+# `--noise-seed N` (N >= 3) instead runs a further noise run, judges it as a candidate against
+# the others and every kept candidate again against all of them (below, at "--noise-seed N").
 # Exit: 0 done; 75 stopped at the deadline (run again); 2 bad usage; else the failing step's code.
 set -u
 repo=$(cd "$(dirname "$0")/.." && pwd)
@@ -70,13 +73,12 @@ if [ -n "$noise_seed" ]; then
         || { echo "error: --noise-seed: '$noise_seed' is not a seed of 3 or more (1 is the reference, 2 the noise)" >&2; exit 2; }
     [ -z "$cand_set" ] || { echo "error: --noise-seed and --candidate are separate calls" >&2; exit 2; }
 fi
-own_cand=false
 odt=$cdt osub=$csub
 if [ -n "$cand_set" ]; then
     [[ $cand_set =~ ^(0\.[0-9]+)/([1-9][0-9]?)$ ]] \
         || { echo "error: --candidate: '$cand_set' is not DT/SUB like 0.04/6" >&2; exit 2; }
     if [ "${BASH_REMATCH[1]}" != "$cdt" ] || [ "${BASH_REMATCH[2]}" != "$csub" ]; then
-        cdt=${BASH_REMATCH[1]} csub=${BASH_REMATCH[2]} own_cand=true
+        cdt=${BASH_REMATCH[1]} csub=${BASH_REMATCH[2]}
     fi
 fi
 [[ $wall =~ ^([0-9]+h)?([0-9]+m)?([0-9]+s)?$ && -n $wall ]] \
@@ -166,11 +168,73 @@ for dn in "$d1/$n1" "$d2/$n2"; do
     fi
 done
 cname=full_lambda_1_gamma_$gamma
+# The comparison reads only the analyses: this checkout's build where there is one.
+cmp_gs=$repo/target/release/grainspread
+[ -x "$cmp_gs" ] || cmp_gs=$runs/gs
+# The folder in DIR of the candidate DT/SUB ($1 $2): Gamma 1.10's dt 0.04 / 8 keeps the folder it
+# started with (g1.10-candidate), every other g<G>-dt<DT>x<SUB>.
+cand_dir() {
+    if [ "$1" = "$odt" ] && [ "$2" = "$osub" ]; then echo "g$gamma-candidate"; else echo "g$gamma-dt$1x$2"; fi
+}
+# A candidate's analysis and summary kept in the repository ($kept/compare-dt<DT>x<SUB>/) stand in
+# for its run folder $1 where that has none, so that judging again costs no run.
+restore_cand() {
+    local dir=$1 keep=$2
+    if [ -f "$keep/candidate.analysis/analysis.json" ] && [ ! -f "$runs/$dir/$cname.analysis/analysis.json" ] && ! $dry; then
+        mkdir -p "$runs/$dir/$cname.analysis" && cp "$keep/candidate.analysis/"* "$runs/$dir/$cname.analysis/" \
+            && cp "$keep/candidate.summary.json" "$runs/$dir/$cname.summary.json" || return 1
+        echo "dt-rule: $dir's analysis from $keep"
+    fi
+}
+# The noise runs' analyses now: the seed-2 run, then every kept further one ($kept/noise-s<N>/),
+# less the one named $1 (a noise run judged as a candidate against the others).
+noise_runs() {
+    noise=(--noise "$runs/$d2/$n2.analysis")
+    local a
+    for a in "$kept"/noise-s*/*.analysis; do
+        [ -f "$a/analysis.json" ] && [ "${a##*/}" != "${1:-}.analysis" ] && noise+=(--noise "$a")
+    done
+}
+# Compares the candidate in DIR/$1 with the reference, against every noise run, in DIR/$2, and
+# keeps it in $3 (the comparison, the overlap counts of criterion (i), the candidate's summary
+# and analysis), replacing an earlier comparison of that candidate.
+judge_candidate() {
+    local cand=$1 cmp=$2 keep=$3 s
+    noise_runs
+    "$cmp_gs" --out "$runs" compare --name "$cmp" \
+        --reference "$runs/$d1/$n1.analysis" --candidate "$runs/$cand/$cname.analysis" \
+        "${noise[@]}" || return $?
+    # The overlap (criterion (i)): touching pair-steps deeper than 0.01 d, of all touching ones.
+    : > "$runs/$cmp/overlap.txt"
+    for s in "$runs/$d1/$n1.summary.json" "$runs/$d2/$n2.summary.json" "$runs/$cand/$cname.summary.json"; do
+        python3 -c '
+import json, sys
+s = json.load(open(sys.argv[1]))
+c = s["max_overlap"]["counts"]
+deep, touching = c["above"][2], c["touching"]
+name, wall, us = s["name"], s["run_wall_s"], s["us_per_grain_step"]
+print(f"dt-rule: {name}: {deep} of {touching} touching pair-steps deeper than 0.01 d "
+      f"({deep / max(touching, 1):.2e}); {wall:.0f} s, {us:.2f} us per grain-step")
+' "$s" | tee -a "$runs/$cmp/overlap.txt"
+    done
+    rm -rf "$keep" && mkdir -p "$keep/candidate.analysis" && cp "$runs/$cmp/"* "$keep/" \
+        && cp "$runs/$cand/$cname.summary.json" "$keep/candidate.summary.json" \
+        && cp "$runs/$cand/$cname.analysis/"{analysis.json,series.csv} "$keep/candidate.analysis/" || return 1
+    echo "dt-rule: $cand judged against $(( ${#noise[@]} / 2 )) noise runs: $(grep -c 'OUTSIDE' "$keep/comparison.md") verdicts outside the noise ($keep/comparison.md)"
+}
+# The evidence judged again: validation/speed/dt_rule/rule.md and scenarios/rules/dt_rule.ron
+# (the next build embeds the rule).
+write_rule() {
+    if [ "$cmp_gs" = "$repo/target/release/grainspread" ]; then
+        (cd "$repo" && "$cmp_gs" dt-rule > /dev/null) || return $?
+        echo "dt-rule: the rule written: validation/speed/dt_rule/rule.md, scenarios/rules/dt_rule.ron (commit them; rebuild to embed it)"
+    fi
+}
 # --noise-seed N: a further noise run, dt 0.01 / 4 from seed N with velocity noise 1e-4, on every
-# core, kept in $kept/noise-sN/ (ignored by `grainspread dt-rule`): there it is compared as a
-# candidate against the reference with the seed-2 run as the noise (what criterion (ii) makes of a
-# run that differs by chance alone), and every candidate run in DIR against the reference with
-# it as the noise (the verdicts under a second noise realisation).
+# core, kept in $kept/noise-sN/. There it is compared as a candidate against the reference with
+# the other noise runs as the noise (what criterion (ii) makes of a run that differs by chance
+# alone: $kept/noise-sN/<name>-as-candidate/), and then every kept candidate is judged again
+# against all the noise runs, this one with them (criterion (ii) takes the widest).
 if [ -n "$noise_seed" ]; then
     for r in $r1 $r2; do [ "$r" -eq 0 ] || exit "$r"; done
     if [ "$gamma" = 1.10 ]; then
@@ -190,31 +254,30 @@ if [ -n "$noise_seed" ]; then
         mkdir -p "$nk/$n3.analysis" && cp "$runs/$d3/$n3.analysis/"{analysis.json,series.csv} "$nk/$n3.analysis/" \
             && cp "$runs/$d3/$n3.summary.json" "$nk/" || exit 1
     fi
-    cmp_gs=$repo/target/release/grainspread
-    [ -x "$cmp_gs" ] || cmp_gs=$runs/gs
-    # Compares analysis $2 with the reference, noise $3, into $nk/$1 (tables, no figures).
-    judge() {
-        local into=$1 cand=$2 noise=$3 name=g$gamma-noise-s$noise_seed-$1
-        "$cmp_gs" --out "$runs" compare --name "$name" --reference "$runs/$d1/$n1.analysis" \
-            --candidate "$cand" --noise "$noise" > /dev/null || return $?
-        mkdir -p "$nk/$into" && cp "$runs/$name/"{comparison.md,comparison.json,periods.csv} "$nk/$into/" || return 1
-        echo "dt-rule: $into: $(grep -c 'OUTSIDE' "$nk/$into/comparison.md") quantities outside the noise ($nk/$into/comparison.md)"
-    }
-    judge "$n3-as-candidate" "$runs/$d3/$n3.analysis" "$runs/$d2/$n2.analysis" || exit $?
-    for c in "$runs/g$gamma-candidate" "$runs/g$gamma"-dt*x*; do
-        [ -f "$c/$cname.analysis/analysis.json" ] || continue
-        s=${c##*/g$gamma-}
-        [ "$s" = candidate ] && s=dt${odt}x$osub
-        judge "$s" "$c/$cname.analysis" "$runs/$d3/$n3.analysis" || exit $?
+    noise_runs "$n3"
+    as=$n3-as-candidate
+    "$cmp_gs" --out "$runs" compare --name "g$gamma-$as" --reference "$runs/$d1/$n1.analysis" \
+        --candidate "$runs/$d3/$n3.analysis" "${noise[@]}" > /dev/null || exit $?
+    rm -rf "${nk:?}/$as" && mkdir -p "$nk/$as" && cp "$runs/g$gamma-$as/"{comparison.md,comparison.json,periods.csv} "$nk/$as/" || exit 1
+    echo "dt-rule: $n3 as a candidate: $(grep -c 'OUTSIDE' "$nk/$as/comparison.md") verdicts outside the other noise runs' ($nk/$as/comparison.md)"
+    for keep in "$kept"/compare-dt*x*; do
+        [ -d "$keep" ] || continue
+        s=${keep##*/compare-dt}
+        c=$(cand_dir "${s%x*}" "${s#*x}")
+        restore_cand "$c" "$keep" || exit 1
+        [ -f "$runs/$c/$cname.analysis/analysis.json" ] || { echo "dt-rule: $keep: no analysis of $c here or kept; not judged again" >&2; continue; }
+        judge_candidate "$c" "$c-compare" "$keep" > /dev/null || exit $?
+        echo "dt-rule: $c judged again: $(grep -c 'OUTSIDE' "$keep/comparison.md") verdicts outside the noise ($keep/comparison.md)"
     done
-    echo "dt-rule: done: $nk (commit it)"
+    write_rule || exit $?
+    echo "dt-rule: done: $nk and $kept/compare-dt*x* (commit them)"
     exit 0
 fi
-cand=g$gamma-candidate cmp=g$gamma-compare
-if $own_cand; then
-    cand=g$gamma-dt${cdt}x$csub cmp=g$gamma-dt${cdt}x$csub-compare
-fi
-if [ "$gamma" = 1.10 ] && ! $own_cand; then
+cand=$(cand_dir "$cdt" "$csub") cmp=$(cand_dir "$cdt" "$csub")-compare
+[ "$cand" = "g$gamma-candidate" ] && cmp=g$gamma-compare
+keep=$kept/compare-dt${cdt}x$csub
+restore_cand "$cand" "$keep" || exit 1
+if [ "$gamma" = 1.10 ] && [ "$cand" = g1.10-candidate ]; then
     if [ ! -f "$runs/$cand/$cname.analysis/analysis.json" ] && ! $dry; then
         mkdir -p "$runs/$cand" && tar -xzf "$repo/validation/relays/ly5-full_lambda_1_gamma_1.10.tar.gz" -C "$runs/$cand" || exit 1
     fi
@@ -226,33 +289,6 @@ elif [ "$r1" -eq 0 ] && [ "$r2" -eq 0 ]; then
 fi
 for r in $r1 $r2; do [ "$r" -eq 0 ] || exit "$r"; done
 $dry && exit 0
-# The comparison reads only the analyses: this checkout's build where there is one.
-cmp_gs=$repo/target/release/grainspread
-[ -x "$cmp_gs" ] || cmp_gs=$runs/gs
-"$cmp_gs" --out "$runs" compare --name "$cmp" \
-    --reference "$runs/$d1/$n1.analysis" --candidate "$runs/$cand/$cname.analysis" \
-    --noise "$runs/$d2/$n2.analysis" || exit $?
-# The overlap (criterion (i)): touching pair-steps deeper than 0.01 d, of all touching ones.
-: > "$runs/$cmp/overlap.txt"
-for s in "$runs/$d1/$n1.summary.json" "$runs/$d2/$n2.summary.json" "$runs/$cand/$cname.summary.json"; do
-    python3 -c '
-import json, sys
-s = json.load(open(sys.argv[1]))
-c = s["max_overlap"]["counts"]
-deep, touching = c["above"][2], c["touching"]
-name, wall, us = s["name"], s["run_wall_s"], s["us_per_grain_step"]
-print(f"dt-rule: {name}: {deep} of {touching} touching pair-steps deeper than 0.01 d "
-      f"({deep / max(touching, 1):.2e}); {wall:.0f} s, {us:.2f} us per grain-step")
-' "$s" | tee -a "$runs/$cmp/overlap.txt"
-done
-# Kept in the repository beside the default runs (replacing an earlier comparison of this candidate).
-keep=$kept/compare-dt${cdt}x$csub
-rm -rf "$keep" && mkdir -p "$keep" && cp "$runs/$cmp/"* "$keep/" \
-    && cp "$runs/$cand/$cname.summary.json" "$keep/candidate.summary.json" || exit 1
+judge_candidate "$cand" "$cmp" "$keep" || exit $?
 echo "dt-rule: done: $runs/$cmp/comparison.md (kept in $keep)"
-# The evidence judged again: validation/speed/dt_rule/rule.md and scenarios/rules/dt_rule.ron
-# (the next build embeds the rule).
-if [ "$cmp_gs" = "$repo/target/release/grainspread" ]; then
-    (cd "$repo" && "$cmp_gs" dt-rule > /dev/null) || exit $?
-    echo "dt-rule: the rule written: validation/speed/dt_rule/rule.md, scenarios/rules/dt_rule.ron (commit them; rebuild to embed it)"
-fi
+write_rule || exit $?

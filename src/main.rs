@@ -136,9 +136,10 @@ enum Command {
         #[arg(long)]
         candidate: PathBuf,
         /// A second realisation of the reference (another seed): its difference from the
-        /// reference is the noise the candidate is judged against.
+        /// reference is the noise the candidate is judged against. May be given again: the
+        /// noise is then the widest of them.
         #[arg(long)]
-        noise: Option<PathBuf>,
+        noise: Vec<PathBuf>,
         /// Whole periods compared (default: as many as the shortest run covers).
         #[arg(long)]
         periods: Option<usize>,
@@ -416,14 +417,7 @@ fn main() -> ExitCode {
             noise,
             periods,
             name,
-        }) => compare::compare_cmd(
-            &reference,
-            &candidate,
-            noise.as_ref(),
-            periods,
-            &name,
-            &cli.out,
-        ),
+        }) => compare::compare_cmd(&reference, &candidate, &noise, periods, &name, &cli.out),
         Some(Command::Analyze { logs }) => analyze::analyze_cmd(&logs, &cli.out, !cli.quiet),
         Some(Command::Prepare {
             scenario,

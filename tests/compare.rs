@@ -6,7 +6,7 @@
 mod common;
 
 use grainspread::analysis::spreading::spreading_of_run;
-use grainspread::validation::compare::{compare_runs, RunAnalysis, NOISE_FACTOR};
+use grainspread::validation::compare::{compare_runs, mean_signed, RunAnalysis, NOISE_FACTOR};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -70,14 +70,14 @@ fn the_candidate_is_judged_against_the_noise_of_the_reference() {
     let c = compare_runs(
         read("r", &reference),
         read("c", &near),
-        Some(read("n", &noise)),
+        vec![read("n", &noise)],
         None,
     );
     assert_eq!(c.periods, PERIODS);
     let names: Vec<&str> = c.quantities.iter().map(|q| q.name).collect();
     assert_eq!(names, ["H", "W", "phi", "mu"]);
     for q in &c.quantities {
-        let n = q.noise.as_ref().unwrap();
+        let n = &q.noise[0];
         assert!(
             (n.mean_abs - 0.01).abs() < 1e-9,
             "{}: {}",
@@ -91,7 +91,7 @@ fn the_candidate_is_judged_against_the_noise_of_the_reference() {
     let c = compare_runs(
         read("r", &reference),
         read("c", &far),
-        Some(read("n", &noise)),
+        vec![read("n", &noise)],
         Some(20),
     );
     assert_eq!(c.periods, 20);
@@ -108,11 +108,11 @@ fn the_candidate_is_judged_against_the_noise_of_the_reference() {
         .map(|l| format!("{}\n", l.rsplit_once(',').unwrap().0))
         .collect();
     std::fs::write(before_mu.join("series.csv"), cut).unwrap();
-    let c = compare_runs(read("r", &before_mu), read("c", &near), None, None);
+    let c = compare_runs(read("r", &before_mu), read("c", &near), vec![], None);
     let names: Vec<&str> = c.quantities.iter().map(|q| q.name).collect();
     assert_eq!(names, ["H", "W", "phi"]);
     // Without a noise run there is no verdict.
-    let c = compare_runs(read("r", &reference), read("c", &far), None, None);
+    let c = compare_runs(read("r", &reference), read("c", &far), vec![], None);
     assert!(c.quantities.iter().all(|q| q.within_noise.is_none()));
     assert!(c.exponents.iter().all(|e| e.within_noise.is_none()));
 
@@ -127,7 +127,7 @@ fn the_candidate_is_judged_against_the_noise_of_the_reference() {
         compare_runs(
             read("r", &exp_ref),
             read("c", cand),
-            Some(read("n", &exp_noise)),
+            vec![read("n", &exp_noise)],
             Some(30),
         )
     };
@@ -236,6 +236,135 @@ fn the_candidate_is_judged_against_the_noise_of_the_reference() {
     let out = run(&near, &["--periods", "41"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--periods 41"));
+}
+
+/// Two noise runs: the noise is the wider one (per quantity the larger mean |relative
+/// difference|, per exponent the larger |noise - reference|); the mean signed differences and
+/// the W gain are reported beside, as constructed.
+#[test]
+fn with_two_noise_runs_the_noise_is_the_wider() {
+    let root = common::temp_dir("compare-two-noise");
+    let reference = folder(&root, "ref", |_| 1.0, 0.8);
+    // +-1 % and +-2.5 % alternating by period (mean |rel| 1 % and 2.5 %, mean signed 0).
+    let narrow = folder(&root, "s2", |k| if k % 2 == 0 { 1.01 } else { 0.99 }, 0.8);
+    let wide = folder(&root, "s3", |k| if k % 2 == 0 { 1.025 } else { 0.975 }, 0.8);
+    // 3 % everywhere: outside 1.5 x 1 %, within 1.5 x 2.5 %.
+    let far = folder(&root, "far", |_| 1.03, 0.8);
+    let read = |l: &str, d: &Path| RunAnalysis::read(l, d).unwrap();
+    let one = compare_runs(
+        read("r", &reference),
+        read("c", &far),
+        vec![read("n", &narrow)],
+        None,
+    );
+    let two = compare_runs(
+        read("r", &reference),
+        read("c", &far),
+        vec![read("n", &narrow), read("n3", &wide)],
+        None,
+    );
+    for (a, b) in one.quantities.iter().zip(&two.quantities) {
+        assert_eq!(a.within_noise, Some(false), "{}", a.name);
+        assert_eq!(b.within_noise, Some(true), "{}", b.name);
+        assert_eq!(b.noise.len(), 2);
+        assert!((b.noise_bar.unwrap() - 0.025).abs() < 1e-9, "{}", b.name);
+        assert!((b.ratio.unwrap() - 1.2).abs() < 1e-6, "{}", b.name);
+        assert!(
+            (mean_signed(&b.candidate) - 0.03).abs() < 1e-9,
+            "{}",
+            b.name
+        );
+        // mu from 7 T on: 33 periods, one more of -2.5 % (odd k) than of +2.5 %.
+        let odd = if b.name == "mu" { -0.025 / 33.0 } else { 0.0 };
+        assert!((mean_signed(&b.noise[1]) - odd).abs() < 1e-9, "{}", b.name);
+    }
+    // The order of the noise runs does not matter.
+    let swapped = compare_runs(
+        read("r", &reference),
+        read("c", &far),
+        vec![read("n3", &wide), read("n", &narrow)],
+        None,
+    );
+    for (a, b) in swapped.quantities.iter().zip(&two.quantities) {
+        assert_eq!((a.ratio, a.within_noise), (b.ratio, b.within_noise));
+    }
+    // The W gain from 5 T to the last compared period: 3 % more than the reference's.
+    let g = two.w_gain.as_ref().unwrap();
+    assert_eq!((g.from_period, g.to_period), (5, PERIODS - 1));
+    assert!((g.relative(g.candidate) - 0.03).abs() < 1e-9, "{g:?}");
+    assert_eq!(g.noise.len(), 2);
+    // Exponents: 0.95 against 0.80 is outside 1.5 x 0.02 (noise 0.82) and within 1.5 x 0.12
+    // (noise 0.92), the wider of the two.
+    let e80 = folder(&root, "e80", |_| 1.0, 0.80);
+    let e82 = folder(&root, "e82", |_| 1.0, 0.82);
+    let e92 = folder(&root, "e92", |_| 1.0, 0.92);
+    let e95 = folder(&root, "e95", |_| 1.0, 0.95);
+    let one = compare_runs(
+        read("r", &e80),
+        read("c", &e95),
+        vec![read("n", &e82)],
+        Some(30),
+    );
+    let two = compare_runs(
+        read("r", &e80),
+        read("c", &e95),
+        vec![read("n", &e82), read("n3", &e92)],
+        Some(30),
+    );
+    assert_eq!(
+        one.exponents[0].within_noise,
+        Some(false),
+        "{:?}",
+        one.exponents
+    );
+    assert_eq!(
+        two.exponents[0].within_noise,
+        Some(true),
+        "{:?}",
+        two.exponents
+    );
+
+    // The command takes --noise twice: both in the table, the ratio to the wider.
+    let out = Command::new(env!("CARGO_BIN_EXE_grainspread"))
+        .args(["--out", root.to_str().unwrap(), "compare", "--name", "two"])
+        .arg("--reference")
+        .arg(&reference)
+        .arg("--candidate")
+        .arg(&far)
+        .arg("--noise")
+        .arg(&narrow)
+        .arg("--noise")
+        .arg(&wide)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    assert!(
+        text.contains(
+            "| W (period means) | 3.00 % / 3.00 % | 1.00 % / 1.00 %; 2.50 % / 2.50 % | 1.20 | within the noise |"
+        ),
+        "{text}"
+    );
+    assert!(
+        text.contains("| W: mean signed rel. difference | +3.00 % |"),
+        "{text}"
+    );
+    let csv = std::fs::read_to_string(root.join("two/periods.csv")).unwrap();
+    assert!(
+        csv.lines().next().unwrap().contains("W_noise2_rel"),
+        "{csv}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(root.join("two/comparison.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["noise_runs"], 2);
+    assert_eq!(
+        json["quantities"][1]["noise_runs_mean_abs_rel"]
+            .as_array()
+            .unwrap()
+            .len(),
+        2
+    );
 }
 
 /// Runs of one scenario in different folders (the chain's Ly 10, Ly 5 and seed-2 runs are all

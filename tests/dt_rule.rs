@@ -190,6 +190,63 @@ fn each_criterion_rejects_alone_and_the_fastest_accepted_step_is_the_rules() {
     assert_eq!(rule_of(&ev).rows[1].gamma, 2.47);
 }
 
+/// A further noise run (`noise-s3/`) is a default run of its Gamma; a candidate compared with
+/// fewer noise runs than are kept there is not accepted, whatever its verdicts; the W gain is
+/// reported beside.
+#[test]
+fn a_candidate_is_judged_with_every_noise_run_kept() {
+    let tmp = common::temp_dir("dt-rule-noise-runs");
+    let root = tmp.as_path();
+    for (path, name) in [
+        ("g1.10/ly5_dt001_s1.summary.json", "ly5_dt001_s1"),
+        ("g1.10/ly5_dt001_s2.summary.json", "ly5_dt001_s2"),
+        ("g1.10/noise-s3/ly5_dt001_s3.summary.json", "ly5_dt001_s3"),
+    ] {
+        write(&root.join(path), &summary(name, 0, 900_000_000));
+    }
+    // Not a noise folder: ignored.
+    write(
+        &root.join("g1.10/noise-sx/other_s9.summary.json"),
+        &summary("other_s9", 0, 1),
+    );
+    let ok = [1.0, 1.2, 0.9, 1.4];
+    // Compared with the seed-2 run alone (a comparison without noise_runs).
+    candidate(root, "compare-dt0.04x6", 39, ok, true, Some(100));
+    // Compared with both, its W gain 3.7 % short of the reference's.
+    candidate(root, "compare-dt0.03x6", 39, ok, true, Some(100));
+    let path = root.join("g1.10/compare-dt0.03x6/comparison.json");
+    let mut json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    json["noise_runs"] = 2.into();
+    json["w_gain"] = serde_json::json!({"from_period": 5, "to_period": 38,
+        "reference": 100.0, "candidate": 96.3, "noise": [101.0, 100.3]});
+    std::fs::write(&path, json.to_string()).unwrap();
+
+    let ev = read_evidence(root).unwrap();
+    let g = &ev[0];
+    assert_eq!((g.defaults.len(), g.noise_runs()), (3, 2));
+    let (c03, c04) = (&g.candidates[0], &g.candidates[1]);
+    assert_eq!(
+        (c03.dt, c03.noise_runs, c04.dt, c04.noise_runs),
+        (0.03, 2, 0.04, 1)
+    );
+    assert!(c04.accepted() && !g.accepts(c04));
+    assert!(g.accepts(c03));
+    assert_eq!(g.chosen().unwrap().dt, 0.03);
+    let (gain, noise) = c03.w_gain.clone().unwrap();
+    assert!((gain + 0.037).abs() < 1e-9 && (noise[0] - 0.01).abs() < 1e-9);
+    let table = table_md(&ev);
+    assert!(
+        table.contains("| dt 0.01 / 4 (ly5_dt001_s3) | | 0 | a noise run |"),
+        "{table}"
+    );
+    assert!(table.contains("| -3.7 % (+1.0 %; +0.3 %) |"), "{table}");
+    assert!(
+        table.contains("| rejected: compared with 1 of the 2 noise runs |"),
+        "{table}"
+    );
+}
+
 #[test]
 fn folder_names_give_the_step() {
     assert_eq!(step_of_folder("compare-dt0.04x6"), Some((0.04, 6)));

@@ -1,5 +1,5 @@
 //! `grainspread compare`: a candidate run beside a reference run, with a second realisation of
-//! the reference for the noise (`validation::compare`), printed and written.
+//! the reference (or several) for the noise (`validation::compare`), printed and written.
 
 use crate::validation::compare::{compare_runs, covered_periods, RunAnalysis};
 use std::path::{Path, PathBuf};
@@ -11,7 +11,7 @@ use std::process::ExitCode;
 pub fn compare_cmd(
     reference: &Path,
     candidate: &Path,
-    noise: Option<&PathBuf>,
+    noise: &[PathBuf],
     periods: Option<usize>,
     name: &str,
     out: &Path,
@@ -30,16 +30,18 @@ pub fn compare_cmd(
         Ok(r) => r,
         Err(c) => return c,
     };
-    let n = match noise.map(|n| read("noise", n)).transpose() {
+    let n = match noise
+        .iter()
+        .map(|n| read("noise", n))
+        .collect::<Result<Vec<_>, _>>()
+    {
         Ok(r) => r,
         Err(c) => return c,
     };
-    for (label, dir) in [
-        ("reference", Some(reference)),
-        ("candidate", Some(candidate)),
-        ("noise", noise.map(|p| p.as_path())),
-    ] {
-        let Some(dir) = dir else { continue };
+    let given = [("reference", reference), ("candidate", candidate)]
+        .into_iter()
+        .chain(noise.iter().map(|p| ("noise", p.as_path())));
+    for (label, dir) in given {
         let ck = dir.with_extension("checkpoint");
         if ck.is_file() {
             eprintln!(
@@ -48,7 +50,7 @@ pub fn compare_cmd(
             );
         }
     }
-    let covered = covered_periods(&r, &c, n.as_ref());
+    let covered = covered_periods(&r, &c, &n);
     if let Some(p) = periods.filter(|&p| p > covered) {
         eprintln!("error: --periods {p}: the runs cover {covered} whole periods (the shortest)");
         return ExitCode::from(2);
@@ -58,7 +60,7 @@ pub fn compare_cmd(
         return ExitCode::from(2);
     }
     let mut folders = vec![reference, candidate];
-    folders.extend(noise.map(|p| p.as_path()));
+    folders.extend(noise.iter().map(|p| p.as_path()));
     let labels = labels(&folders);
     let relabel = |mut a: RunAnalysis, i: usize| {
         a.label = labels[i].clone();
@@ -67,7 +69,10 @@ pub fn compare_cmd(
     let cmp = compare_runs(
         relabel(r, 0),
         relabel(c, 1),
-        n.map(|a| relabel(a, 2)),
+        n.into_iter()
+            .enumerate()
+            .map(|(j, a)| relabel(a, 2 + j))
+            .collect(),
         periods,
     );
     println!(
@@ -75,14 +80,21 @@ pub fn compare_cmd(
         cmp.candidate.label,
         cmp.reference.label,
         cmp.periods,
-        cmp.noise
-            .as_ref()
-            .map_or(" (no noise run)".into(), |n| format!(
+        if cmp.noise.is_empty() {
+            " (no noise run)".into()
+        } else {
+            format!(
                 ", noise from {}",
-                n.label
-            ))
+                cmp.noise
+                    .iter()
+                    .map(|n| n.label.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        }
     );
     print!("{}", cmp.summary_table());
+    print!("{}", cmp.reported_table());
     let dir = out.join(name);
     match cmp.write(&dir) {
         Ok(files) => {

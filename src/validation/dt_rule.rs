@@ -3,13 +3,17 @@
 //! step against the default dt 0.01 over 40 periods from the same heap:
 //! (i) touching pair-steps deeper than 0.01 d at most [`DEEP_SHARE_MAX`] of all touching ones;
 //! (ii) H, W, phi and the basal friction mu within the noise (`grainspread compare`'s verdict:
-//! the candidate's mean |relative difference| of the period means at most 1.5 times the noise
-//! run's); (iii) the exponents m and n within their noise. A candidate is accepted when all three
-//! hold; a criterion that was not measured (no overlap counts, mu not compared) does not hold.
+//! the candidate's mean |relative difference| of the period means at most 1.5 times the noise,
+//! the widest of the noise runs'); (iii) the exponents m and n within their noise. A candidate is
+//! accepted when all three hold and it was compared with every noise run kept at its Gamma; a
+//! criterion that was not measured (no overlap counts, mu not compared) does not hold. The W
+//! gain from 5 T to the last compared period (`compare`'s, a least-squares line through the
+//! period means) is reported beside the verdict, not judged.
 //!
 //! Layout read: `g<G>/compare-dt<DT>x<SUB>/comparison.json` (`compare`'s) and
-//! `candidate.summary.json` (the candidate run's summary: overlap counts, cost), and the default
-//! runs' summaries `g<G>/<name>.summary.json`.
+//! `candidate.summary.json` (the candidate run's summary: overlap counts, cost); the default
+//! runs' summaries `g<G>/<name>.summary.json` (the reference `..._s1`, the first noise run
+//! `..._s2`) and `g<G>/noise-s<N>/<name>.summary.json` (further noise runs).
 
 use crate::analysis::overlap::{OverlapCounts, OVERLAP_LEVELS};
 use crate::scenario::step_rule::{StepRow, StepRule};
@@ -83,6 +87,12 @@ pub struct Candidate {
     pub exponents: Vec<Verdict>,
     /// None when the folder has no `candidate.summary.json`.
     pub run: Option<RunFacts>,
+    /// The noise runs the comparison took (`comparison.json`'s `noise_runs`; 1 where a
+    /// comparison written before several were possible has none).
+    pub noise_runs: usize,
+    /// The W gain's (run - reference) / reference, reported: the candidate's, then each noise
+    /// run's (None where the comparison has no `w_gain`).
+    pub w_gain: Option<(f64, Vec<f64>)>,
 }
 
 impl Candidate {
@@ -137,18 +147,33 @@ pub const MIN_PERIODS: usize = 39;
 #[derive(Debug, Clone, PartialEq)]
 pub struct GammaEvidence {
     pub gamma: f64,
-    /// The two default runs (dt 0.01, 4 substeps): the reference and the noise.
+    /// The default runs (dt 0.01, 4 substeps): the reference (`..._s1`) and the noise runs.
     pub defaults: Vec<RunFacts>,
     /// Larger steps, by dt then substeps.
     pub candidates: Vec<Candidate>,
 }
 
 impl GammaEvidence {
+    /// The noise runs kept at this Gamma: the default runs other than the reference.
+    pub fn noise_runs(&self) -> usize {
+        self.defaults.iter().filter(|d| !is_reference(d)).count()
+    }
+
+    /// The candidate's comparison took every noise run kept here.
+    pub fn compared_with_all(&self, c: &Candidate) -> bool {
+        c.noise_runs >= self.noise_runs()
+    }
+
+    /// Accepted by the three criteria, compared with every noise run kept here.
+    pub fn accepts(&self, c: &Candidate) -> bool {
+        c.accepted() && self.compared_with_all(c)
+    }
+
     /// The fastest accepted step: the largest dt, then the fewest substeps.
     pub fn chosen(&self) -> Option<&Candidate> {
         self.candidates
             .iter()
-            .filter(|c| c.accepted())
+            .filter(|c| self.accepts(c))
             .max_by(|a, b| {
                 a.dt.total_cmp(&b.dt)
                     .then_with(|| b.substeps.cmp(&a.substeps))
@@ -167,6 +192,11 @@ pub fn rule_of(evidence: &[GammaEvidence]) -> StepRule {
             })
             .collect(),
     }
+}
+
+/// `scripts/dt-rule.sh` names the reference `..._s1`; every other default run is a noise run.
+fn is_reference(d: &RunFacts) -> bool {
+    d.name.ends_with("_s1")
 }
 
 fn read_json(path: &Path) -> Result<Value, String> {
@@ -208,6 +238,18 @@ fn read_candidate(folder: &Path, dt: f64, substeps: u32) -> Result<Candidate, St
     } else {
         None
     };
+    let g = &json["w_gain"];
+    let w_gain = g["reference"]
+        .as_f64()
+        .zip(g["candidate"].as_f64())
+        .map(|(r, c)| {
+            let rel = |v: f64| (v - r) / r;
+            let noise = g["noise"]
+                .as_array()
+                .map(|a| a.iter().filter_map(Value::as_f64).map(rel).collect())
+                .unwrap_or_default();
+            (rel(c), noise)
+        });
     Ok(Candidate {
         dt,
         substeps,
@@ -215,7 +257,15 @@ fn read_candidate(folder: &Path, dt: f64, substeps: u32) -> Result<Candidate, St
         fields: verdicts(&json, "quantities", |q| q["ratio"].as_f64()),
         exponents: verdicts(&json, "exponents", |q| q["candidate"]["value"].as_f64()),
         run,
+        noise_runs: json["noise_runs"].as_u64().map_or(1, |n| n as usize),
+        w_gain,
     })
+}
+
+/// `noise-s<N>`: a further noise run's folder (`scripts/dt-rule.sh --noise-seed N`).
+fn is_noise_folder(name: &str) -> bool {
+    name.strip_prefix("noise-s")
+        .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()))
 }
 
 fn sorted_entries(dir: &Path) -> Result<Vec<PathBuf>, String> {
@@ -254,6 +304,12 @@ pub fn read_evidence(root: &Path) -> Result<Vec<GammaEvidence>, String> {
             if p.is_dir() {
                 if let Some((dt, sub)) = step_of_folder(&file) {
                     ev.candidates.push(read_candidate(&p, dt, sub)?);
+                } else if is_noise_folder(&file) {
+                    for q in sorted_entries(&p)? {
+                        if q.is_file() && q.to_string_lossy().ends_with(".summary.json") {
+                            ev.defaults.push(RunFacts::read(&q)?);
+                        }
+                    }
                 }
             } else if file.ends_with(".summary.json") {
                 ev.defaults.push(RunFacts::read(&p)?);
@@ -291,26 +347,31 @@ pub fn table_md(evidence: &[GammaEvidence]) -> String {
     let mut t = String::from(
         "# The time step against dt 0.01 over 40 periods\n\n\
          Written by `grainspread dt-rule` from the measurements kept here (`scripts/dt-rule.sh`: \
-         the Ly 5 heap, 23,500 grains, lambda 1; two default runs, dt 0.01 / 4 substeps, the \
-         second from seed 2 with velocity noise 1e-4 as the noise; each candidate with soft CCD \
-         0.1 and contact damping 2). A candidate is accepted when (i) at most 1e-5 of its \
-         touching pair-steps are deeper than 0.01 d, (ii) H, W, phi and mu are each within 1.5 \
-         times the noise (the ratio shown), and (iii) m and n are within their noise, over at \
-         least 39 whole periods.\n\n\
-         | Gamma | step | periods | (i) deeper than 0.01 d | (ii) H / W / phi / mu, times the noise | (iii) m, n | us per grain-step (threads) | verdict |\n\
-         |---|---|---|---|---|---|---|---|\n",
+         the Ly 5 heap, 23,500 grains, lambda 1; the default runs at dt 0.01 / 4 substeps: the \
+         reference from seed 1, the noise runs from seed 2, 3, ... with velocity noise 1e-4; \
+         each candidate with soft CCD 0.1 and contact damping 2). A candidate is accepted when \
+         (i) at most 1e-5 of its touching pair-steps are deeper than 0.01 d, (ii) H, W, phi and \
+         mu are each within 1.5 times the noise (the ratio shown), and (iii) m and n are within \
+         their noise, over at least 39 whole periods, compared with every noise run kept at its \
+         Gamma. The noise is the widest of the noise runs: per quantity the largest of their \
+         mean |relative difference| of the period means, per exponent the largest |noise - \
+         reference| (each noise run is one draw of what chance alone does; one draw is too \
+         narrow a bar, see docs/speed.md). The W gain from 5 T to the last compared period \
+         (a least-squares line through the period means) against the reference's is reported, \
+         not judged: the candidate's, then the noise runs'.\n\n\
+         | Gamma | step | periods | (i) deeper than 0.01 d | (ii) H / W / phi / mu, times the noise | (iii) m, n | W gain against the reference (noise runs) | us per grain-step (threads) | verdict |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
     );
     for ev in evidence {
         for d in &ev.defaults {
-            // scripts/dt-rule.sh names the reference `..._s1` and the noise run `..._s2`.
-            let role = if d.name.ends_with("_s1") {
+            let role = if is_reference(d) {
                 "the reference"
             } else {
-                "the noise"
+                "a noise run"
             };
             let _ = writeln!(
                 t,
-                "| {:.2} | dt 0.01 / 4 ({}) | | {} | {role} | | {:.2} (1, two side by side) | the default |",
+                "| {:.2} | dt 0.01 / 4 ({}) | | {} | {role} | | | {:.2} (1, two side by side) | the default |",
                 ev.gamma,
                 d.name,
                 share(d.deep_share()),
@@ -343,9 +404,25 @@ pub fn table_md(evidence: &[GammaEvidence]) -> String {
                         })
                 })
                 .collect();
+            let pct = |v: f64| format!("{:+.1} %", 100.0 * v);
+            let gain = c.w_gain.as_ref().map_or("-".into(), |(g, noise)| {
+                let n: Vec<String> = noise.iter().map(|&v| pct(v)).collect();
+                format!("{} ({})", pct(*g), n.join("; "))
+            });
+            let verdict = if ev.accepts(c) {
+                "accepted".to_string()
+            } else if c.accepted() {
+                format!(
+                    "rejected: compared with {} of the {} noise runs",
+                    c.noise_runs,
+                    ev.noise_runs()
+                )
+            } else {
+                "rejected".to_string()
+            };
             let _ = writeln!(
                 t,
-                "| {:.2} | dt {} / {} | {} | {} ({}) | {} ({}) | {} ({}) | {} | {} |",
+                "| {:.2} | dt {} / {} | {} | {} ({}) | {} ({}) | {} ({}) | {gain} | {} | {verdict} |",
                 ev.gamma,
                 c.dt,
                 c.substeps,
@@ -364,7 +441,6 @@ pub fn table_md(evidence: &[GammaEvidence]) -> String {
                     "{:.2} (every core)",
                     r.us_per_grain_step
                 )),
-                if c.accepted() { "accepted" } else { "rejected" }
             );
         }
     }

@@ -83,7 +83,16 @@ pub fn gain(w: &[Option<f64>]) -> Option<f64> {
 /// The W gain from period `GAIN_FROM` to `GAIN_TO` of the least-squares line through the period
 /// means between them (every one needed): less at the mercy of one period's jump than [`gain`].
 pub fn line_gain(w: &[Option<f64>]) -> Option<f64> {
-    let pts: Option<Vec<(f64, f64)>> = (GAIN_FROM..=GAIN_TO)
+    line_gain_over(w, GAIN_FROM, GAIN_TO)
+}
+
+/// The gain from period `from` to `to` (to > from) of the least-squares line through the period
+/// means `w[from..=to]` (every one needed; None otherwise).
+pub fn line_gain_over(w: &[Option<f64>], from: usize, to: usize) -> Option<f64> {
+    if to <= from {
+        return None;
+    }
+    let pts: Option<Vec<(f64, f64)>> = (from..=to)
         .map(|k| w.get(k).copied().flatten().map(|v| (k as f64, v)))
         .collect();
     let pts = pts?;
@@ -94,7 +103,7 @@ pub fn line_gain(w: &[Option<f64>]) -> Option<f64> {
     );
     let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
     let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
-    Some(sxy / sxx * (GAIN_TO - GAIN_FROM) as f64)
+    Some(sxy / sxx * (to - from) as f64)
 }
 
 /// The mean of one side's runs (None without any).
