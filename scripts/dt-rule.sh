@@ -81,15 +81,8 @@ if [ -n "$cand_set" ]; then
         cdt=${BASH_REMATCH[1]} csub=${BASH_REMATCH[2]}
     fi
 fi
-[[ $wall =~ ^([0-9]+h)?([0-9]+m)?([0-9]+s)?$ && -n $wall ]] \
-    || { echo "error: --max-wall: '$wall' is not a duration like 2h40m, 45m or 90s" >&2; exit 2; }
-total=0
-for u in h m s; do
-    if [[ $wall =~ ([0-9]+)$u ]]; then
-        case $u in h) total=$((total + BASH_REMATCH[1] * 3600)) ;; m) total=$((total + BASH_REMATCH[1] * 60)) ;; s) total=$((total + BASH_REMATCH[1])) ;; esac
-    fi
-done
-deadline=$(( $(date +%s) + total ))
+. "$repo/scripts/lib/duration.sh"
+deadline_from "$wall"
 scenario=$repo/validation/full/lambda_1_gamma_$gamma.ron
 heap=$runs/ly5.heap.json
 mkdir -p "$runs" || exit 2

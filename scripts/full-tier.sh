@@ -50,15 +50,8 @@ while [ $# -gt 0 ]; do
         *) echo "error: unknown argument '$1' (usage: $0 --max-wall 2h40m [--only NAME,NAME] [--runs DIR] [--keep DIR] [--study-heap FILE] [--set KEY=VALUE ...] [--chunk-steps N] [--dry-run])" >&2; exit 2 ;;
     esac
 done
-[[ $wall =~ ^([0-9]+h)?([0-9]+m)?([0-9]+s)?$ && -n $wall ]] \
-    || { echo "error: --max-wall: '$wall' is not a duration like 2h40m, 45m or 90s" >&2; exit 2; }
-total=0
-for u in h m s; do
-    if [[ $wall =~ ([0-9]+)$u ]]; then
-        case $u in h) total=$((total + BASH_REMATCH[1] * 3600)) ;; m) total=$((total + BASH_REMATCH[1] * 60)) ;; s) total=$((total + BASH_REMATCH[1])) ;; esac
-    fi
-done
-deadline=$(( $(date +%s) + total ))
+. "$repo/scripts/lib/duration.sh"
+deadline_from "$wall"
 tier=$repo/validation/full
 if [ -z "$only" ]; then
     only="lambda_1_gamma_1.10,lambda_1_gamma_2.47,lambda_1_gamma_1.58,lambda_1_gamma_0.39,lambda_1_gamma_0.49,lambda_1_gamma_0.62,lambda_1_gamma_0.80,lambda_1_gamma_4.39,lambda_1_gamma_6.32"

@@ -59,19 +59,8 @@ while [ $# -gt 0 ]; do
         *) echo "error: unknown argument '$1' (usage: $0 --max-wall 2h40m [--runs DIR] [--relays DIR] [--chunk-steps N] [--set KEY=VALUE ...] [--dry-run])" >&2; exit 2 ;;
     esac
 done
-# Duration like 2h40m, 45m, 90s, 1h: seconds.
-seconds() {
-    local d=$1 total=0 n
-    [[ $d =~ ^([0-9]+h)?([0-9]+m)?([0-9]+s)?$ && -n $d ]] || return 1
-    for n in h m s; do
-        if [[ $d =~ ([0-9]+)$n ]]; then
-            case $n in h) total=$((total + BASH_REMATCH[1] * 3600)) ;; m) total=$((total + BASH_REMATCH[1] * 60)) ;; s) total=$((total + BASH_REMATCH[1])) ;; esac
-        fi
-    done
-    echo "$total"
-}
-total=$(seconds "$wall") || { echo "error: --max-wall: '$wall' is not a duration like 2h40m, 45m or 90s" >&2; exit 2; }
-deadline=$(( $(date +%s) + total ))
+. "$repo/scripts/lib/duration.sh"
+deadline_from "$wall"
 # The time a step may still run, in seconds; 60 s kept for the last checkpoint (72 MB at 47k).
 left() { echo $(( deadline - $(date +%s) - 60 )); }
 
