@@ -237,7 +237,15 @@ fn a_candidate_is_judged_with_every_noise_run_kept() {
     assert!((gain + 0.037).abs() < 1e-9 && (noise[0] - 0.01).abs() < 1e-9);
     let table = table_md(&ev);
     assert!(
-        table.contains("| dt 0.01 / 4 (ly5_dt001_s3) | | 0 | a noise run |"),
+        table.contains(
+            "| dt 0.01 / 4 (ly5_dt001_s3) | | 0 | a noise run | | | 10.50 (every core) |"
+        ),
+        "{table}"
+    );
+    assert!(
+        table.contains(
+            "| dt 0.01 / 4 (ly5_dt001_s2) | | 0 | a noise run | | | 10.50 (1, two side by side) |"
+        ),
         "{table}"
     );
     assert!(table.contains("| -3.7 % (+1.0 %; +0.3 %) |"), "{table}");

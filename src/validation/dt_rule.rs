@@ -39,6 +39,9 @@ pub struct RunFacts {
     /// Its touching pair-steps and those deeper than each of [`OVERLAP_LEVELS`].
     pub counts: OverlapCounts,
     pub us_per_grain_step: f64,
+    /// Run on every core (a candidate, a further noise run), not on one thread beside another
+    /// (the first two default runs).
+    pub every_core: bool,
 }
 
 impl RunFacts {
@@ -62,6 +65,7 @@ impl RunFacts {
             us_per_grain_step: json["us_per_grain_step"]
                 .as_f64()
                 .ok_or_else(|| format!("{}: no us_per_grain_step", path.display()))?,
+            every_core: false,
         })
     }
 }
@@ -234,7 +238,10 @@ fn read_candidate(folder: &Path, dt: f64, substeps: u32) -> Result<Candidate, St
         .ok_or_else(|| format!("{}: no periods", path.display()))? as usize;
     let summary = folder.join("candidate.summary.json");
     let run = if summary.is_file() {
-        Some(RunFacts::read(&summary)?)
+        Some(RunFacts {
+            every_core: true,
+            ..RunFacts::read(&summary)?
+        })
     } else {
         None
     };
@@ -307,7 +314,11 @@ pub fn read_evidence(root: &Path) -> Result<Vec<GammaEvidence>, String> {
                 } else if is_noise_folder(&file) {
                     for q in sorted_entries(&p)? {
                         if q.is_file() && q.to_string_lossy().ends_with(".summary.json") {
-                            ev.defaults.push(RunFacts::read(&q)?);
+                            let run = RunFacts::read(&q)?;
+                            ev.defaults.push(RunFacts {
+                                every_core: true,
+                                ..run
+                            });
                         }
                     }
                 }
@@ -371,11 +382,16 @@ pub fn table_md(evidence: &[GammaEvidence]) -> String {
             };
             let _ = writeln!(
                 t,
-                "| {:.2} | dt 0.01 / 4 ({}) | | {} | {role} | | | {:.2} (1, two side by side) | the default |",
+                "| {:.2} | dt 0.01 / 4 ({}) | | {} | {role} | | | {:.2} ({}) | the default |",
                 ev.gamma,
                 d.name,
                 share(d.deep_share()),
-                d.us_per_grain_step
+                d.us_per_grain_step,
+                if d.every_core {
+                    "every core"
+                } else {
+                    "1, two side by side"
+                }
             );
         }
         for c in &ev.candidates {
