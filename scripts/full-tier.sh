@@ -27,8 +27,8 @@
 # (analysis.json, series.csv, summary.json, the spreading and height/width plots: under 1 MB) is
 # kept in validation/full/runs/<name>/ and its relay removed; a machine without the run takes the
 # kept analysis instead of running it again. Once every run named is done: `grainspread validate
-# --tier full --reuse --only <the finished runs>` on them, its report copied to
-# validation/full/runs/validation.md.
+# --tier full --reuse --only <the finished runs>` on them, its report (validation.md, .json) and
+# its figures across runs copied to validation/full/runs/.
 # Exit: 0 every run named is done (the report written; its checks are findings); 75 stopped at
 # the deadline (run again); 2 bad usage; else the failing step's code.
 set -u
@@ -165,7 +165,12 @@ if [ "${#done_names[@]}" -gt 0 ]; then
     "$runs/gs" --out "$runs" validate --tier full --reuse --only "$list" > "$runs/validate.log" 2>&1
     rc=$?
     [ "$rc" -le 1 ] || { echo "full-tier: validate exited $rc ($runs/validate.log)" >&2; exit "$rc"; }
-    cp "$out/validation.md" "$kept/validation.md" || exit 1
+    cp "$out/validation.md" "$out/validation.json" "$kept/" || exit 1
+    # The figures across runs (m and n against Gamma, the collapse, mu(I) and phi(I)), where
+    # there are enough runs for them.
+    for f in "$out"/*.svg "$out"/*.png; do
+        [ -f "$f" ] && cp "$f" "$kept/"
+    done
     echo "full-tier: the report of ${#done_names[@]} runs: $kept/validation.md ($(grep -m1 'checks pass' "$kept/validation.md"))"
 fi
 exit 0

@@ -16,11 +16,8 @@ use super::{step_rule, Scenario, Solver};
 pub fn solver(s: &Scenario) -> Solver {
     let mut solver = s.solver.clone();
     if step_rule::took_rule(s) {
-        let d = Solver::default();
-        solver.dt = d.dt;
-        solver.substeps = d.substeps;
-        solver.soft_ccd = d.soft_ccd;
-        solver.contact_damping = d.contact_damping;
+        // The default's step (the row's Gamma is not read).
+        step_rule::StepRow::default_at(0.0).set_on(&mut solver);
     }
     solver.dt_rule = false;
     if let Some(dt) = s.settle.dt {

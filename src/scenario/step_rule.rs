@@ -38,6 +38,14 @@ impl StepRow {
         StepRow::of(&Solver::default(), gamma)
     }
 
+    /// Sets the step's four fields (dt, substeps, soft CCD, contact damping) on `solver`.
+    pub fn set_on(&self, solver: &mut Solver) {
+        solver.dt = self.dt;
+        solver.substeps = self.substeps;
+        solver.soft_ccd = self.soft_ccd;
+        solver.contact_damping = self.contact_damping;
+    }
+
     fn of(s: &Solver, gamma: f64) -> StepRow {
         StepRow {
             gamma,
@@ -206,10 +214,7 @@ pub fn resolve_with(s: &mut Scenario, rule: &StepRule) -> Result<(), (String, St
     let row = rule
         .step_at(gamma)
         .map_err(|m| ("solver.dt_rule".to_string(), m))?;
-    s.solver.dt = row.dt;
-    s.solver.substeps = row.substeps;
-    s.solver.soft_ccd = row.soft_ccd;
-    s.solver.contact_damping = row.contact_damping;
+    row.set_on(&mut s.solver);
     Ok(())
 }
 
