@@ -162,7 +162,7 @@ $dry && exit 0
 [ "${#skipped[@]}" -eq 0 ] || echo "full-tier: not run (no heap for the plate): ${skipped[*]}"
 if [ "${#done_names[@]}" -gt 0 ]; then
     list=$(IFS=,; echo "${done_names[*]}")
-    "$runs/gs" --out "$runs" validate --tier full --reuse --only "$list" > "$runs/validate.log" 2>&1
+    "$runs/gs" --out "$runs" validate --root "$repo/validation" --tier full --reuse --only "$list" > "$runs/validate.log" 2>&1
     rc=$?
     [ "$rc" -le 1 ] || { echo "full-tier: validate exited $rc ($runs/validate.log)" >&2; exit "$rc"; }
     cp "$out/validation.md" "$out/validation.json" "$kept/" || exit 1

@@ -193,7 +193,7 @@ gs=$(binary_of "$full") || exit 2
 echo "$(date -Is) chain: item 3: the full tier's checks of the two runs"
 checks=0
 if ! $dry; then
-    "$gs" --out "$runs" validate --tier full --reuse --only lambda_1_gamma_1.10,lambda_1_gamma_2.47
+    "$gs" --out "$runs" validate --root "$repo/validation" --tier full --reuse --only lambda_1_gamma_1.10,lambda_1_gamma_2.47
     checks=$?
     [ "$checks" -le 1 ] || exit "$checks"
 fi
