@@ -33,7 +33,7 @@ use crate::io::series_csv::{period_means_of, RunSeries};
 use crate::plot::{Figure, Mark, Series};
 use crate::validation::checks::write_report;
 use crate::validation::peer::{compare, line_gain_over, opt, Compared};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -142,7 +142,7 @@ pub struct ExponentComparison {
 
 /// The W gain over the compared periods, reported and not judged: from [`GAIN_FROM_PERIOD`] to
 /// the last compared period, by a least-squares line through the period means (d).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct WGain {
     pub from_period: usize,
     pub to_period: usize,

@@ -17,6 +17,7 @@
 
 use crate::analysis::overlap::{OverlapCounts, OVERLAP_LEVELS};
 use crate::scenario::step_rule::{StepRow, StepRule};
+use crate::validation::compare::WGain;
 use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -245,17 +246,12 @@ fn read_candidate(folder: &Path, dt: f64, substeps: u32) -> Result<Candidate, St
     } else {
         None
     };
-    let g = &json["w_gain"];
-    let w_gain = g["reference"]
-        .as_f64()
-        .zip(g["candidate"].as_f64())
-        .map(|(r, c)| {
-            let rel = |v: f64| (v - r) / r;
-            let noise = g["noise"]
-                .as_array()
-                .map(|a| a.iter().filter_map(Value::as_f64).map(rel).collect())
-                .unwrap_or_default();
-            (rel(c), noise)
+    // Reported only: a comparison without (or with an unreadable) `w_gain` has none.
+    let w_gain = serde_json::from_value::<WGain>(json["w_gain"].clone())
+        .ok()
+        .map(|g| {
+            let noise = g.noise.iter().map(|&v| g.relative(v)).collect();
+            (g.relative(g.candidate), noise)
         });
     Ok(Candidate {
         dt,
