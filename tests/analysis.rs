@@ -177,6 +177,78 @@ fn uniform_velocity_field_is_recovered_exactly() {
     );
 }
 
+/// A field whose window is over keeps its nodes' means only: the same nodes, means and column
+/// means as the accumulating field to f32's rounding, in 16 bytes a node against 28; the
+/// analyzer finishes each field at the first frame past its window.
+#[test]
+fn a_finished_velocity_field_keeps_its_means_in_under_60_percent_of_the_bytes() {
+    let mut rng = Pcg64::seed_from_u64(11);
+    let mut field = VelocityField::new(3.0, 25.0, -1.0, 14.0);
+    for frame in 0..4 {
+        let mut f = lattice_heap(&columns(40.0, 10.0, |u| 1.0 - u * u), frame);
+        for v in f.velocities.iter_mut() {
+            *v = [0.0; 3].map(|_| rng.random::<f32>() - 0.5);
+        }
+        field.add(&f.positions, &f.velocities, 0.0, 0.01);
+    }
+    let before = (
+        field.nodes(),
+        field.column_mean(3.0),
+        field.column_mean(12.0),
+    );
+    let bytes_before = bincode::serialize(&field).unwrap().len();
+    assert!(!field.is_finished());
+    field.finish();
+    assert!(field.is_finished());
+    let after = (
+        field.nodes(),
+        field.column_mean(3.0),
+        field.column_mean(12.0),
+    );
+    let bytes_after = bincode::serialize(&field).unwrap().len();
+    assert_eq!(before.0.len(), after.0.len());
+    assert!(before.0.len() > 1000);
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-6 * a.abs().max(1e-3);
+    for (a, b) in before.0.iter().zip(&after.0) {
+        assert_eq!((a.x, a.z, a.samples), (b.x, b.z, b.samples));
+        assert!(
+            close(a.vx, b.vx) && close(a.vz, b.vz) && close(a.speed, b.speed),
+            "{a:?} {b:?}"
+        );
+    }
+    for (a, b) in [(before.1, after.1), (before.2, after.2)] {
+        let ((ax, az), (bx, bz)) = (a.unwrap(), b.unwrap());
+        assert!(close(ax, bx) && close(az, bz), "{a:?} {b:?}");
+    }
+    assert!(
+        (bytes_after as f64) < 0.6 * bytes_before as f64,
+        "{bytes_after} bytes finished against {bytes_before}"
+    );
+
+    // The analyzer: the 3 T field (window 3 T +/- half a window) is finished once a frame is
+    // past it, the 10 T one not yet.
+    let s = common::scenario(&[]);
+    let mut an = Analyzer::new(&s, &[]);
+    let period = an.derived.period;
+    let half = an.options.window_periods / 2.0;
+    let last = ((3.0 + half) * 8.0) as usize + 1;
+    for k in 0..=last {
+        let mut f = lattice_heap(&columns(30.0, 6.0, |u| 1.0 - u * u), k as u64);
+        f.t = k as f64 * period / 8.0;
+        an.add(&f, None);
+    }
+    let state = serde_json::to_value(an.state()).unwrap();
+    let fields = state["fields"].as_array().unwrap();
+    let finished = |tc: f64| {
+        fields
+            .iter()
+            .find(|f| (f["t_over_period"].as_f64().unwrap() - tc).abs() < 1e-9)
+            .map(|f| !f["means"].is_null())
+    };
+    assert_eq!(finished(3.0), Some(true), "{last} frames");
+    assert_eq!(finished(10.0), None);
+}
+
 /// A rigid block of 200 grains on a plate x_p = a sin(w t), Gamma = 4, Coulomb mu_p = 0.5,
 /// integrated exactly per step, on a bottom layer of `locked` x its mass that moves with the
 /// plate (the grains in the bumps' pockets). The plate's force on both feeds one meter, the
@@ -608,4 +680,59 @@ fn column_velocity_is_the_sample_weighted_depth_mean_and_is_checked_for_its_sign
         .all(|(v, pass)| v == "could not be measured" && !pass));
     reference.bulk_velocity = Some(study);
     assert!(rows_with(&missing, &reference).is_empty());
+}
+
+/// The live analysis keeps the profiles its report and drawn profiles read (the first frame's,
+/// the last's, the nearest to each of `profiles_at_periods` and 3 T) and no others, so that a
+/// long run's checkpoint and relay stay small; what it reads from them, and W_body of every
+/// frame, equal what each frame analysed alone gives.
+#[test]
+fn the_live_analysis_keeps_only_the_profiles_it_reads() {
+    let s = common::scenario(&[]);
+    let mut an = Analyzer::new(&s, &[]);
+    let period = an.derived.period;
+    let frame = |k: usize| {
+        let t = k as f64 * period / 8.0;
+        let mut f = lattice_heap(
+            &columns(20.0 + k as f64 / 8.0, 6.0, |u| 1.0 - u * u),
+            k as u64,
+        );
+        f.t = t;
+        f
+    };
+    let n = 40 * 8 + 3;
+    for k in 0..n {
+        an.add(&frame(k), None);
+    }
+    let alone = |k: usize| {
+        let mut one = Analyzer::new(&s, &[]);
+        one.add(&frame(k), None);
+        one
+    };
+    let state = serde_json::to_value(an.state()).unwrap();
+    let kept = state["profiles"].as_array().unwrap().len();
+    let targets = an.options.profiles_at_periods.len();
+    assert!(kept <= targets + 3, "{kept} profiles kept of {n} frames");
+    let drawn = an.drawn_profiles();
+    assert!(drawn.len() >= 5, "{drawn:?}");
+    for &k in drawn.iter().chain(&[0, an.nearest(3.0).unwrap()]) {
+        let p = an
+            .profile(k)
+            .unwrap_or_else(|| panic!("row {k}'s profile was dropped"));
+        assert_eq!(p.z, alone(k).profile(0).unwrap().z, "row {k}");
+    }
+    assert_eq!(an.profile(n / 2), None);
+    let wb = an.body_widths();
+    assert_eq!(wb.len(), n);
+    for k in [1, 17, n / 2, n - 2] {
+        assert_eq!(wb[k], alone(k).body_widths()[0], "row {k}");
+        assert!(wb[k] > 0.0);
+    }
+    let k3 = an.nearest(3.0).unwrap();
+    let r = an.report();
+    assert_eq!(
+        r.shape_at_3t.map(|s| s.1),
+        alone(k3).report().shape_last.map(|s| s.1)
+    );
+    assert!(r.exponent_band.is_some());
 }

@@ -49,6 +49,10 @@ pub struct Row {
     pub mu: Option<f64>,
     /// The same ratio from the plate's force on all grains (bottom layer's inertia included).
     pub mu_plate: Option<f64>,
+    /// The body width W_body (`Profile::body_width` at `analysis.body_height`), in d; 0 in
+    /// analyses written before it was a row's.
+    #[serde(default)]
+    pub width_body: f64,
 }
 
 /// A mean over the second regime (or the run's last window when the run is shorter).
@@ -152,7 +156,7 @@ pub struct ColumnVelocity {
 pub struct AnalyzerState {
     n_grains: usize,
     rows: Vec<Row>,
-    profiles: Vec<Profile>,
+    profiles: Vec<(usize, Profile)>,
     fields: Vec<VelocityField>,
 }
 
@@ -170,7 +174,11 @@ pub struct Analyzer {
     /// minus 0.5, as if spheres of diameter 1 stood on it).
     z0_centre: f64,
     pub rows: Vec<Row>,
-    pub profiles: Vec<Profile>,
+    /// The profiles kept, by row index ([`Analyzer::profile`]): the first frame's, the last's
+    /// and the nearest to each of `profiles_at_periods` and 3 T (the frames the report and the
+    /// drawn profiles read). The others are measured, reduced to their row and dropped, so that
+    /// a 120-period run's checkpoint and relay carry a few profiles, not a thousand.
+    profiles: Vec<(usize, Profile)>,
     pub fields: Vec<VelocityField>,
 }
 
@@ -258,6 +266,7 @@ impl Analyzer {
             basal,
             mu: None,
             mu_plate: None,
+            width_body: profile.body_width(self.options.body_height),
         };
         // Trailing means over the rows within one period / one window (this row included).
         let eps = 1e-9;
@@ -314,9 +323,49 @@ impl Analyzer {
             let drift = centre_of_mass_vx(&f.velocities, &f.masses);
             self.fields[k].add(&f.positions, &f.velocities, profile.centre, drift);
         }
+        // Fields whose window this frame is past: reduced to their means.
+        for field in &mut self.fields {
+            if t_over_period > field.t_over_period + half + eps {
+                field.finish();
+            }
+        }
         self.rows.push(row);
-        self.profiles.push(profile);
+        self.profiles.push((self.rows.len() - 1, profile));
+        self.drop_unread_profiles();
         row
+    }
+
+    /// The profile of row `k`, if it is one of those kept (see `profiles`).
+    pub fn profile(&self, k: usize) -> Option<&Profile> {
+        self.profiles.iter().find(|(i, _)| *i == k).map(|(_, p)| p)
+    }
+
+    /// The rows `drawn` (from [`Analyzer::drawn_profiles`]) with their profiles.
+    pub fn drawn_rows<'a>(
+        &'a self,
+        drawn: &'a [usize],
+    ) -> impl Iterator<Item = (&'a Row, &'a Profile)> + 'a {
+        drawn
+            .iter()
+            .filter_map(|&k| Some((&self.rows[k], self.profile(k)?)))
+    }
+
+    /// Keeps the profiles of the first and the last row and of the rows nearest to each of
+    /// `profiles_at_periods` and 3 T so far. The nearest row to a time over the rows so far is
+    /// the nearest over the whole run once the run is past it (`nearest` takes the first of
+    /// equals), and the latest row before: so what is kept at the end is what the whole run's
+    /// report and drawn profiles read.
+    fn drop_unread_profiles(&mut self) {
+        let last = self.rows.len().saturating_sub(1);
+        let wanted: Vec<usize> = self
+            .options
+            .profiles_at_periods
+            .iter()
+            .chain(&[3.0])
+            .filter_map(|&t| self.nearest(t))
+            .chain([0, last])
+            .collect();
+        self.profiles.retain(|(i, _)| wanted.contains(i));
     }
 
     fn regimes(&self) -> Regimes {
@@ -402,7 +451,7 @@ impl Analyzer {
         let wc: Vec<f64> = self.rows.iter().map(|r| r.width_centre).collect();
         let wb = self.body_widths();
         let shape_at = |k: Option<usize>| {
-            k.and_then(|k| shape::shape(&self.profiles[k]).map(|s| (self.rows[k].t_over_period, s)))
+            k.and_then(|k| shape::shape(self.profile(k)?).map(|s| (self.rows[k].t_over_period, s)))
         };
         let spreading = spreading_of_run(&t, &w, self.regimes());
         Report {
@@ -417,8 +466,7 @@ impl Analyzer {
             first: self.rows.first().copied(),
             last: self.rows.last().copied(),
             exponent_band: self
-                .profiles
-                .first()
+                .profile(0)
                 .map(|p| exponent_band(&t, &w, &spreading, p.cell)),
             spreading,
             spreading_centre: Some(spreading_of_run(&t, &wc, self.regimes())),
@@ -452,10 +500,7 @@ impl Analyzer {
 
     /// W_body of every analysed frame, in d (`analysis.body_height`).
     pub fn body_widths(&self) -> Vec<f64> {
-        self.profiles
-            .iter()
-            .map(|p| p.body_width(self.options.body_height))
-            .collect()
+        self.rows.iter().map(|r| r.width_body).collect()
     }
 
     /// W/2 at the frame nearest `t_over_period` (0 with no frame): where the vertical velocity

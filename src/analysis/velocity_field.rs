@@ -31,6 +31,20 @@ pub struct VelocityField {
     /// Sum over the frames of the droplet's centre-of-mass v_x (all grains, both halves).
     #[serde(default)]
     sum_drift_vx: f64,
+    /// Once the window is over ([`VelocityField::finish`]): each node's means, and the sums
+    /// above emptied: 16 bytes a node in a checkpoint or relay against 28 (its means as f32,
+    /// which round them by about 1e-7 relative; the empty nodes' zeros compress).
+    #[serde(default)]
+    means: Option<NodeMeans>,
+}
+
+/// Per node (index i nz + k) the mean v_x, v_z and |v| of a finished field; 0 where no grain
+/// came.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct NodeMeans {
+    vx: Vec<f32>,
+    vz: Vec<f32>,
+    speed: Vec<f32>,
 }
 
 /// One node's means; None where no grain came within the radius.
@@ -62,6 +76,49 @@ impl VelocityField {
             count: vec![0; nx * nz],
             frames: 0,
             sum_drift_vx: 0.0,
+            means: None,
+        }
+    }
+
+    /// Ends the window: the sums become per-node means (f32) and are dropped. No frame is added
+    /// after (`add` of a finished field is refused by a panic: a bug, not input).
+    pub fn finish(&mut self) {
+        if self.means.is_some() {
+            return;
+        }
+        let mean = |sums: &[f64]| -> Vec<f32> {
+            sums.iter()
+                .zip(&self.count)
+                .map(|(&s, &c)| if c > 0 { (s / c as f64) as f32 } else { 0.0 })
+                .collect()
+        };
+        self.means = Some(NodeMeans {
+            vx: mean(&self.sum_vx),
+            vz: mean(&self.sum_vz),
+            speed: mean(&self.sum_speed),
+        });
+        self.sum_vx = Vec::new();
+        self.sum_vz = Vec::new();
+        self.sum_speed = Vec::new();
+    }
+
+    /// Whether [`VelocityField::finish`] has ended the window.
+    pub fn is_finished(&self) -> bool {
+        self.means.is_some()
+    }
+
+    /// Node n's mean (v_x, v_z, |v|); its sample count is c > 0.
+    fn means_at(&self, n: usize, c: u32) -> (f64, f64, f64) {
+        match &self.means {
+            Some(m) => (m.vx[n] as f64, m.vz[n] as f64, m.speed[n] as f64),
+            None => {
+                let c = c as f64;
+                (
+                    self.sum_vx[n] / c,
+                    self.sum_vz[n] / c,
+                    self.sum_speed[n] / c,
+                )
+            }
         }
     }
 
@@ -74,6 +131,10 @@ impl VelocityField {
         centre: f64,
         drift_vx: f64,
     ) {
+        assert!(
+            self.means.is_none(),
+            "a frame added to a finished velocity field"
+        );
         self.sum_drift_vx += drift_vx;
         let (h, r2) = (self.step, self.radius * self.radius);
         let reach = (self.radius / h).ceil() as i64;
@@ -107,13 +168,16 @@ impl VelocityField {
     pub fn node(&self, i: usize, k: usize) -> Option<Node> {
         let n = i * self.nz + k;
         let c = self.count[n];
-        (c > 0).then(|| Node {
-            x: i as f64 * self.step,
-            z: self.z0 + k as f64 * self.step,
-            vx: self.sum_vx[n] / c as f64,
-            vz: self.sum_vz[n] / c as f64,
-            speed: self.sum_speed[n] / c as f64,
-            samples: c,
+        (c > 0).then(|| {
+            let (vx, vz, speed) = self.means_at(n, c);
+            Node {
+                x: i as f64 * self.step,
+                z: self.z0 + k as f64 * self.step,
+                vx,
+                vz,
+                speed,
+                samples: c,
+            }
         })
     }
 
@@ -157,8 +221,17 @@ impl VelocityField {
         let cells = i * self.nz..(i + 1) * self.nz;
         let c: u64 = self.count[cells.clone()].iter().map(|&c| c as u64).sum();
         (c > 0).then(|| {
-            let vx: f64 = self.sum_vx[cells.clone()].iter().sum();
-            let vz: f64 = self.sum_vz[cells].iter().sum();
+            let (vx, vz): (f64, f64) = match &self.means {
+                None => (
+                    self.sum_vx[cells.clone()].iter().sum(),
+                    self.sum_vz[cells].iter().sum(),
+                ),
+                // The sums again from the means: sample-weighted as before the window ended.
+                Some(m) => cells.fold((0.0, 0.0), |(x, z), n| {
+                    let cn = self.count[n] as f64;
+                    (x + m.vx[n] as f64 * cn, z + m.vz[n] as f64 * cn)
+                }),
+            };
             (vx / c as f64, vz / c as f64)
         })
     }

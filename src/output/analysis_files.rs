@@ -20,8 +20,7 @@ pub fn series_csv(a: &Analyzer) -> String {
         "t,t_over_T,H,W,centre,phi,shape_index,parabola_rms,ke_trans,ke_rot,ke_period_mean,\
          basal_fx,basal_abs_fx,basal_fz,mu,above_abs_fx,above_fz,mu_plate,H_centre,W_centre,W_body\n",
     );
-    let wb = a.body_widths();
-    for (r, w_body) in a.rows.iter().zip(wb) {
+    for r in &a.rows {
         let b = r.basal;
         let _ = writeln!(
             s,
@@ -46,7 +45,7 @@ pub fn series_csv(a: &Analyzer) -> String {
             opt(r.mu_plate),
             r.height_centre,
             r.width_centre,
-            w_body,
+            r.width_body,
         );
     }
     s
@@ -73,8 +72,7 @@ pub fn write(a: &Analyzer, dir: &Path) -> io::Result<(Report, Vec<PathBuf>)> {
     // Profiles drawn, with their parabolic fits and normalised forms.
     let drawn = a.drawn_profiles();
     let mut prof = String::from("t_over_T,x,z,z_parabola,x_over_W,z_over_H\n");
-    for &k in &drawn {
-        let (r, p) = (&a.rows[k], &a.profiles[k]);
+    for (r, p) in a.drawn_rows(&drawn) {
         let fit = shape::shape(p);
         let zmin = p.z.iter().cloned().fold(f64::INFINITY, f64::min);
         for i in p.span.0..=p.span.1 {
@@ -176,8 +174,7 @@ pub fn figures(a: &Analyzer, rep: &Report) -> Vec<(String, Figure)> {
         y_label: "z / H".into(),
         ..Default::default()
     };
-    for (c, &k) in drawn.iter().enumerate() {
-        let (r, p) = (&a.rows[k], &a.profiles[k]);
+    for (c, (r, p)) in a.drawn_rows(&drawn).enumerate() {
         let xs: Vec<f64> = (p.span.0..=p.span.1)
             .map(|i| p.x0 + (i as f64 + 0.5) * p.cell)
             .collect();
@@ -241,8 +238,7 @@ pub fn figures(a: &Analyzer, rep: &Report) -> Vec<(String, Figure)> {
                 ),
                 a.rows
                     .iter()
-                    .zip(a.body_widths())
-                    .map(|(r, w)| (r.t_over_period, w))
+                    .map(|r| (r.t_over_period, r.width_body))
                     .collect(),
                 Mark::Points,
                 2,
