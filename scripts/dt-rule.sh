@@ -98,7 +98,7 @@ fi
 # takes the time-step rule): solver.dt_rule is off in all of them.
 common=(--set "start=HeapFile(\"$heap\")" --set 'grains.heap=Count(23500)' --set box.ly=5
         --set duration_periods=40 --set output.grains_every_frames=8 --set output.scene_every_frames=80
-        --set solver.dt_rule=false)
+        --set output.flush_every_samples=1 --set solver.dt_rule=false)
 if [ "$gamma" = 1.10 ]; then
     d1=s1 n1=ly5_dt001_s1 d2=s2 n2=ly5_dt001_s2
 else

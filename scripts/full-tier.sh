@@ -4,14 +4,16 @@
 # finished run. Each run takes its file's step (the time-step rule where the file sets
 # `dt_rule: true`, dt 0.01 / 4 where it sets that by hand) and starts from its plate's heap:
 # lambda 1 from the study's heap (validation/relays/study.heap.json.gz, the study's preparation);
-# the other plates need their heap in DIR/heaps/<plate>.heap.json (not made here yet: such a
-# run is skipped, and says so).
+# the other plates from the study's heap reseated onto their plate (`grainspread prepare
+# --reseat-from`, 20-40 min at 47,000 grains), made once into DIR/heaps/lambda_<L>.heap.json and
+# kept gzipped in validation/full/heaps/ (commit it), from which a clone takes it.
 #
 #   scripts/full-tier.sh --max-wall 2h40m [--only NAME,NAME] [--runs DIR] [--keep DIR]
 #                        [--study-heap FILE] [--set KEY=VALUE ...] [--chunk-steps N] [--dry-run]
 #
 # --only: the files' names (lambda_1_gamma_1.10, ...) in the order to run them; default every
-# lambda 1 file, the rule's Gamma first (the cheapest), then the others by Gamma.
+# file: the rule's Gammas on lambda 1 first (the cheapest), the other plates at Gamma 1.10, then
+# lambda 1's other Gammas.
 # --keep DIR (default validation/full of this checkout) gets runs/ (the kept analyses, the
 # report) and relays/ (the run relays); --study-heap FILE is lambda 1's heap instead of the
 # carried study heap; --set goes to every run after the script's own; --chunk-steps N ends every
@@ -20,7 +22,9 @@
 # DIR (default $HOME/grainspread-runs/full) holds the binary that started the runs (DIR/gs, copied
 # from $GS, default target/release/grainspread of this checkout: a checkpoint resumes only under
 # the build that wrote it), the heaps, and DIR/validation-full/ with each run's log, checkpoint,
-# analysis and summary. Every run stops at the deadline with a checkpoint (exit 75): it is then
+# analysis and summary. The grains are logged once a period and the log is flushed at every
+# sample, so that a relay carries no unflushed grains frame (1.8 MB at 47,000 grains). Every run
+# stops at the deadline with a checkpoint (exit 75): it is then
 # carried in the repository as its run relay (validation/full/relays/<name>.run-relay; commit
 # it), from which a machine without the checkpoint goes on (its MCAP log begins again there; the
 # analysis and time series are whole); the same command goes on. A finished run's analysis
@@ -54,14 +58,14 @@ done
 deadline_from "$wall"
 tier=$repo/validation/full
 if [ -z "$only" ]; then
-    only="lambda_1_gamma_1.10,lambda_1_gamma_2.47,lambda_1_gamma_1.58,lambda_1_gamma_0.39,lambda_1_gamma_0.49,lambda_1_gamma_0.62,lambda_1_gamma_0.80,lambda_1_gamma_4.39,lambda_1_gamma_6.32"
+    only="lambda_1_gamma_1.10,lambda_1_gamma_2.47,lambda_0p5_gamma_1.10,lambda_0p25_gamma_1.10,lambda_0_gamma_1.10,lambda_1_gamma_1.58,lambda_1_gamma_0.39,lambda_1_gamma_0.49,lambda_1_gamma_0.62,lambda_1_gamma_0.80,lambda_1_gamma_4.39,lambda_1_gamma_6.32"
 fi
 IFS=, read -r -a names <<< "$only"
 for n in "${names[@]}"; do
     [ -f "$tier/$n.ron" ] || { echo "error: --only: '$n' is not a file of the full tier (validation/full/$n.ron; there: $(cd "$tier" && ls *.ron | sed 's/\.ron$//' | tr '\n' ' '))" >&2; exit 2; }
 done
 keep_root=${keep_root:-$tier}
-out=$runs/validation-full kept=$keep_root/runs relays=$keep_root/relays
+out=$runs/validation-full kept=$keep_root/runs relays=$keep_root/relays heaps_kept=$keep_root/heaps
 mkdir -p "$out" || exit 2
 if [ ! -x "$runs/gs" ] && ! $dry; then
     src=${GS:-$repo/target/release/grainspread}
@@ -73,14 +77,47 @@ study_heap=${study_heap:-$runs/study.heap.json}
 if [ ! -f "$study_heap" ] && ! $dry; then
     gzip -dc "$repo/validation/relays/study.heap.json.gz" > "$study_heap.partial" && mv "$study_heap.partial" "$study_heap" || exit 1
 fi
-# The plate's heap of scenario file $1 (its `plate: Bumpy(lambda: L)`).
+# The plate's lambda of scenario file $1 (`plate: Bumpy(lambda: L)`, 0 for `plate: Smooth`).
+lambda_of() {
+    if grep -q '^ *plate: Smooth' "$1"; then echo 0; return; fi
+    sed -n 's/^ *plate: Bumpy(lambda: \([0-9.]*\)).*/\1/p' "$1"
+}
+# The plate's heap of scenario file $1.
 heap_of() {
     local lambda
-    lambda=$(sed -n 's/^ *plate: Bumpy(lambda: \([0-9.]*\)).*/\1/p' "$1")
+    lambda=$(lambda_of "$1")
     case $lambda in
         1|1.0) echo "$study_heap" ;;
         *) echo "$runs/heaps/lambda_${lambda}.heap.json" ;;
     esac
+}
+# Sets `left` to the seconds until the deadline less 60 for the last checkpoint; exit 75, naming
+# what $1 would have started, when under 300 are left.
+time_for() {
+    left=$(( deadline - $(date +%s) - 60 ))
+    [ "$left" -ge 300 ] || { echo "$(date -Is) full-tier: deadline reached before $1"; return 75; }
+}
+# Makes the heap $2 of scenario file $1 (not lambda 1's) if it is not there: from its kept copy
+# (validation/full/heaps/), else the study's heap reseated onto the plate, then kept gzipped.
+# Exit 75 when the deadline stops the reseat (the same command goes on from its checkpoint).
+make_heap() {
+    local file=$1 heap=$2 kept_heap rc
+    kept_heap=$heaps_kept/$(basename "$heap").gz
+    [ -f "$heap" ] && return 0
+    mkdir -p "$(dirname "$heap")" || return 1
+    if [ -f "$kept_heap" ]; then
+        gzip -dc "$kept_heap" > "$heap.partial" && mv "$heap.partial" "$heap" || return 1
+        echo "full-tier: $(basename "$heap") from $kept_heap"
+        return 0
+    fi
+    time_for "reseating $(basename "$heap")" || return
+    echo "$(date -Is) full-tier: reseating the study's heap onto the plate of $(basename "$file") ($left s left)"
+    RAYON_NUM_THREADS=$(nproc) "$runs/gs" prepare "$file" --reseat-from "$study_heap" --out "$heap" \
+        --quiet "${sets[@]}" ${chunk_steps:+--max-steps "$chunk_steps"} --max-wall "${left}s" >> "$heap.log" 2>&1
+    rc=$?
+    [ "$rc" -eq 0 ] || { echo "$(date -Is) full-tier: the reseat stopped (exit $rc; $heap.log)"; return "$rc"; }
+    mkdir -p "$heaps_kept" && gzip -9c "$heap" > "$kept_heap.partial" && mv "$kept_heap.partial" "$kept_heap" || return 1
+    echo "$(date -Is) full-tier: $(basename "$heap") made; kept in $kept_heap (commit it)"
 }
 # Runs made before this script whose step is the one their file takes now, carried as
 # validation/relays/validation-full-full_<name>.tar.gz (analysis, summary, time series): Gamma
@@ -120,15 +157,10 @@ one() {
         echo "full-tier: $n is done"
         return 0
     fi
-    if [ ! -f "$heap" ] && ! $dry; then
-        echo "full-tier: $n skipped: no heap for its plate ($heap)"
-        return 3
+    if [ "$heap" != "$study_heap" ] && ! $dry; then
+        make_heap "$file" "$heap" || return $?
     fi
-    left=$(( deadline - $(date +%s) - 60 ))
-    if [ "$left" -lt 300 ]; then
-        echo "$(date -Is) full-tier: deadline reached before $n"
-        return 75
-    fi
+    time_for "$n" || return
     echo "$(date -Is) full-tier: $n in $out ($left s left)"
     $dry && return 0
     if [ ! -f "$ck" ] && [ -f "$relay" ]; then
@@ -136,7 +168,8 @@ one() {
         echo "$(date -Is) full-tier: $n goes on from the run relay $relay"
     fi
     (cd "$out" && RAYON_NUM_THREADS=$(nproc) ../gs run "$file" --out . --set "start=HeapFile(\"$heap\")" \
-        --set output.grains_every_frames=8 --set output.scene_every_frames=80 "${sets[@]}" \
+        --set output.grains_every_frames=8 --set output.scene_every_frames=80 \
+        --set output.flush_every_samples=1 "${sets[@]}" \
         ${chunk_steps:+--max-steps "$chunk_steps"} --max-wall "${left}s" >> "$name.log" 2>&1)
     rc=$?
     if [ "$rc" -eq 0 ]; then
@@ -148,18 +181,14 @@ one() {
     fi
     return "$rc"
 }
-done_names=() skipped=()
+done_names=()
 for n in "${names[@]}"; do
     one "$n"
     rc=$?
-    case $rc in
-        0) done_names+=("$n") ;;
-        3) skipped+=("$n") ;;
-        *) exit "$rc" ;;
-    esac
+    [ "$rc" -eq 0 ] || exit "$rc"
+    done_names+=("$n")
 done
 $dry && exit 0
-[ "${#skipped[@]}" -eq 0 ] || echo "full-tier: not run (no heap for the plate): ${skipped[*]}"
 if [ "${#done_names[@]}" -gt 0 ]; then
     list=$(IFS=,; echo "${done_names[*]}")
     "$runs/gs" --out "$runs" validate --root "$repo/validation" --tier full --reuse --only "$list" > "$runs/validate.log" 2>&1

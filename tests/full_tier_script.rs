@@ -1,9 +1,10 @@
 //! `scripts/full-tier.sh`, the full tier's runs in chunks across sessions, on a 400-grain heap:
 //! a run stopped in a chunk leaves its run relay in the kept folder; on a machine without the
 //! run's folder it goes on from that relay and finishes; its analysis is kept and the relay
-//! removed; the tier's report is written; a plate without a heap is skipped and named; a third
-//! call on an empty folder runs nothing and gives the same report from the kept analysis; bad
-//! usage exits 2 naming the argument.
+//! removed; another plate's heap is made by reseating the study's heap onto it and kept gzipped,
+//! and its run finishes; the tier's report is written; a third call on an empty folder runs
+//! nothing and gives the same report from the kept analyses; bad usage exits 2 naming the
+//! argument.
 
 mod common;
 
@@ -59,7 +60,7 @@ fn a_run_goes_on_from_its_relay_and_its_analysis_is_kept() {
         String::from_utf8_lossy(&prep.stderr)
     );
     let (runs, keep) = (tmp.join("runs"), tmp.join("keep"));
-    let only = ["--only", "lambda_1_gamma_1.10,lambda_0_gamma_1.10"];
+    let only = ["--only", "lambda_1_gamma_1.10,lambda_0p5_gamma_1.10"];
     let name = "full_lambda_1_gamma_1.10";
     let relay = keep.join(format!("relays/{name}.run-relay"));
 
@@ -74,8 +75,8 @@ fn a_run_goes_on_from_its_relay_and_its_analysis_is_kept() {
         .join(format!("validation-full/{name}.checkpoint"))
         .is_file());
 
-    // The machine lost: the run goes on from the relay and finishes; the plate without a heap
-    // is skipped and named; the report of the finished run is written.
+    // The machine lost: the run goes on from the relay and finishes; the lambda 0.5 plate's heap
+    // is the study's heap reseated, kept gzipped; its run finishes; the report of both.
     std::fs::remove_dir_all(&runs).unwrap();
     let mut args = vec!["--max-wall", "20m"];
     args.extend(only);
@@ -83,18 +84,23 @@ fn a_run_goes_on_from_its_relay_and_its_analysis_is_kept() {
     let (code, text) = script(&runs, &keep, &heap, &args);
     assert_eq!(code, Some(0), "{text}");
     assert!(text.contains("goes on from the run relay"), "{text}");
+    assert!(text.contains("reseating the study's heap"), "{text}");
     assert!(
-        text.contains("lambda_0_gamma_1.10 skipped: no heap for its plate"),
+        keep.join("heaps/lambda_0.5.heap.json.gz").is_file(),
         "{text}"
     );
     assert!(!relay.exists(), "{text}");
-    let kept = keep.join("runs/lambda_1_gamma_1.10");
-    for f in ["analysis.json", "series.csv", "summary.json"] {
-        assert!(kept.join(f).is_file(), "no kept {f}: {text}");
+    for n in ["lambda_1_gamma_1.10", "lambda_0p5_gamma_1.10"] {
+        for f in ["analysis.json", "series.csv", "summary.json"] {
+            assert!(
+                keep.join("runs").join(n).join(f).is_file(),
+                "no kept {n}/{f}: {text}"
+            );
+        }
     }
     let report = std::fs::read_to_string(keep.join("runs/validation.md")).unwrap();
     assert!(report.contains(name), "{report}");
-    assert!(!report.contains("lambda_0_gamma_1.10"), "{report}");
+    assert!(report.contains("full_lambda_0p5_gamma_1.10"), "{report}");
 
     // An empty folder: nothing runs, the same report from the kept analysis.
     std::fs::remove_dir_all(&runs).unwrap();
@@ -105,7 +111,9 @@ fn a_run_goes_on_from_its_relay_and_its_analysis_is_kept() {
         "{text}"
     );
     assert!(
-        !text.contains("full-tier: lambda_1_gamma_1.10 in "),
+        !text.contains("full-tier: lambda_1_gamma_1.10 in ")
+            && !text.contains("full-tier: lambda_0p5_gamma_1.10 in ")
+            && !text.contains("reseating"),
         "a run started: {text}"
     );
     let again = std::fs::read_to_string(keep.join("runs/validation.md")).unwrap();
