@@ -205,7 +205,9 @@ fn a_finished_velocity_field_keeps_its_means_in_under_60_percent_of_the_bytes() 
         field.column_mean(3.0),
         field.column_mean(12.0),
     );
-    let bytes_after = bincode::serialize(&field).unwrap().len();
+    // What a checkpoint carries of it: its own form and, after the analysis, its means.
+    let bytes_after = bincode::serialize(&field).unwrap().len()
+        + bincode::serialize(&field.finished_means()).unwrap().len();
     assert_eq!(before.0.len(), after.0.len());
     assert!(before.0.len() > 1000);
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-6 * a.abs().max(1e-3);
@@ -237,16 +239,71 @@ fn a_finished_velocity_field_keeps_its_means_in_under_60_percent_of_the_bytes() 
         f.t = k as f64 * period / 8.0;
         an.add(&f, None);
     }
-    let state = serde_json::to_value(an.state()).unwrap();
-    let fields = state["fields"].as_array().unwrap();
     let finished = |tc: f64| {
-        fields
+        an.fields
             .iter()
-            .find(|f| (f["t_over_period"].as_f64().unwrap() - tc).abs() < 1e-9)
-            .map(|f| !f["means"].is_null())
+            .find(|f| (f.t_over_period - tc).abs() < 1e-9)
+            .map(|f| f.is_finished())
     };
     assert_eq!(finished(3.0), Some(true), "{last} frames");
     assert_eq!(finished(10.0), None);
+}
+
+/// The analysis's share of a checkpoint or relay: one with finished fields' means resumes to
+/// the same share byte for byte; one written before fields were finished (the state and the
+/// pending force, no means after them) resumes as every field open, and its field is finished
+/// at the next frame past its window; a truncated share is refused as not decoding.
+#[test]
+fn the_analysis_share_resumes_with_its_means_and_without_them() {
+    use grainspread::analysis::basal_friction::BasalForce;
+    use grainspread::analysis::velocity_field::NodeMeans;
+    use grainspread::output::analysis_output::AnalysisOutput;
+    use grainspread::output::{Output, RunInfo};
+    let s = common::scenario(&[]);
+    let derived = grainspread::scenario::Derived::of(&s);
+    let info = RunInfo {
+        scenario: &s,
+        derived: &derived,
+        resolved_ron: "",
+        source_ron: "",
+        bumps: &[],
+        n_grains: 0,
+    };
+    let frames = |an: &mut Analyzer, ks: std::ops::RangeInclusive<usize>| {
+        for k in ks {
+            let mut f = lattice_heap(&columns(30.0, 6.0, |u| 1.0 - u * u), k as u64);
+            f.t = k as f64 * an.derived.period / 8.0;
+            an.add(&f, None);
+        }
+    };
+    let mut an = Analyzer::new(&s, &[]);
+    let half = an.options.window_periods / 2.0;
+    let open_to = ((3.0 + half) * 8.0) as usize; // the last frame within the 3 T window
+    frames(&mut an, 0..=open_to);
+    assert!(an.fields.iter().all(|f| !f.is_finished()));
+    let earlier = bincode::serialize(&(Some(an.state()), None::<BasalForce>)).unwrap();
+
+    let mut out = AnalysisOutput::new(std::env::temp_dir());
+    out.resume(&info, &earlier).unwrap();
+    let open: Vec<Option<NodeMeans>> = vec![None; an.fields.len()];
+    assert_eq!(
+        out.checkpoint().unwrap(),
+        bincode::serialize(&(Some(an.state()), None::<BasalForce>, open)).unwrap()
+    );
+
+    frames(&mut an, open_to + 1..=open_to + 1);
+    assert!(an.fields[0].is_finished(), "the 3 T field");
+    let share =
+        bincode::serialize(&(Some(an.state()), None::<BasalForce>, an.field_means())).unwrap();
+    let mut out = AnalysisOutput::new(std::env::temp_dir());
+    out.resume(&info, &share).unwrap();
+    assert_eq!(out.checkpoint().unwrap(), share);
+
+    let cut = &share[..share.len() - 5];
+    let e = AnalysisOutput::new(std::env::temp_dir())
+        .resume(&info, cut)
+        .unwrap_err();
+    assert!(e.to_string().contains("does not decode"), "{e}");
 }
 
 /// A rigid block of 200 grains on a plate x_p = a sin(w t), Gamma = 4, Coulomb mu_p = 0.5,

@@ -10,7 +10,7 @@ use super::packing::packing_fraction;
 use super::profile::{Profile, ProfileGrid};
 use super::shape::{self, Shape};
 use super::spreading::{exponent_band, spreading_of_run, ExponentBand, Regimes, Spreading};
-use super::velocity_field::{centre_of_mass_vx, VelocityField};
+use super::velocity_field::{centre_of_mass_vx, NodeMeans, VelocityField};
 use crate::analysis::frame::Frame;
 use crate::geometry::Sphere;
 use crate::scenario::{Analysis, Derived, Plate, Scenario};
@@ -221,12 +221,40 @@ impl Analyzer {
         }
     }
 
-    /// Goes on from a checkpoint's state.
-    pub fn restore(&mut self, s: AnalyzerState) {
+    /// The finished velocity fields' means, field by field (None for a field still open):
+    /// what a checkpoint carries after [`Analyzer::state`].
+    pub fn field_means(&self) -> Vec<Option<NodeMeans>> {
+        self.fields
+            .iter()
+            .map(|f| f.finished_means().cloned())
+            .collect()
+    }
+
+    /// Goes on from a checkpoint's state and its fields' means (`means` empty for a checkpoint
+    /// written before fields were finished: each field is then finished at the next frame past
+    /// its window, from its sums).
+    pub fn restore(
+        &mut self,
+        s: AnalyzerState,
+        means: Vec<Option<NodeMeans>>,
+    ) -> Result<(), String> {
+        if !means.is_empty() && means.len() != s.fields.len() {
+            return Err(format!(
+                "{} velocity fields' means for {} fields",
+                means.len(),
+                s.fields.len()
+            ));
+        }
         self.n_grains = s.n_grains;
         self.rows = s.rows;
         self.profiles = s.profiles;
         self.fields = s.fields;
+        for (f, m) in self.fields.iter_mut().zip(means) {
+            if let Some(m) = m {
+                f.restore_means(m)?;
+            }
+        }
+        self.fields.iter().try_for_each(VelocityField::check)
     }
 
     /// Analyses one frame; `basal` is the plate force over the interval since the last frame.

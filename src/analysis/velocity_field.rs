@@ -33,15 +33,18 @@ pub struct VelocityField {
     sum_drift_vx: f64,
     /// Once the window is over ([`VelocityField::finish`]): each node's means, and the sums
     /// above emptied: 16 bytes a node in a checkpoint or relay against 28 (its means as f32,
-    /// which round them by about 1e-7 relative; the empty nodes' zeros compress).
-    #[serde(default)]
+    /// which round them by about 1e-7 relative; the empty nodes' zeros compress). Not in the
+    /// field's own serialized form, which stays that of the fields written before they were
+    /// finished (bincode reads fields by position): a checkpoint carries the means after the
+    /// rest of the analysis ([`VelocityField::finished_means`], [`VelocityField::restore_means`]).
+    #[serde(skip)]
     means: Option<NodeMeans>,
 }
 
 /// Per node (index i nz + k) the mean v_x, v_z and |v| of a finished field; 0 where no grain
 /// came.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-struct NodeMeans {
+pub struct NodeMeans {
     vx: Vec<f32>,
     vz: Vec<f32>,
     speed: Vec<f32>,
@@ -105,6 +108,52 @@ impl VelocityField {
     /// Whether [`VelocityField::finish`] has ended the window.
     pub fn is_finished(&self) -> bool {
         self.means.is_some()
+    }
+
+    /// The means of a finished field, for a checkpoint (None while the window is open).
+    pub fn finished_means(&self) -> Option<&NodeMeans> {
+        self.means.as_ref()
+    }
+
+    /// A finished field again from a checkpoint: its state (the sums emptied) and its means.
+    /// Means of another grid are refused (the checkpoint is not this field's).
+    pub fn restore_means(&mut self, means: NodeMeans) -> Result<(), String> {
+        let n = self.nx * self.nz;
+        if [&means.vx, &means.vz, &means.speed]
+            .iter()
+            .any(|v| v.len() != n)
+        {
+            return Err(format!(
+                "the {} T velocity field's means have {} nodes, its grid {n}",
+                self.t_over_period,
+                means.vx.len()
+            ));
+        }
+        self.means = Some(means);
+        Ok(())
+    }
+
+    /// Whether a field read from a checkpoint is whole: an open field has its sums for every
+    /// node (a finished one read without its means has none).
+    pub fn check(&self) -> Result<(), String> {
+        let n = self.nx * self.nz;
+        let whole = self.means.is_some()
+            || [
+                self.sum_vx.len(),
+                self.sum_vz.len(),
+                self.sum_speed.len(),
+                self.count.len(),
+            ]
+            .iter()
+            .all(|&l| l == n);
+        if whole {
+            Ok(())
+        } else {
+            Err(format!(
+                "the {} T velocity field has neither its sums nor its means",
+                self.t_over_period
+            ))
+        }
     }
 
     /// Node n's mean (v_x, v_z, |v|); its sample count is c > 0.

@@ -4,6 +4,8 @@
 use super::{analysis_files, Output, RunInfo, Sample};
 use crate::analysis::analyzer::{Analyzer, AnalyzerState};
 use crate::analysis::basal_friction::BasalForce;
+use crate::analysis::velocity_field::NodeMeans;
+use bincode::Options;
 use std::io;
 use std::path::PathBuf;
 
@@ -44,17 +46,43 @@ impl Output for AnalysisOutput {
         Ok(())
     }
 
+    /// The share: (the analyzer's state, the pending plate force, the finished velocity
+    /// fields' means). The means come last so that a share written before fields were
+    /// finished, which ends after the pending force, still reads (see `resume`).
     fn checkpoint(&mut self) -> io::Result<Vec<u8>> {
         let state = self.analyzer.as_ref().map(|a| a.state());
-        bincode::serialize(&(state, self.pending)).map_err(io::Error::other)
+        let means = self
+            .analyzer
+            .as_ref()
+            .map(|a| a.field_means())
+            .unwrap_or_default();
+        bincode::serialize(&(state, self.pending, means)).map_err(io::Error::other)
     }
 
     fn resume(&mut self, info: &RunInfo, state: &[u8]) -> io::Result<()> {
-        let (state, pending): (Option<AnalyzerState>, Option<BasalForce>) =
-            bincode::deserialize(state).map_err(|e| super::bad_state("the analysis", e))?;
+        type Share = (
+            Option<AnalyzerState>,
+            Option<BasalForce>,
+            Vec<Option<NodeMeans>>,
+        );
+        type Earlier = (Option<AnalyzerState>, Option<BasalForce>);
+        // A share without the means (written before fields were finished) ends where the
+        // means would begin: reading them runs past its end, and it reads as the two first.
+        // It must end there (bincode's own layout, with trailing bytes refused).
+        let earlier = bincode::DefaultOptions::new()
+            .with_fixint_encoding()
+            .reject_trailing_bytes();
+        let (state, pending, means): Share = bincode::deserialize(state)
+            .or_else(|_| {
+                earlier
+                    .deserialize::<Earlier>(state)
+                    .map(|(s, p)| (s, p, Vec::new()))
+            })
+            .map_err(|e| super::bad_state("the analysis", e))?;
         self.setup(info)?;
         if let (Some(a), Some(s)) = (self.analyzer.as_mut(), state) {
-            a.restore(s);
+            a.restore(s, means)
+                .map_err(|e| super::bad_state("the analysis", e))?;
         }
         self.pending = pending;
         Ok(())
