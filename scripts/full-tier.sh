@@ -6,7 +6,8 @@
 # lambda 1 from the study's heap (validation/relays/study.heap.json.gz, the study's preparation);
 # the other plates from the study's heap reseated onto their plate (`grainspread prepare
 # --reseat-from`, 20-40 min at 47,000 grains), made once into DIR/heaps/lambda_<L>.heap.json and
-# kept gzipped in validation/full/heaps/ (commit it), from which a clone takes it.
+# kept gzipped in validation/full/heaps/ (commit it), from which a clone takes it; a reseat
+# stopped at the deadline is carried there as its relay (lambda_<L>.relay; commit it).
 #
 #   scripts/full-tier.sh --max-wall 2h40m [--only NAME,NAME] [--runs DIR] [--keep DIR]
 #                        [--study-heap FILE] [--set KEY=VALUE ...] [--chunk-steps N] [--dry-run]
@@ -99,10 +100,14 @@ time_for() {
 }
 # Makes the heap $2 of scenario file $1 (not lambda 1's) if it is not there: from its kept copy
 # (validation/full/heaps/), else the study's heap reseated onto the plate, then kept gzipped.
-# Exit 75 when the deadline stops the reseat (the same command goes on from its checkpoint).
+# Exit 75 when the deadline stops the reseat: its checkpoint is then carried as a relay
+# (validation/full/heaps/lambda_<L>.relay; commit it), from which the same command goes on here
+# or on a machine without the checkpoint; the relay is removed once the heap is made.
 make_heap() {
-    local file=$1 heap=$2 kept_heap rc
+    local file=$1 heap=$2 kept_heap ck kept_relay rc
     kept_heap=$heaps_kept/$(basename "$heap").gz
+    ck=${heap%.heap.json}.checkpoint
+    kept_relay=$heaps_kept/$(basename "${heap%.heap.json}").relay
     [ -f "$heap" ] && return 0
     mkdir -p "$(dirname "$heap")" || return 1
     if [ -f "$kept_heap" ]; then
@@ -111,12 +116,22 @@ make_heap() {
         return 0
     fi
     time_for "reseating $(basename "$heap")" || return
+    if [ ! -f "$ck" ] && [ -f "$kept_relay" ]; then
+        "$runs/gs" relay unpack "$kept_relay" "$ck" > /dev/null || return 1
+        echo "$(date -Is) full-tier: the reseat of $(basename "$heap") goes on from its relay $kept_relay"
+    fi
     echo "$(date -Is) full-tier: reseating the study's heap onto the plate of $(basename "$file") ($left s left)"
     RAYON_NUM_THREADS=$(nproc) "$runs/gs" prepare "$file" --reseat-from "$study_heap" --out "$heap" \
         --quiet "${sets[@]}" ${chunk_steps:+--max-steps "$chunk_steps"} --max-wall "${left}s" >> "$heap.log" 2>&1
     rc=$?
+    if [ "$rc" -eq 75 ] && [ -f "$ck" ]; then
+        mkdir -p "$heaps_kept" && "$runs/gs" relay pack "$ck" "$kept_relay" --force > /dev/null || return 1
+        echo "$(date -Is) full-tier: the reseat of $(basename "$heap") stopped at the deadline; carried in $kept_relay (commit it)"
+        return 75
+    fi
     [ "$rc" -eq 0 ] || { echo "$(date -Is) full-tier: the reseat stopped (exit $rc; $heap.log)"; return "$rc"; }
     mkdir -p "$heaps_kept" && gzip -9c "$heap" > "$kept_heap.partial" && mv "$kept_heap.partial" "$kept_heap" || return 1
+    rm -f "$kept_relay"
     echo "$(date -Is) full-tier: $(basename "$heap") made; kept in $kept_heap (commit it)"
 }
 # Runs made before this script whose step is the one their file takes now, carried as
@@ -194,12 +209,23 @@ if [ "${#done_names[@]}" -gt 0 ]; then
     "$runs/gs" --out "$runs" validate --root "$repo/validation" --tier full --reuse --only "$list" > "$runs/validate.log" 2>&1
     rc=$?
     [ "$rc" -le 1 ] || { echo "full-tier: validate exited $rc ($runs/validate.log)" >&2; exit "$rc"; }
-    cp "$out/validation.md" "$out/validation.json" "$kept/" || exit 1
     # The figures across runs (m and n against Gamma, the collapse, mu(I) and phi(I)), where
     # there are enough runs for them.
     for f in "$out"/*.svg "$out"/*.png; do
         [ -f "$f" ] && cp "$f" "$kept/"
     done
+    # The report with its links as they resolve in the kept folder: a run's kept plots
+    # (<run>/spreading_loglog.svg, height_width.svg) for DIR's full_<run>.analysis/ ones; a figure
+    # not kept is left out, and the gallery (DIR's) is named where it is written instead.
+    image='^!\[[^]]*\]\(([^)]*)\)$'
+    sed -e 's#](full_\([^)/]*\)\.analysis/\([a-z_]*\.svg\))#](\1/\2)#' \
+        -e 's#^Every figure, with what to look at: \[gallery.md\](gallery.md)\.$#Kept here per run: its spreading and height and width plots (`<run>/`); its other figures and the gallery are written beside the runs, in `validation-full/` of the runs'"'"' folder (`scripts/full-tier.sh --runs DIR`).#' \
+        "$out/validation.md" | while IFS= read -r line; do
+            if [[ $line =~ $image ]] && [ ! -f "$kept/${BASH_REMATCH[1]}" ]; then
+                continue
+            fi
+            printf '%s\n' "$line"
+        done > "$kept/validation.md" && cp "$out/validation.json" "$kept/" || exit 1
     echo "full-tier: the report of ${#done_names[@]} runs: $kept/validation.md ($(grep -m1 'checks pass' "$kept/validation.md"))"
 fi
 exit 0

@@ -2,11 +2,16 @@
 //! there. On a small prepared heap (`common::small`, 6 shake periods, 400 grains on the lambda 1
 //! plate): the new heap is on the scenario's plate, carries the first four stages of the old
 //! one, no grain overlaps the new plate, its shape stays near the old one's, a reseat stopped
-//! in a chunk goes on as one; bad input exits 2
+//! in a chunk goes on as one, and so does one carried as a relay to a machine without its
+//! checkpoint; bad input exits 2
 //! naming the file and what differs, and nothing there is overwritten.
 
 mod common;
 use grainspread::geometry::plate::bumps;
+
+/// How far a reseat relayed in its relaxation may end from the one never stopped in H
+/// (relative; measured 0.03 %, see the test).
+const RELAYED_H_BOUND: f64 = 0.005;
 use grainspread::geometry::plate_floor::PlateFloor;
 use grainspread::io::heap_file::HeapFile;
 use grainspread::scenario::{Plate, Scenario};
@@ -108,6 +113,48 @@ fn a_heap_reseated_onto_another_plate_rests_on_it_and_keeps_its_shape() {
         goes_on.report["stages"][4]["steps"],
         rn["stages"][4]["steps"]
     );
+
+    // Stopped, carried as a relay and its checkpoint gone (the machine lost): it goes on from
+    // the relay as the same reseat, its grains the old heap's radii one by one.
+    let relayed = dir.join("relayed.heap.json");
+    let (ck, relay) = (dir.join("relayed.checkpoint"), dir.join("relayed.relay"));
+    let o = common::prepare(
+        &sc2,
+        &relayed,
+        &["--reseat-from", from, "--max-steps", "300"],
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(75),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let gs = |args: &[&std::path::Path]| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_grainspread"))
+            .arg("relay")
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    gs(&[std::path::Path::new("pack"), &ck, &relay]);
+    std::fs::remove_file(&ck).unwrap();
+    gs(&[std::path::Path::new("unpack"), &relay, &ck]);
+    let o = common::prepare(&sc2, &relayed, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let went_on = HeapFile::read(&relayed).unwrap();
+    assert_eq!(went_on.protocol, new.protocol);
+    assert_eq!(went_on.report["reseated"], rn["reseated"]);
+    let radii = |h: &HeapFile| h.spheres().iter().map(|g| g.radius).collect::<Vec<_>>();
+    assert_eq!(radii(&went_on), radii(&old));
+    // Not the reseat never stopped bit for bit (the contacts are found again). Measured (400
+    // grains, relayed at step 300 of the relaxation): W the same, H 0.03 % apart. Bounds: W one
+    // profile cell (2 r_max = 1.2 d, the step W moves by), H RELAYED_H_BOUND.
+    let (w, w0) = (f(&went_on.report, "width"), f(rn, "width"));
+    let (h, h0) = (f(&went_on.report, "height"), f(rn, "height"));
+    println!("relayed reseat: W {w} against {w0}, H {h} against {h0}");
+    assert!((w - w0).abs() <= 1.2 + 1e-9, "W {w} against {w0}");
+    assert!((h / h0 - 1.0).abs() < RELAYED_H_BOUND, "H {h} against {h0}");
 
     // The output is there: kept unless --force.
     let o = common::prepare(&sc2, &new_path, &["--reseat-from", from]);

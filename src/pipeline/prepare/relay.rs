@@ -7,8 +7,9 @@
 //! velocity v and spin w (in d, sqrt(g d), sqrt(g/d)), the walls' places, the protocol's loop state
 //! (stage, step, t, KE log, stages done) and the watchdog's, zstd-compressed: about 45 bytes a
 //! grain. `unpack` rebuilds the world the way the preparation built it (the walled scenario's
-//! plate, the grains at their relayed places with the pouring lattice's radii, the walls) and
-//! writes an ordinary checkpoint of this build, which `prepare` then resumes.
+//! plate, the grains at their relayed places with the pouring lattice's radii, or for a reseat
+//! (`prepare --reseat-from`) the radii of the heap it came from, which the relay holds; the
+//! walls) and writes an ordinary checkpoint of this build, which `prepare` then resumes.
 //!
 //! What a relay does not keep: the contacts. They are found again on the first step after the
 //! unpack, without their warm-start impulses, and every one of them is new on that step (the
@@ -89,22 +90,36 @@ pub fn unpack(
     }
     let mut r: RelayState = relay.state().map_err(|e| bad(e.to_string()))?;
     let n = heap_file::scenario_grain_count(s);
-    let (lattice, _) = pour_lattice(s, n, r.st.gap);
-    if lattice.len() != r.sim.grains.len() || r.sim.radii.len() != r.sim.grains.len() {
-        return Err(bad(format!(
-            "it holds {} grains; its scenario pours {}",
-            r.sim.grains.len(),
-            lattice.len()
-        )));
-    }
-    let grains: Vec<Sphere> = lattice
+    // A reseat's grains came from another prepared heap, not from this scenario's pouring
+    // lattice: their radii are the relay's own. The protocol's grains are the lattice's.
+    let radii: Vec<f64> = if r.st.reseated.is_some() {
+        if r.sim.grains.len() != n || r.sim.radii.len() != n {
+            return Err(bad(format!(
+                "it holds {} grains ({} radii); its scenario has {n}",
+                r.sim.grains.len(),
+                r.sim.radii.len()
+            )));
+        }
+        r.sim.radii.iter().map(|&x| x as f64).collect()
+    } else {
+        let (lattice, _) = pour_lattice(s, n, r.st.gap);
+        if lattice.len() != r.sim.grains.len() || r.sim.radii.len() != r.sim.grains.len() {
+            return Err(bad(format!(
+                "it holds {} grains; its scenario pours {}",
+                r.sim.grains.len(),
+                lattice.len()
+            )));
+        }
+        lattice.iter().map(|g| g.radius).collect()
+    };
+    let grains: Vec<Sphere> = radii
         .iter()
         .zip(&r.sim.grains)
-        .map(|(g, (pose, _, _))| {
+        .map(|(&radius, (pose, _, _))| {
             let c = pose.translation;
             Sphere {
                 centre: [c.x as f64, c.y as f64, c.z as f64],
-                radius: g.radius,
+                radius,
             }
         })
         .collect();
