@@ -92,18 +92,14 @@ fn a_heap_reseated_onto_another_plate_rests_on_it_and_keeps_its_shape() {
     assert!(cov > 0.3 && cov < 0.91, "coverage {cov}");
 
     // Stopped in its relaxation, it goes on from its checkpoint as a reseat, to the same heap.
+    // The reseat of `heap` stopped at step 300 (exit 75).
+    let stopped = |heap: &std::path::Path| {
+        let o = common::prepare(&sc2, heap, &["--reseat-from", from, "--max-steps", "300"]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(75), "{err}");
+    };
     let chunked = dir.join("chunked.heap.json");
-    let o = common::prepare(
-        &sc2,
-        &chunked,
-        &["--reseat-from", from, "--max-steps", "300"],
-    );
-    assert_eq!(
-        o.status.code(),
-        Some(75),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    stopped(&chunked);
     let o = common::prepare(&sc2, &chunked, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let goes_on = HeapFile::read(&chunked).unwrap();
@@ -118,17 +114,7 @@ fn a_heap_reseated_onto_another_plate_rests_on_it_and_keeps_its_shape() {
     // the relay as the same reseat, its grains the old heap's radii one by one.
     let relayed = dir.join("relayed.heap.json");
     let (ck, relay) = (dir.join("relayed.checkpoint"), dir.join("relayed.relay"));
-    let o = common::prepare(
-        &sc2,
-        &relayed,
-        &["--reseat-from", from, "--max-steps", "300"],
-    );
-    assert_eq!(
-        o.status.code(),
-        Some(75),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    stopped(&relayed);
     let gs = |args: &[&std::path::Path]| {
         let o = std::process::Command::new(env!("CARGO_BIN_EXE_grainspread"))
             .arg("relay")
