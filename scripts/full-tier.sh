@@ -98,6 +98,16 @@ time_for() {
     left=$(( deadline - $(date +%s) - 60 ))
     [ "$left" -ge 300 ] || { echo "$(date -Is) full-tier: deadline reached before $1"; return 75; }
 }
+# The checkpoint $2 rebuilt from its relay $1 (a machine without the checkpoint); says "$3 $1".
+from_relay() {
+    "$runs/gs" relay unpack "$1" "$2" > /dev/null || return 1
+    echo "$(date -Is) full-tier: $3 $1"
+}
+# The checkpoint $1 carried as its relay $2 in the repository; says "$3; carried in $2".
+to_relay() {
+    mkdir -p "$(dirname "$2")" && "$runs/gs" relay pack "$1" "$2" --force > /dev/null || return 1
+    echo "$(date -Is) full-tier: $3; carried in $2 (commit it)"
+}
 # Makes the heap $2 of scenario file $1 (not lambda 1's) if it is not there: from its kept copy
 # (validation/full/heaps/), else the study's heap reseated onto the plate, then kept gzipped.
 # Exit 75 when the deadline stops the reseat: its checkpoint is then carried as a relay
@@ -117,16 +127,14 @@ make_heap() {
     fi
     time_for "reseating $(basename "$heap")" || return
     if [ ! -f "$ck" ] && [ -f "$kept_relay" ]; then
-        "$runs/gs" relay unpack "$kept_relay" "$ck" > /dev/null || return 1
-        echo "$(date -Is) full-tier: the reseat of $(basename "$heap") goes on from its relay $kept_relay"
+        from_relay "$kept_relay" "$ck" "the reseat of $(basename "$heap") goes on from its relay" || return 1
     fi
     echo "$(date -Is) full-tier: reseating the study's heap onto the plate of $(basename "$file") ($left s left)"
     RAYON_NUM_THREADS=$(nproc) "$runs/gs" prepare "$file" --reseat-from "$study_heap" --out "$heap" \
         --quiet "${sets[@]}" ${chunk_steps:+--max-steps "$chunk_steps"} --max-wall "${left}s" >> "$heap.log" 2>&1
     rc=$?
     if [ "$rc" -eq 75 ] && [ -f "$ck" ]; then
-        mkdir -p "$heaps_kept" && "$runs/gs" relay pack "$ck" "$kept_relay" --force > /dev/null || return 1
-        echo "$(date -Is) full-tier: the reseat of $(basename "$heap") stopped at the deadline; carried in $kept_relay (commit it)"
+        to_relay "$ck" "$kept_relay" "the reseat of $(basename "$heap") stopped at the deadline" || return 1
         return 75
     fi
     [ "$rc" -eq 0 ] || { echo "$(date -Is) full-tier: the reseat stopped (exit $rc; $heap.log)"; return "$rc"; }
@@ -179,8 +187,7 @@ one() {
     echo "$(date -Is) full-tier: $n in $out ($left s left)"
     $dry && return 0
     if [ ! -f "$ck" ] && [ -f "$relay" ]; then
-        "$runs/gs" relay unpack "$relay" "$ck" > /dev/null || return 1
-        echo "$(date -Is) full-tier: $n goes on from the run relay $relay"
+        from_relay "$relay" "$ck" "$n goes on from the run relay" || return 1
     fi
     (cd "$out" && RAYON_NUM_THREADS=$(nproc) ../gs run "$file" --out . --set "start=HeapFile(\"$heap\")" \
         --set output.grains_every_frames=8 --set output.scene_every_frames=80 \
@@ -191,8 +198,7 @@ one() {
         keep_run "$n" || return 1
         rm -f "$relay"
     elif [ -f "$ck" ]; then
-        mkdir -p "$relays" && "$runs/gs" relay pack "$ck" "$relay" --force > /dev/null || return 1
-        echo "$(date -Is) full-tier: $n stopped; carried in $relay (commit it)"
+        to_relay "$ck" "$relay" "$n stopped" || return 1
     fi
     return "$rc"
 }

@@ -251,7 +251,7 @@ impl Analyzer {
         self.fields = s.fields;
         for (f, m) in self.fields.iter_mut().zip(means) {
             if let Some(m) = m {
-                f.restore_means(m)?;
+                f.restore_means(m);
             }
         }
         self.fields.iter().try_for_each(VelocityField::check)

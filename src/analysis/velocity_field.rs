@@ -115,45 +115,33 @@ impl VelocityField {
         self.means.as_ref()
     }
 
-    /// A finished field again from a checkpoint: its state (the sums emptied) and its means.
-    /// Means of another grid are refused (the checkpoint is not this field's).
-    pub fn restore_means(&mut self, means: NodeMeans) -> Result<(), String> {
-        let n = self.nx * self.nz;
-        if [&means.vx, &means.vz, &means.speed]
-            .iter()
-            .any(|v| v.len() != n)
-        {
-            return Err(format!(
-                "the {} T velocity field's means have {} nodes, its grid {n}",
-                self.t_over_period,
-                means.vx.len()
-            ));
-        }
+    /// A finished field again from a checkpoint: its state (the sums emptied) and its means;
+    /// [`VelocityField::check`] then holds them to the grid.
+    pub fn restore_means(&mut self, means: NodeMeans) {
         self.means = Some(means);
-        Ok(())
     }
 
-    /// Whether a field read from a checkpoint is whole: an open field has its sums for every
-    /// node (a finished one read without its means has none).
+    /// Whether a field read from a checkpoint is whole: what it holds per node (its means once
+    /// finished, else its sums) and its counts cover its grid (a finished field read without its
+    /// means, or means of another grid, do not).
     pub fn check(&self) -> Result<(), String> {
         let n = self.nx * self.nz;
-        let whole = self.means.is_some()
-            || [
-                self.sum_vx.len(),
-                self.sum_vz.len(),
-                self.sum_speed.len(),
-                self.count.len(),
-            ]
-            .iter()
-            .all(|&l| l == n);
-        if whole {
-            Ok(())
-        } else {
-            Err(format!(
-                "the {} T velocity field has neither its sums nor its means",
-                self.t_over_period
-            ))
+        let held = match &self.means {
+            Some(m) => [m.vx.len(), m.vz.len(), m.speed.len()],
+            None => [self.sum_vx.len(), self.sum_vz.len(), self.sum_speed.len()],
+        };
+        if held.iter().chain([&self.count.len()]).all(|&l| l == n) {
+            return Ok(());
         }
+        let what = if self.means.is_some() {
+            "means"
+        } else {
+            "sums"
+        };
+        Err(format!(
+            "the {} T velocity field holds {} nodes' {what}, its grid {n}",
+            self.t_over_period, held[0]
+        ))
     }
 
     /// Node n's mean (v_x, v_z, |v|); its sample count is c > 0.

@@ -50,12 +50,10 @@ impl Output for AnalysisOutput {
     /// fields' means). The means come last so that a share written before fields were
     /// finished, which ends after the pending force, still reads (see `resume`).
     fn checkpoint(&mut self) -> io::Result<Vec<u8>> {
-        let state = self.analyzer.as_ref().map(|a| a.state());
-        let means = self
-            .analyzer
-            .as_ref()
-            .map(|a| a.field_means())
-            .unwrap_or_default();
+        let (state, means) = match &self.analyzer {
+            Some(a) => (Some(a.state()), a.field_means()),
+            None => (None, Vec::new()),
+        };
         bincode::serialize(&(state, self.pending, means)).map_err(io::Error::other)
     }
 
