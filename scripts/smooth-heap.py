@@ -1,19 +1,24 @@
 #!/usr/bin/env python3
 """Whether a heap stands on the smooth plate (lambda 0), and what it takes.
 
-Usage: scripts/smooth-heap.py [--out DIR] [--table OUT.md] [--grains N] [--scenario RON]
+Usage: scripts/smooth-heap.py [--out DIR] [--table OUT.md] [--grains N] [--periods P] [--scenario RON]
 
 On the scenario (default scenarios/quick.ron, its reduced preset) with N grains (default 1000):
 the heap prepared on the lambda 1 plate (seed 1), then that heap reseated onto the smooth plate
 (`grainspread prepare --reseat-from`) with the study's contact model and with each variant of
 the grain/plate contact below (one `--set` each), and heaps prepared from scratch on the smooth
-plate with rolling resistance at the plate. Every step is skipped when its heap is there (run
+plate with rolling resistance at the plate. Then the heap from scratch with mu_r 0.1 at the plate
+driven P periods (default 20) at Gamma 1.10 with and without that rolling resistance, beside
+the lambda 1 heap driven on its plate. Every step is skipped when its heap is there (run
 again to go on). One thread each (RAYON_NUM_THREADS=1). The binary is $GS, default
 target/release/grainspread of this checkout.
 
 The table (OUT.md, default DIR/smooth_heap.md): per heap its final relaxation (converged or
 not, its length, the kinetic energy per grain at its end) and its W, H, slopes and bottom-layer
-coverage, its W over the lambda 1 heap's, beside the lambda 1 heap it came from. A heap
+coverage, its W over the lambda 1 heap's, beside the lambda 1 heap it came from; per driven run W at t = 0, t0 = 5 T and the end, the grain-centre
+width at the end (the peer's rule: a one-grain-thick layer or lone grains rolled out from the
+droplet widen the floor rule's W, not this)
+and m over the first regime. A heap
 "stands" when its final relaxation converged (the scenario's ke_threshold held for steady_time:
 the protocol's own criterion, the study's "small and steady"); one that did not is still
 spreading at relax_max_time.
@@ -51,10 +56,11 @@ def main():
     ap.add_argument("--out", default=os.path.expanduser("~/grainspread-runs/smooth-heap"))
     ap.add_argument("--table")
     ap.add_argument("--grains", type=int, default=1000)
+    ap.add_argument("--periods", type=float, default=20.0)
     ap.add_argument("--scenario", default=str(REPO / "scenarios/quick.ron"))
     a = ap.parse_args()
-    if a.grains < 1:
-        sys.exit("error: --grains must be positive")
+    if a.grains < 1 or a.periods <= 0:
+        sys.exit("error: --grains and --periods must be positive")
     gs = os.environ.get("GS", str(REPO / "target/release/grainspread"))
     if not os.access(gs, os.X_OK):
         sys.exit(f"error: no grainspread binary at {gs} (cargo build --release, or set GS)")
@@ -94,16 +100,42 @@ def main():
         rows.append((f"reseated: {what}", heap(name, "Smooth", [s] if s else [], reseat=out / "l1.heap.json")))
     for name, what, s in SCRATCH:
         rows.append((what, heap(name, "Smooth", [s] if s else [])))
+    drives = []
+    if isinstance(rows[-1][1], dict):
+        roll = "contacts.rolling.grain_plate=0.1"
+        for name, what, plate, h, sets in [
+            ("d-smooth-study", "smooth, driven with the study's model (no rolling resistance)", "Smooth", "s-roll-gp-0.1", []),
+            ("d-smooth-roll-gp-0.1", "smooth, driven with mu_r 0.1 at the plate", "Smooth", "s-roll-gp-0.1", [roll]),
+            ("d-l1", "lambda 1, the study's model", "Bumpy(lambda: 1.0)", "l1", []),
+        ]:
+            drives.append((what, drive(a, gs, env, out, count, name, plate, out / f"{h}.heap.json", sets)))
     table = pathlib.Path(a.table or out / "smooth_heap.md")
-    write_table(table, a, base, rows)
+    write_table(table, a, base, rows, drives)
     print(f"smooth-heap: wrote {table}")
+
+
+def drive(a, gs, env, out, count, name, plate, heap, sets):
+    """The analysis of `heap` driven a.periods periods at Gamma 1.10 (run when not there)."""
+    path = out / "drv" / f"{name}.analysis" / "analysis.json"
+    if not path.exists():
+        args = ["--quiet", "run", a.scenario, "--set", count, "--set", f"plate={plate}", "--set", "seed=1",
+                "--set", f'start=HeapFile("{heap}")', "--set", "drive.gamma=1.10",
+                "--set", f"duration_periods={a.periods}", "--set", f'name="{name}"', "--out", str(out / "drv")]
+        for s in sets:
+            args += ["--set", s]
+        print(f"smooth-heap: {name}", flush=True)
+        with open(out / f"{name}.log", "w") as f:
+            rc = subprocess.run([gs, *args], stdout=f, stderr=subprocess.STDOUT, env=env).returncode
+        if rc != 0:
+            sys.exit(f"error: grainspread {' '.join(args)} exited {rc}; see {out / name}.log")
+    return json.loads(path.read_text())
 
 
 def fmt(v, spec):
     return "-" if v is None or v != v else format(v, spec)
 
 
-def write_table(path, a, base, rows):
+def write_table(path, a, base, rows, drives):
     lines = [
         "# Whether a heap stands on the smooth plate",
         "",
@@ -129,6 +161,21 @@ def write_table(path, a, base, rows):
             f"| {fmt(r['width'] / base['width'], '.2f')} "
             f"| {fmt(r['height'], '.2f')} | {fmt(r.get('slope_left_deg'), '.1f')} / {fmt(r.get('slope_right_deg'), '.1f')} "
             f"| {fmt(r.get('bottom_layer_coverage'), '.3f')} | {stands} |")
+    if drives:
+        lines += [
+            "",
+            f"Driven {a.periods:g} periods at Gamma 1.10 (the floor rule's W; the grain-centre width at the end; m of "
+            "W - W(t0) over the first regime):",
+            "",
+            "| run | W(0) (d) | W(5 T) (d) | W at the end (d) | its gain (d) | grain-centre width at the end (d) | H at the end (d) | m |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        for what, an in drives:
+            sp, f, l = an["spreading"], an["first"], an["last"]
+            m = (sp.get("first") or {}).get("exponent")
+            lines.append(
+                f"| {what} | {f['width']:.1f} | {fmt(sp.get('w0'), '.1f')} | {l['width']:.1f} | {l['width'] - f['width']:+.1f} "
+                f"| {fmt(l.get('width_centre'), '.1f')} | {l['height']:.2f} | {fmt(m, '.3f')} |")
     path.write_text("\n".join(lines) + "\n")
 
 
