@@ -21,11 +21,13 @@ import argparse
 import json
 import os
 import pathlib
-import subprocess
 import sys
 import time
 
-REPO = pathlib.Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent / "lib"))
+import grainspread_call  # noqa: E402
+
+REPO = grainspread_call.REPO
 
 
 def main():
@@ -43,21 +45,15 @@ def main():
         sys.exit(f"error: --lambdas: '{a.lambdas}' is not a comma-separated list of numbers")
     if a.grains < 1 or a.periods <= 0 or any(l <= 0 for l in lambdas):
         sys.exit("error: --grains, --periods and every lambda must be positive")
-    gs = os.environ.get("GS", str(REPO / "target/release/grainspread"))
-    if not os.access(gs, os.X_OK):
-        sys.exit(f"error: no grainspread binary at {gs} (cargo build --release, or set GS)")
+    gs = grainspread_call.binary()
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    env = dict(os.environ, RAYON_NUM_THREADS="1")
     count = f"grains.heap=Count({a.grains})"
 
     def call(args, log):
         """Runs grainspread with args, its output into log; returns its wall seconds."""
         t0 = time.time()
-        with open(out / log, "w") as f:
-            rc = subprocess.run([gs, "--quiet", *args], stdout=f, stderr=subprocess.STDOUT, env=env).returncode
-        if rc != 0:
-            sys.exit(f"error: grainspread {' '.join(args)} exited {rc}; see {out / log}")
+        grainspread_call.call_or_exit(gs, args, out / log)
         return time.time() - t0
 
     def plate(l):
@@ -143,7 +139,8 @@ def write_table(path, a, rows, comparisons, base):
         for (label, _), r in zip(heaps, rs):
             lines.append(line(l, label, r))
         for who, r in (("seed 2 - seed 1 (noise)", rs[1]), ("reseated - seed 1", rs[2])):
-            diffs = " | ".join(fmt(r[k] - rs[0][k], "+" + s) for k, _, s in cols)
+            diffs = " | ".join(fmt(None if r[k] is None or rs[0][k] is None else r[k] - rs[0][k], "+" + s)
+                               for k, _, s in cols)
             lines.append(f"| {l:g} | {who} | {diffs} | | |")
     lines += ["", f"Driven {a.periods:g} periods at Gamma 1.10 from each heap (`grainspread compare`: the reseated "
               "run against the seed-1 run, the seed-2 run the noise; period means):", "",
@@ -154,11 +151,11 @@ def write_table(path, a, rows, comparisons, base):
             verdict = "within the noise" if q["within_noise"] else "OUTSIDE the noise"
             lines.append(f"| {l:g} | {q['name']} | {100 * q['candidate_mean_abs_rel']:.2f} % / "
                          f"{100 * q['candidate_max_abs_rel']:.2f} % | {100 * q['noise_mean_abs_rel']:.2f} % / "
-                         f"{100 * q['noise_max_abs_rel']:.2f} % | {verdict} |")
+                         f"{100 * max(q['noise_runs_max_abs_rel']):.2f} % | {verdict} |")
         for e in c["exponents"]:
             if e["reference"] is None:
                 continue
-            cand, noise = e["candidate"], e["noise"]
+            cand, noise = e["candidate"], (e["noise"] or [None])[0]
             verdict = ("within the noise" if e["within_noise"] else
                        "OUTSIDE the noise" if e["within_noise"] is not None else "-")
             lines.append(f"| {l:g} | {e['name']} (seed 1: {e['reference']['value']:.3f}) | "

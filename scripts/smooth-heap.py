@@ -27,11 +27,13 @@ import argparse
 import json
 import os
 import pathlib
-import subprocess
 import sys
 import time
 
-REPO = pathlib.Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent / "lib"))
+import grainspread_call  # noqa: E402
+
+REPO = grainspread_call.REPO
 
 # (name, what it is, the --set that makes it; None: the study's model as the scenario has it).
 RESEATS = [
@@ -61,12 +63,9 @@ def main():
     a = ap.parse_args()
     if a.grains < 1 or a.periods <= 0:
         sys.exit("error: --grains and --periods must be positive")
-    gs = os.environ.get("GS", str(REPO / "target/release/grainspread"))
-    if not os.access(gs, os.X_OK):
-        sys.exit(f"error: no grainspread binary at {gs} (cargo build --release, or set GS)")
+    gs = grainspread_call.binary()
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    env = dict(os.environ, RAYON_NUM_THREADS="1")
     count = f"grains.heap=Count({a.grains})"
 
     def heap(name, plate, sets, reseat=None):
@@ -75,7 +74,7 @@ def main():
         if failed.exists():
             return failed.read_text().strip()
         if not path.exists():
-            args = ["--quiet", "prepare", a.scenario, "--set", count, "--set", f"plate={plate}",
+            args = ["prepare", a.scenario, "--set", count, "--set", f"plate={plate}",
                     "--set", "seed=1", "--out", str(path)]
             for s in sets:
                 args += ["--set", s]
@@ -83,8 +82,7 @@ def main():
                 args += ["--reseat-from", str(reseat)]
             print(f"smooth-heap: {name}", flush=True)
             t0 = time.time()
-            with open(out / f"{name}.log", "w") as f:
-                rc = subprocess.run([gs, *args], stdout=f, stderr=subprocess.STDOUT, env=env).returncode
+            rc = grainspread_call.call(gs, args, out / f"{name}.log")
             if rc == 1:
                 lines = (out / f"{name}.log").read_text().splitlines()
                 failed.write_text(next((l for l in lines if l.startswith("error")), f"exit {rc}") + "\n")
@@ -108,26 +106,23 @@ def main():
             ("d-smooth-roll-gp-0.1", "smooth, driven with mu_r 0.1 at the plate", "Smooth", "s-roll-gp-0.1", [roll]),
             ("d-l1", "lambda 1, the study's model", "Bumpy(lambda: 1.0)", "l1", []),
         ]:
-            drives.append((what, drive(a, gs, env, out, count, name, plate, out / f"{h}.heap.json", sets)))
+            drives.append((what, drive(a, gs, out, count, name, plate, out / f"{h}.heap.json", sets)))
     table = pathlib.Path(a.table or out / "smooth_heap.md")
     write_table(table, a, base, rows, drives)
     print(f"smooth-heap: wrote {table}")
 
 
-def drive(a, gs, env, out, count, name, plate, heap, sets):
+def drive(a, gs, out, count, name, plate, heap, sets):
     """The analysis of `heap` driven a.periods periods at Gamma 1.10 (run when not there)."""
     path = out / "drv" / f"{name}.analysis" / "analysis.json"
     if not path.exists():
-        args = ["--quiet", "run", a.scenario, "--set", count, "--set", f"plate={plate}", "--set", "seed=1",
+        args = ["run", a.scenario, "--set", count, "--set", f"plate={plate}", "--set", "seed=1",
                 "--set", f'start=HeapFile("{heap}")', "--set", "drive.gamma=1.10",
                 "--set", f"duration_periods={a.periods}", "--set", f'name="{name}"', "--out", str(out / "drv")]
         for s in sets:
             args += ["--set", s]
         print(f"smooth-heap: {name}", flush=True)
-        with open(out / f"{name}.log", "w") as f:
-            rc = subprocess.run([gs, *args], stdout=f, stderr=subprocess.STDOUT, env=env).returncode
-        if rc != 0:
-            sys.exit(f"error: grainspread {' '.join(args)} exited {rc}; see {out / name}.log")
+        grainspread_call.call_or_exit(gs, args, out / f"{name}.log")
     return json.loads(path.read_text())
 
 
