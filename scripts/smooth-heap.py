@@ -85,8 +85,9 @@ def main():
             rc = grainspread_call.call(gs, args, out / f"{name}.log")
             if rc == 1:
                 lines = (out / f"{name}.log").read_text().splitlines()
-                failed.write_text(next((l for l in lines if l.startswith("error")), f"exit {rc}") + "\n")
-                return failed.read_text().strip()
+                error = next((l.strip() for l in lines if l.startswith("error")), f"exit {rc}")
+                failed.write_text(error + "\n")
+                return error
             if rc != 0:
                 sys.exit(f"error: grainspread {' '.join(args)} exited {rc}; see {out / name}.log")
             print(f"smooth-heap: {name} in {time.time() - t0:.0f} s", flush=True)
